@@ -1,0 +1,43 @@
+// modmd: the command line. Exit status: 0 success, 1 the run failed, 2 bad input (scene,
+// options, plugins).
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"modmd: molecular dynamics of wet granular media and simple fluids, built from plugins"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("modmd ") + modmd::version_string());
+
+  modmd::app::RunArgs run;
+  auto* run_cmd = app.add_subcommand("run", "run a scene (without one: a built-in Lennard-Jones demo)");
+  run_cmd->add_option("scene", run.scene, "scene file (TOML)");
+  run_cmd->add_option("--set", run.overrides, "override a scene key: section.key=value (repeatable)");
+  run_cmd->add_option("-o,--output", run.output, "output file (overrides [output] file)");
+  run_cmd->add_flag("-q,--quiet", run.quiet, "no progress line and no summary");
+
+  modmd::app::RunArgs val;
+  auto* val_cmd = app.add_subcommand("validate", "check a scene without running it");
+  val_cmd->add_option("scene", val.scene, "scene file (TOML)")->required();
+  val_cmd->add_option("--set", val.overrides, "override a scene key: section.key=value");
+
+  std::string kind;
+  auto* plug_cmd = app.add_subcommand("plugins", "list the plugins in the search path");
+  plug_cmd->add_option("--kind", kind, "only this kind: init, neighbours, force, integrator, thermostat, analyzer");
+
+  std::string name;
+  auto* desc_cmd = app.add_subcommand("describe", "parameters, defaults and units of a plugin (or a core section)");
+  desc_cmd->add_option("name", name, "plugin name, or one of system, box, output, run, plugins")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  if (*run_cmd) return modmd::app::cmd_run(run);
+  if (*val_cmd) return modmd::app::cmd_validate(val);
+  if (*plug_cmd) return modmd::app::cmd_plugins(kind);
+  if (*desc_cmd) return modmd::app::cmd_describe(name);
+  return 2;
+}

@@ -1,0 +1,9 @@
+add_library(modmd_core SHARED src/params.cpp src/registry.cpp src/scene.cpp src/h5md.cpp src/simulation.cpp)
+add_library(modmd::core ALIAS modmd_core)
+set_target_properties(modmd_core PROPERTIES OUTPUT_NAME modmd_core)
+target_include_directories(modmd_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(modmd_core PUBLIC cxx_std_20)
+target_link_libraries(modmd_core PRIVATE modmd_warnings Boost::headers tomlplusplus::tomlplusplus fmt::fmt
+                                         ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS})
+target_include_directories(modmd_core PRIVATE ${HDF5_C_INCLUDE_DIRS})

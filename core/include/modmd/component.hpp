@@ -1,0 +1,197 @@
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "modmd/box.hpp"
+#include "modmd/observables.hpp"
+#include "modmd/particles.hpp"
+#include "modmd/rng.hpp"
+
+namespace modmd {
+
+enum class Kind { Initializer, NeighbourFinder, Force, Integrator, Thermostat, Analyzer };
+const char* to_string(Kind k);     // "init", "neighbours", "force", ... (the scene's section name)
+const char* describe_kind(Kind k);  // "initializer", "neighbour finder", ...
+
+// What a component needs from the rest of the pipeline. The pipeline checks the combination of
+// all components before step 0 and allocates only the fields somebody declared.
+struct Requirements {
+  std::vector<std::string> fields;    // per-particle fields read (must be provided by someone)
+  std::vector<std::string> provides;  // fields this component fills (initializers)
+  bool image = false;                 // needs image counters (unwrapped positions)
+  bool energy = false;                // analyzer: total potential energy on its sample steps
+  bool virial = false;                // analyzer: virial on its sample steps
+  bool per_particle_energy = false;   // analyzer: the "energy" field on its sample steps
+};
+
+// Base of every plugin object. One instance per scene entry, for one dimension.
+class Component {
+ public:
+  virtual ~Component();
+  virtual Requirements requirements() const { return {}; }
+  // Name of the component in the scene, set by the pipeline ("force[0] (lennard-jones)").
+  const std::string& label() const { return label_; }
+  void set_label(std::string l) { label_ = std::move(l); }
+
+ private:
+  std::string label_;
+};
+
+// Everything a component may touch during setup: the state after the initializers ran, its own
+// random stream and the scene's time step (0 when there is no integrator).
+template <int D>
+struct SetupContext {
+  Particles<D>& particles;
+  const Box<D>& box;
+  Rng& rng;
+  double dt;
+};
+
+// ---- initializers ---------------------------------------------------------------------------
+template <int D>
+struct InitContext {
+  Particles<D>& particles;
+  Box<D>& box;
+  bool& box_set;  // an initializer that sets the box sets this to true
+  Rng& rng;
+};
+template <int D>
+class Initializer : public Component {
+ public:
+  virtual void apply(InitContext<D>& ctx) = 0;  // once, before step 0, in scene order
+};
+
+// ---- neighbour finders ----------------------------------------------------------------------
+// A half neighbour list in compressed-row form: the partners of particle i are
+// j[offset[i]] ... j[offset[i+1]-1]; each unordered pair appears once. The list holds every pair
+// closer than `radius` = largest pair cutoff + skin at build time.
+struct PairList {
+  std::vector<std::uint32_t> offset;  // size N+1
+  std::vector<std::uint32_t> j;
+  double radius = 0;
+  std::uint64_t builds = 0;  // incremented at each rebuild
+  std::size_t pairs() const { return j.size(); }
+};
+
+template <int D>
+class NeighbourFinder : public Component {
+ public:
+  // cutoff: the largest pair-force cutoff of the scene. Returns the list radius it will use.
+  virtual double setup(const SetupContext<D>& ctx, double cutoff) = 0;
+  // Called before every force evaluation. true: the list must be rebuilt (positions moved too
+  // far). The pipeline then wraps the positions into the box and calls build().
+  virtual bool needs_rebuild(const Particles<D>& p, const Box<D>& box) = 0;
+  virtual void build(const Particles<D>& p, const Box<D>& box) = 0;
+  virtual const PairList& pairs() const = 0;
+  // The smallest periodic box length the finder can handle for its radius (2 * radius: the
+  // minimum image must be unique).
+  virtual double min_box_length() const { return 2.0 * pairs().radius; }
+};
+
+// ---- forces ---------------------------------------------------------------------------------
+// What the pipeline asks of one force evaluation. Energy and virial are requested only on steps
+// that an analyzer or the output samples; forces are always computed.
+struct ForceRequest {
+  bool energy = false;
+  bool virial = false;
+  bool per_particle_energy = false;  // add into the "energy" field (allocated by the pipeline)
+  bool final_stage = true;           // false: a trial stage of a multi-stage integrator
+};
+struct ForceResult {
+  double energy = 0;  // total potential energy
+  double virial = 0;  // sum over pairs of r_ij . F_ij (plus external contributions if defined)
+};
+
+template <int D>
+struct ForceContext {
+  Particles<D>& particles;  // forces are added into particles.f
+  const Box<D>& box;
+  const PairList* pairs;  // null unless the force declared a cutoff
+  double time;
+  std::uint64_t step;
+};
+
+template <int D>
+class Force : public Component {
+ public:
+  // > 0: a pair force over the neighbour list with this cutoff. 0: external/single-particle.
+  virtual double cutoff() const { return 0; }
+  virtual void setup(const SetupContext<D>&) {}
+  // Adds forces (and on request energy and virial) at the current positions. Must not change
+  // any internal history: it may be called at trial states.
+  virtual void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) = 0;
+  // Forces with history (e.g. capillary bridges) update it here. The pipeline calls it exactly
+  // once per accepted step, at the accepted positions, right before the final-stage compute().
+  virtual bool has_history() const { return false; }
+  virtual void accept(const ForceContext<D>&) {}
+};
+
+// ---- integrators ----------------------------------------------------------------------------
+enum class Stage { Trial, Final };
+
+// Supplied by the pipeline: evaluates all forces at the current positions into particles.f
+// (zeroing it first). Stage::Final marks the evaluation at the accepted end-of-step state; it
+// commits force history and, on sampled steps, computes energy and virial.
+template <int D>
+class ForceEvaluator {
+ public:
+  virtual ~ForceEvaluator() = default;
+  virtual void evaluate(Stage stage) = 0;
+  virtual std::uint64_t evaluations() const = 0;
+};
+
+template <int D>
+struct StepContext {
+  Particles<D>& particles;
+  const Box<D>& box;
+  ForceEvaluator<D>& forces;
+  double time;  // at the start of the step
+  std::uint64_t step;  // the step being made (1 for the first)
+};
+
+template <int D>
+class Integrator : public Component {
+ public:
+  virtual double dt() const = 0;
+  virtual void setup(const SetupContext<D>&) {}
+  // Advances by dt. On entry particles.f holds the forces at the current positions; on exit it
+  // must hold the forces at the new positions, from a Stage::Final evaluation.
+  virtual void step(StepContext<D>& ctx) = 0;
+};
+
+// ---- thermostats ----------------------------------------------------------------------------
+template <int D>
+struct ThermostatContext {
+  Particles<D>& particles;
+  const Box<D>& box;
+  double time;
+  double dt;
+  std::uint64_t step;
+};
+template <int D>
+class Thermostat : public Component {
+ public:
+  virtual void setup(const SetupContext<D>&) {}
+  virtual void apply(ThermostatContext<D>& ctx) = 0;  // once per step, after the integrator
+  virtual void sample(ObservableSink&) {}              // conserved quantities etc.
+};
+
+// ---- analyzers ------------------------------------------------------------------------------
+template <int D>
+struct SampleContext {
+  const Particles<D>& particles;
+  const Box<D>& box;
+  std::uint64_t step;
+  double time;
+  const ForceResult& potential;   // valid as far as requirements() asked for it
+};
+template <int D>
+class Analyzer : public Component {
+ public:
+  virtual void setup(const SetupContext<D>&) {}
+  virtual void sample(const SampleContext<D>& ctx, ObservableSink& out) = 0;
+  virtual void finish(ObservableSink&) {}  // after the last step
+};
+
+}  // namespace modmd

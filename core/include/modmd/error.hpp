@@ -1,0 +1,19 @@
+#pragma once
+#include <stdexcept>
+#include <string>
+
+namespace modmd {
+
+// A parameter that a plugin's factory or setup rejects. The core turns it into a diagnostic
+// naming the scene file, line and key, so a plugin only says which key and why.
+struct ParamError : std::runtime_error {
+  std::string key;
+  ParamError(std::string key_, const std::string& what) : std::runtime_error(what), key(std::move(key_)) {}
+};
+
+// A run that cannot continue (non-finite values, a failing component, an I/O error).
+struct RunError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace modmd

@@ -1,0 +1,58 @@
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace modmd {
+
+// Writer of the H5MD 1.1 layout (de Buyl, Colberg, Hoefling 2014):
+//   /h5md {version; creator; author}
+//   /particles/all/{position,velocity,image,id,radius}/{step,time,value}, box {dimension,boundary,edges}
+//   /observables/<name>/{step,time,value}
+//   /parameters/scene   the resolved scene (TOML text)
+// The root attribute `complete` is 0 while the run goes on and set to 1 only after the last
+// step; a crashed or failed run leaves 0.
+class H5mdWriter {
+ public:
+  struct Frame {
+    std::uint64_t step;
+    double time;
+    std::size_t n;
+    const double* position;           // n x D, in id order
+    const double* velocity = nullptr;  // optional
+    const std::int32_t* image = nullptr;
+    const std::int64_t* id = nullptr;
+    const double* radius = nullptr;
+    const double* box_edges = nullptr;  // D
+  };
+
+  H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
+             const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
+             const std::vector<double>& box_edges);
+  ~H5mdWriter();
+  H5mdWriter(const H5mdWriter&) = delete;
+  H5mdWriter& operator=(const H5mdWriter&) = delete;
+
+  void write_frame(const Frame& f);
+  void scalar(const std::string& name, std::uint64_t step, double time, double value, const std::string& unit);
+  void vector(const std::string& name, std::uint64_t step, double time, std::span<const double> v,
+              const std::string& unit);
+  void flush();
+  void mark_complete();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  struct Series;
+  Series& series(const std::string& group_path, int value_rank, const std::vector<std::uint64_t>& shape,
+                 std::int64_t type, const std::string& unit);
+  std::filesystem::path path_;
+  int dim_;
+  std::int64_t file_ = -1;
+  std::map<std::string, std::unique_ptr<Series>> series_;
+};
+
+}  // namespace modmd

@@ -1,0 +1,81 @@
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "modmd/component.hpp"
+#include "modmd/params.hpp"
+#include "modmd/registry.hpp"
+
+namespace modmd {
+
+// One problem found in a scene: where (file:line:column, or the --set option) and what.
+struct Diagnostic {
+  std::string where;
+  std::string message;
+};
+struct SceneError : std::runtime_error {
+  std::vector<Diagnostic> diagnostics;
+  explicit SceneError(std::vector<Diagnostic> d);
+};
+
+// One [[init]], [neighbours], [[force]], [integrator], [thermostat] or [[analyzer]] entry after
+// validation: which plugin, its resolved parameters, and where it stands in the scene.
+struct ComponentSpec {
+  Kind kind;
+  std::string label;   // "force[0] (lennard-jones)"
+  std::string where;   // file:line:column of its table
+  const PluginInfo* plugin = nullptr;
+  Params params;
+  std::uint64_t every = 1;  // analyzers: sample every N steps (step 0 included)
+  std::map<std::string, std::string> key_where;  // file:line:column of each key given
+};
+
+struct SceneSettings {
+  int dimension = 3;
+  std::uint64_t seed = 0;
+  std::optional<std::vector<double>> box_lengths;
+  std::vector<bool> box_periodic;
+  std::string output_file;  // "" = no output
+  std::uint64_t trajectory_every = 0;
+  bool write_velocities = true;
+  std::string author;
+  std::uint64_t steps = 0;
+  std::vector<std::filesystem::path> plugin_path;
+};
+
+// A validated scene: every key checked against the core's and each plugin's schema, defaults
+// filled in. `resolved_toml` is the scene as it will run (after --set and defaults).
+struct Scene {
+  std::string source;  // file name used in messages
+  SceneSettings settings;
+  std::vector<ComponentSpec> components;
+  std::string resolved_toml;
+  std::shared_ptr<PluginRegistry> registry;  // keeps the plugin libraries loaded
+
+  const ComponentSpec* find(Kind k) const;
+  std::vector<const ComponentSpec*> all(Kind k) const;
+};
+
+// Parses, overrides (--set section.key=value) and validates. Throws SceneError listing every
+// problem found. `source_name` labels messages; `default_output` is used when [output] has no
+// file key.
+Scene load_scene_text(const std::string& text, const std::string& source_name,
+                      const std::vector<std::string>& overrides, const std::string& default_output);
+Scene load_scene_file(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+
+// The core's own sections and their keys, for docs and `modmd describe`.
+struct CoreSection {
+  std::string name;
+  std::string doc;
+  std::vector<ParamSpec> keys;
+};
+const std::vector<CoreSection>& core_sections();
+
+std::string format_value(const ParamValue& v);
+
+}  // namespace modmd

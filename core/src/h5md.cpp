@@ -1,0 +1,212 @@
+#include "modmd/h5md.hpp"
+
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include "modmd/abi.hpp"
+#include "modmd/error.hpp"
+
+namespace modmd {
+
+namespace {
+void check(herr_t r, const std::filesystem::path& p, const char* what) {
+  if (r < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
+}
+hid_t checked(hid_t id, const std::filesystem::path& p, const char* what) {
+  if (id < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
+  return id;
+}
+void attr_string(hid_t obj, const char* name, const std::string& value) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, value.size() + 1);
+  H5Tset_strpad(t, H5T_STR_NULLTERM);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  hid_t s = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, t, s, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, t, value.c_str());
+  H5Aclose(a);
+  H5Sclose(s);
+  H5Tclose(t);
+}
+void attr_int(hid_t obj, const char* name, std::vector<int> v, bool scalar) {
+  hsize_t n = v.size();
+  hid_t s = scalar ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
+  hid_t a = H5Acreate2(obj, name, H5T_NATIVE_INT, s, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_INT, v.data());
+  H5Aclose(a);
+  H5Sclose(s);
+}
+hid_t group(hid_t parent, const std::string& name) {
+  if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0) return H5Gopen2(parent, name.c_str(), H5P_DEFAULT);
+  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  hid_t g = H5Gcreate2(parent, name.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  H5Pclose(lcpl);
+  return g;
+}
+// Extendable dataset: first dimension unlimited, chunked one record (or 256 scalars) at a time.
+hid_t extendable(hid_t g, const char* name, hid_t type, const std::vector<hsize_t>& rec) {
+  std::vector<hsize_t> dims{0}, maxd{H5S_UNLIMITED}, chunk{rec.empty() ? hsize_t(256) : hsize_t(1)};
+  for (auto r : rec) {
+    dims.push_back(r);
+    maxd.push_back(r);
+    chunk.push_back(r);
+  }
+  hid_t s = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxd.data());
+  hid_t p = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(p, static_cast<int>(chunk.size()), chunk.data());
+  hid_t d = H5Dcreate2(g, name, type, s, H5P_DEFAULT, p, H5P_DEFAULT);
+  H5Pclose(p);
+  H5Sclose(s);
+  return d;
+}
+void append(hid_t ds, hid_t type, hsize_t index, const std::vector<hsize_t>& rec, const void* data) {
+  std::vector<hsize_t> dims{index + 1}, start{index}, count{1};
+  for (auto r : rec) {
+    dims.push_back(r);
+    start.push_back(0);
+    count.push_back(r);
+  }
+  H5Dset_extent(ds, dims.data());
+  hid_t fs = H5Dget_space(ds);
+  H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  hid_t ms = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
+  H5Dwrite(ds, type, ms, fs, H5P_DEFAULT, data);
+  H5Sclose(ms);
+  H5Sclose(fs);
+}
+}  // namespace
+
+struct H5mdWriter::Series {
+  hid_t g = -1, step = -1, time = -1, value = -1, type = -1;
+  std::vector<hsize_t> rec;
+  hsize_t n = 0;
+  ~Series() {
+    for (hid_t h : {step, time, value})
+      if (h >= 0) H5Dclose(h);
+    if (g >= 0) H5Gclose(g);
+  }
+  void add(std::uint64_t st, double t, const void* v) {
+    const std::int64_t s64 = static_cast<std::int64_t>(st);
+    append(step, H5T_NATIVE_INT64, n, {}, &s64);
+    append(time, H5T_NATIVE_DOUBLE, n, {}, &t);
+    append(value, type, n, rec, v);
+    ++n;
+  }
+};
+
+H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
+                       const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
+                       const std::vector<double>& box_edges)
+    : path_(file), dim_(dimension) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the path
+  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) throw RunError(fmt::format("{}: cannot create the output file (permissions? directory exists?)", file.string()));
+  attr_int(file_, "complete", {0}, true);
+
+  hid_t h5md = checked(group(file_, "h5md"), path_, "creating /h5md");
+  attr_int(h5md, "version", {1, 1}, false);
+  hid_t creator = group(h5md, "creator");
+  attr_string(creator, "name", "modmd");
+  attr_string(creator, "version", version_string());
+  H5Gclose(creator);
+  hid_t auth = group(h5md, "author");
+  attr_string(auth, "name", author);
+  H5Gclose(auth);
+  H5Gclose(h5md);
+
+  hid_t box = checked(group(file_, "particles/all/box"), path_, "creating the box group");
+  attr_int(box, "dimension", {dimension}, true);
+  {
+    hsize_t n = static_cast<hsize_t>(dimension);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, 9);
+    std::vector<char> buf(9 * n, '\0');
+    for (hsize_t k = 0; k < n; ++k) std::snprintf(&buf[9 * k], 9, "%s", periodic[k] ? "periodic" : "none");
+    hid_t s = H5Screate_simple(1, &n, nullptr);
+    hid_t a = H5Acreate2(box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, t, buf.data());
+    H5Aclose(a);
+    H5Sclose(s);
+    H5Tclose(t);
+  }
+  if (!time_dependent_box) {
+    hsize_t n = static_cast<hsize_t>(dimension);
+    hid_t s = H5Screate_simple(1, &n, nullptr);
+    hid_t d = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, box_edges.data());
+    H5Dclose(d);
+    H5Sclose(s);
+  }
+  H5Gclose(box);
+
+  hid_t par = checked(group(file_, "parameters"), path_, "creating /parameters");
+  {
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    hid_t s = H5Screate(H5S_SCALAR);
+    hid_t d = H5Dcreate2(par, "scene", t, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const char* txt = scene_toml.c_str();
+    check(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &txt), path_, "writing /parameters/scene");
+    H5Dclose(d);
+    H5Sclose(s);
+    H5Tclose(t);
+  }
+  H5Gclose(par);
+  flush();
+}
+
+H5mdWriter::~H5mdWriter() {
+  series_.clear();
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+H5mdWriter::Series& H5mdWriter::series(const std::string& path, int, const std::vector<std::uint64_t>& shape,
+                                       std::int64_t type, const std::string& unit) {
+  auto it = series_.find(path);
+  if (it != series_.end()) return *it->second;
+  auto s = std::make_unique<Series>();
+  s->g = checked(group(file_, path), path_, "creating a time series group");
+  s->type = type;
+  for (auto x : shape) s->rec.push_back(x);
+  s->step = extendable(s->g, "step", H5T_NATIVE_INT64, {});
+  s->time = extendable(s->g, "time", H5T_NATIVE_DOUBLE, {});
+  s->value = checked(extendable(s->g, "value", type, s->rec), path_, "creating a dataset");
+  if (!unit.empty()) attr_string(s->value, "unit", unit);
+  return *series_.emplace(path, std::move(s)).first->second;
+}
+
+void H5mdWriter::write_frame(const Frame& f) {
+  const std::uint64_t n = f.n, d = static_cast<std::uint64_t>(dim_);
+  series("particles/all/position", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.position);
+  if (f.velocity) series("particles/all/velocity", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.velocity);
+  if (f.image) series("particles/all/image", 2, {n, d}, H5T_NATIVE_INT32, "").add(f.step, f.time, f.image);
+  if (f.id) series("particles/all/id", 1, {n}, H5T_NATIVE_INT64, "").add(f.step, f.time, f.id);
+  if (f.radius) series("particles/all/radius", 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.radius);
+  if (f.box_edges) series("particles/all/box/edges", 1, {d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.box_edges);
+}
+
+void H5mdWriter::scalar(const std::string& name, std::uint64_t step, double time, double value,
+                        const std::string& unit) {
+  series("observables/" + name, 0, {}, H5T_NATIVE_DOUBLE, unit).add(step, time, &value);
+}
+void H5mdWriter::vector(const std::string& name, std::uint64_t step, double time, std::span<const double> v,
+                        const std::string& unit) {
+  auto& s = series("observables/" + name, 1, {v.size()}, H5T_NATIVE_DOUBLE, unit);
+  if (s.rec.size() != 1 || s.rec[0] != v.size())
+    throw RunError(fmt::format("observable '{}' changed its length to {}", name, v.size()));
+  s.add(step, time, v.data());
+}
+
+void H5mdWriter::flush() { check(H5Fflush(file_, H5F_SCOPE_GLOBAL), path_, "flushing"); }
+
+void H5mdWriter::mark_complete() {
+  const int one = 1;
+  hid_t a = H5Aopen(file_, "complete", H5P_DEFAULT);
+  check(H5Awrite(a, H5T_NATIVE_INT, &one), path_, "marking the file complete");
+  H5Aclose(a);
+  flush();
+}
+
+}  // namespace modmd

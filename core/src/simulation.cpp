@@ -1,0 +1,566 @@
+// The pipeline: instantiates the scene's components, checks their combination, and runs the
+// step loop with compute-on-demand energy and virial, sampling and H5MD output.
+#include "modmd/simulation.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <set>
+
+#include "modmd/error.hpp"
+#include "modmd/h5md.hpp"
+
+namespace modmd {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+
+std::string base_label(const ComponentSpec& spec) {  // "force[0]" from "force[0] (lennard-jones)"
+  return spec.label.substr(0, spec.label.find(' '));
+}
+}  // namespace
+
+template <int D>
+struct Simulation<D>::State {
+  const Scene& scene;
+  Particles<D> p;
+  Box<D> box;
+  bool box_set = false;
+  std::vector<Diagnostic> diags;
+
+  template <class T>
+  struct Entry {
+    std::unique_ptr<T> obj;
+    const ComponentSpec* spec = nullptr;
+    Rng rng;
+  };
+  std::vector<Entry<Initializer<D>>> inits;
+  std::optional<Entry<NeighbourFinder<D>>> finder;
+  std::vector<Entry<Force<D>>> forces;
+  std::vector<Force<D>*> pair_forces, history_forces;
+  std::optional<Entry<Integrator<D>>> integrator;
+  std::optional<Entry<Thermostat<D>>> thermostat;
+  std::vector<Entry<Analyzer<D>>> analyzers;
+
+  // step state
+  double dt = 0;
+  double time = 0;
+  std::uint64_t step = 0;
+  ForceRequest request;       // what the next Stage::Final evaluation computes
+  ForceResult potential;      // from the last Stage::Final evaluation
+  std::uint64_t final_step = ~0ull;  // step of the last Stage::Final evaluation
+  std::uint64_t evaluations = 0;
+  std::uint64_t builds = 0;
+  bool need_energy_field = false;
+
+  std::unique_ptr<H5mdWriter> out;
+  std::map<std::string, double> last;
+  std::vector<Vec<D>> good_x, good_v;  // state at the start of the current step
+  std::vector<IVec<D>> good_image;
+
+  explicit State(const Scene& sc) : scene(sc) {}
+
+  template <class T>
+  Entry<T> make(const ComponentSpec& spec) {
+    Entry<T> e;
+    e.spec = &spec;
+    e.rng = Rng::derive(scene.settings.seed, base_label(spec));
+    const Factory f = D == 2 ? spec.plugin->manifest->make2 : spec.plugin->manifest->make3;
+    guard(spec, [&] {
+      Component* c = f(spec.params);
+      T* t = dynamic_cast<T*>(c);
+      if (!t) {
+        delete c;
+        throw std::runtime_error(fmt::format("the plugin's factory returned an object that is not a {}",
+                                             describe_kind(spec.kind)));
+      }
+      t->set_label(spec.label);
+      e.obj.reset(t);
+    });
+    return e;
+  }
+
+  // Runs a component call; a ParamError becomes a diagnostic at the key, anything else at the table.
+  template <class F>
+  bool guard(const ComponentSpec& spec, F&& fn) {
+    try {
+      fn();
+      return true;
+    } catch (const ParamError& e) {
+      auto it = spec.key_where.find(e.key);
+      diags.push_back({it != spec.key_where.end() ? it->second : spec.where,
+                       fmt::format("{}: '{}': {}", spec.label, e.key, e.what())});
+    } catch (const std::exception& e) {
+      diags.push_back({spec.where, fmt::format("{}: {}", spec.label, e.what())});
+    }
+    return false;
+  }
+
+  ForceContext<D> force_context() { return ForceContext<D>{p, box, finder ? &finder->obj->pairs() : nullptr, time, step}; }
+
+  void update_neighbours() {
+    if (!finder) return;
+    if (!finder->obj->needs_rebuild(p, box)) return;
+    wrap_positions();
+    finder->obj->build(p, box);
+    ++builds;
+  }
+
+  void wrap_positions() {
+    if (p.has_image()) {
+      for (std::size_t i = 0; i < p.size(); ++i) box.wrap(p.x[i], p.image[i]);
+    } else {
+      IVec<D> dummy{};
+      for (std::size_t i = 0; i < p.size(); ++i) box.wrap(p.x[i], dummy);
+    }
+  }
+
+  void compute_forces(Stage stage) {
+    update_neighbours();
+    std::fill(p.f.begin(), p.f.end(), Vec<D>{});
+    ForceRequest req = stage == Stage::Final ? request : ForceRequest{};
+    req.final_stage = stage == Stage::Final;
+    if (req.per_particle_energy) {
+      auto& e = p.field(fields::energy);
+      std::fill(e.begin(), e.end(), 0.0);
+    }
+    auto ctx = force_context();
+    ForceResult r;
+    for (auto& f : forces) {
+      try {
+        if (req.final_stage && f.obj->has_history()) f.obj->accept(ctx);
+        f.obj->compute(ctx, req, r);
+      } catch (const RunError&) {
+        throw;
+      } catch (const std::exception& e) {
+        throw RunError(fmt::format("step {}: {} failed: {}", step, f.spec->label, e.what()));
+      }
+    }
+    ++evaluations;
+    if (req.final_stage) {
+      potential = r;
+      final_step = step;
+    }
+  }
+
+  // ---- sampling schedule ----
+  bool trajectory_due(std::uint64_t s) const {
+    return out && scene.settings.trajectory_every > 0 && s % scene.settings.trajectory_every == 0;
+  }
+  ForceRequest request_for(std::uint64_t s) const {
+    ForceRequest r;
+    for (const auto& a : analyzers) {
+      if (s % a.spec->every != 0) continue;
+      const auto req = a.obj->requirements();
+      r.energy |= req.energy;
+      r.virial |= req.virial;
+      r.per_particle_energy |= req.per_particle_energy;
+    }
+    return r;
+  }
+  bool any_sample(std::uint64_t s) const {
+    if (trajectory_due(s)) return true;
+    for (const auto& a : analyzers)
+      if (s % a.spec->every == 0) return true;
+    return false;
+  }
+
+  struct Sink : ObservableSink {
+    State& st;
+    explicit Sink(State& s) : st(s) {}
+    void scalar(const std::string& name, double value, const std::string& unit) override {
+      st.last[name] = value;
+      if (st.out) st.out->scalar(name, st.step, st.time, value, unit);
+    }
+    void vector(const std::string& name, std::span<const double> v, const std::string& unit) override {
+      if (st.out) st.out->vector(name, st.step, st.time, v, unit);
+    }
+  };
+
+  void sample(std::uint64_t s) {
+    bool wrote = false;
+    Sink sink(*this);
+    for (auto& a : analyzers) {
+      if (s % a.spec->every != 0) continue;
+      const auto req = a.obj->requirements();
+      if (req.energy && !std::isfinite(potential.energy))
+        throw RunError(fmt::format("step {}: non-finite potential energy{}", s, culprit_energy()));
+      SampleContext<D> ctx{p, box, s, time, potential};
+      try {
+        a.obj->sample(ctx, sink);
+      } catch (const std::exception& e) {
+        throw RunError(fmt::format("step {}: {} failed: {}", s, a.spec->label, e.what()));
+      }
+      wrote = true;
+    }
+    if (s % 1 == 0 && thermostat && wrote) thermostat->obj->sample(sink);
+    if (trajectory_due(s)) {
+      write_frame(s, time);
+      wrote = true;
+    }
+    if (wrote && out) out->flush();
+  }
+
+  std::vector<std::uint32_t> id_order() const {
+    std::vector<std::uint32_t> o(p.size());
+    std::iota(o.begin(), o.end(), 0u);
+    std::sort(o.begin(), o.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
+    return o;
+  }
+
+  void write_frame(std::uint64_t s, double t) {
+    wrap_positions();
+    const auto order = id_order();
+    const std::size_t n = p.size();
+    std::vector<double> x(n * D), v, rad;
+    std::vector<std::int32_t> img;
+    std::vector<std::int64_t> ids(n);
+    for (std::size_t r = 0; r < n; ++r) {
+      const auto i = order[r];
+      for (int k = 0; k < D; ++k) x[r * D + k] = p.x[i][k];
+      ids[r] = p.id[i];
+    }
+    if (scene.settings.write_velocities) {
+      v.resize(n * D);
+      for (std::size_t r = 0; r < n; ++r)
+        for (int k = 0; k < D; ++k) v[r * D + k] = p.v[order[r]][k];
+    }
+    if (p.has_image()) {
+      img.resize(n * D);
+      for (std::size_t r = 0; r < n; ++r)
+        for (int k = 0; k < D; ++k) img[r * D + k] = p.image[order[r]][k];
+    }
+    if (p.has_field(fields::radius)) {
+      const auto& R = p.field(fields::radius);
+      rad.resize(n);
+      for (std::size_t r = 0; r < n; ++r) rad[r] = R[order[r]];
+    }
+    std::vector<double> edges(box.lengths().begin(), box.lengths().end());
+    H5mdWriter::Frame f{s, t, n, x.data()};
+    f.velocity = v.empty() ? nullptr : v.data();
+    f.image = img.empty() ? nullptr : img.data();
+    f.id = ids.data();
+    f.radius = rad.empty() ? nullptr : rad.data();
+    f.box_edges = edges.data();
+    out->write_frame(f);
+  }
+
+  // ---- non-finite values ----
+  template <class V>
+  static bool finite(const std::vector<V>& a) {
+    double s = 0;
+    for (const auto& x : a)
+      for (int k = 0; k < D; ++k) s += x[k] * 0.0;  // NaN or inf anywhere makes s NaN
+    return s == 0.0;
+  }
+  std::string culprit_energy() {
+    for (auto& f : forces) {
+      ForceRequest req;
+      req.energy = true;
+      ForceResult r;
+      std::vector<Vec<D>> keep = p.f;
+      auto ctx = force_context();
+      f.obj->compute(ctx, req, r);
+      p.f = keep;
+      if (!std::isfinite(r.energy)) return fmt::format(" from {}", f.spec->label);
+    }
+    return "";
+  }
+  void check_finite(std::uint64_t s) {
+    if (finite(p.x) && finite(p.v) && finite(p.f)) return;
+    std::string what;
+    for (std::size_t i = 0; i < p.size() && what.empty(); ++i) {
+      for (int k = 0; k < D; ++k) {
+        if (!std::isfinite(p.f[i][k])) {
+          // Which force? Evaluate each one alone at the current positions.
+          std::string who = "a force";
+          for (auto& f : forces) {
+            std::fill(p.f.begin(), p.f.end(), Vec<D>{});
+            ForceResult r;
+            auto ctx = force_context();
+            f.obj->compute(ctx, ForceRequest{}, r);
+            if (!std::isfinite(p.f[i][0] + p.f[i][D - 1] + (D == 3 ? p.f[i][1] : 0.0))) {
+              who = f.spec->label;
+              break;
+            }
+          }
+          what = fmt::format("non-finite force on particle id {} from {}", p.id[i], who);
+          break;
+        }
+        if (!std::isfinite(p.x[i][k]) || !std::isfinite(p.v[i][k])) {
+          what = fmt::format("non-finite {} of particle id {} after {}{}", std::isfinite(p.x[i][k]) ? "velocity" : "position",
+                             p.id[i], integrator ? integrator->spec->label : std::string("the integrator"),
+                             thermostat ? " and " + thermostat->spec->label : std::string());
+          break;
+        }
+      }
+    }
+    fail_with_last_good(s, what);
+  }
+  [[noreturn]] void fail_with_last_good(std::uint64_t s, const std::string& what) {
+    std::string saved;
+    if (out && !good_x.empty()) {
+      p.x = good_x;
+      p.v = good_v;
+      if (p.has_image()) p.image = good_image;
+      write_frame(s - 1, static_cast<double>(s - 1) * dt);
+      out->flush();
+      saved = fmt::format("; the last good state (step {}) was written to {}", s - 1, out->path().string());
+    }
+    throw RunError(fmt::format("step {}: {}{}", s, what, saved));
+  }
+};
+
+template <int D>
+Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene)) {
+  auto& st = *s_;
+  for (const auto& spec : scene.components) {
+    switch (spec.kind) {
+      case Kind::Initializer: st.inits.push_back(st.template make<Initializer<D>>(spec)); break;
+      case Kind::NeighbourFinder: st.finder = st.template make<NeighbourFinder<D>>(spec); break;
+      case Kind::Force: st.forces.push_back(st.template make<Force<D>>(spec)); break;
+      case Kind::Integrator: st.integrator = st.template make<Integrator<D>>(spec); break;
+      case Kind::Thermostat: st.thermostat = st.template make<Thermostat<D>>(spec); break;
+      case Kind::Analyzer: st.analyzers.push_back(st.template make<Analyzer<D>>(spec)); break;
+    }
+  }
+  if (!st.diags.empty()) throw SceneError(st.diags);
+}
+
+template <int D>
+Simulation<D>::~Simulation() = default;
+
+template <int D>
+void Simulation<D>::initialize() {
+  auto& st = *s_;
+  const auto& S = st.scene.settings;
+  if (S.box_lengths) {
+    Vec<D> L;
+    std::array<bool, D> per;
+    for (int k = 0; k < D; ++k) {
+      L[k] = (*S.box_lengths)[k];
+      per[k] = S.box_periodic[k];
+    }
+    st.box.set(L, per);
+    st.box_set = true;
+  }
+
+  // Fields: allocate what anybody provides or reads, before the initializers fill them.
+  std::set<std::string> provided, needed;
+  bool need_image = S.trajectory_every > 0 && !S.output_file.empty();
+  std::vector<std::pair<const ComponentSpec*, Requirements>> reqs;
+  auto collect = [&](const ComponentSpec* spec, const Component* c) {
+    if (!c) return;
+    auto r = c->requirements();
+    for (const auto& f : r.provides) provided.insert(f);
+    for (const auto& f : r.fields) needed.insert(f);
+    need_image |= r.image;
+    st.need_energy_field |= r.per_particle_energy;
+    reqs.emplace_back(spec, r);
+  };
+  for (auto& e : st.inits) collect(e.spec, e.obj.get());
+  if (st.finder) collect(st.finder->spec, st.finder->obj.get());
+  for (auto& e : st.forces) collect(e.spec, e.obj.get());
+  if (st.integrator) collect(st.integrator->spec, st.integrator->obj.get());
+  if (st.thermostat) collect(st.thermostat->spec, st.thermostat->obj.get());
+  for (auto& e : st.analyzers) collect(e.spec, e.obj.get());
+  for (const auto& [spec, r] : reqs)
+    for (const auto& f : r.fields)
+      if (!provided.count(f) && f != fields::energy)
+        st.diags.push_back({spec->where, fmt::format("{} needs the per-particle field '{}', which no initializer "
+                                                     "provides",
+                                                     spec->label, f)});
+  for (const auto& f : provided) st.p.enable_field(f);
+  if (st.need_energy_field) st.p.enable_field(fields::energy);
+  if (need_image) st.p.enable_image();
+  if (!st.diags.empty()) throw SceneError(st.diags);
+
+  for (auto& e : st.inits) {
+    InitContext<D> ctx{st.p, st.box, st.box_set, e.rng};
+    st.guard(*e.spec, [&] { e.obj->apply(ctx); });
+    if (!st.diags.empty()) throw SceneError(st.diags);
+  }
+  if (!st.box_set || !st.box.valid())
+    st.diags.push_back({st.scene.source, "no box: add a [box] section with lengths, or an initializer that sets "
+                                         "the box (lattice, random, from-file)"});
+  if (st.p.size() == 0)
+    st.diags.push_back({st.scene.source, "the scene has no particles: add an [[init]] that creates them"});
+  if (!st.diags.empty()) throw SceneError(st.diags);
+  for (auto& f : provided)
+    if (f != fields::energy) st.p.enable_field(f);  // an initializer may have resized
+  if (need_image && st.p.image.size() != st.p.size()) st.p.enable_image();
+
+  st.dt = st.integrator ? st.integrator->obj->dt() : 0.0;
+  // Pair forces and the neighbour finder.
+  double cutoff = 0;
+  for (auto& e : st.forces) {
+    const double rc = e.obj->cutoff();
+    if (rc > 0) {
+      cutoff = std::max(cutoff, rc);
+      st.pair_forces.push_back(e.obj.get());
+      if (!st.finder)
+        st.diags.push_back({e.spec->where, fmt::format("{} is a pair force (cutoff {}) and needs a [neighbours] "
+                                                       "section, e.g. plugin = \"cell-list\"",
+                                                       e.spec->label, rc)});
+    }
+    if (e.obj->has_history()) st.history_forces.push_back(e.obj.get());
+  }
+  if (!st.diags.empty()) throw SceneError(st.diags);
+  auto setup_ctx = [&](auto& e) { return SetupContext<D>{st.p, st.box, e.rng, st.dt}; };
+  if (st.finder) {
+    auto& e = *st.finder;
+    auto ctx = setup_ctx(e);
+    st.guard(*e.spec, [&] { e.obj->setup(ctx, cutoff > 0 ? cutoff : 0.0); });
+    const double need = e.obj->min_box_length();
+    for (int k = 0; k < D; ++k)
+      if (st.box.periodic(k) && st.box.length(k) < need)
+        st.diags.push_back({e.spec->where,
+                            fmt::format("{}: the periodic box is {} long along axis {}, shorter than twice the list "
+                                        "radius ({}); use a larger box or a smaller cutoff/skin",
+                                        e.spec->label, st.box.length(k), "xyz"[k], need)});
+  }
+  for (auto& e : st.forces) {
+    auto ctx = setup_ctx(e);
+    st.guard(*e.spec, [&] { e.obj->setup(ctx); });
+  }
+  if (st.integrator) {
+    auto ctx = setup_ctx(*st.integrator);
+    st.guard(*st.integrator->spec, [&] { st.integrator->obj->setup(ctx); });
+  }
+  if (st.thermostat) {
+    auto ctx = setup_ctx(*st.thermostat);
+    st.guard(*st.thermostat->spec, [&] { st.thermostat->obj->setup(ctx); });
+  }
+  for (auto& e : st.analyzers) {
+    auto ctx = setup_ctx(e);
+    st.guard(*e.spec, [&] { e.obj->setup(ctx); });
+  }
+  if (!st.diags.empty()) throw SceneError(st.diags);
+}
+
+template <int D>
+RunSummary Simulation<D>::run(const RunOptions& opts) {
+  auto& st = *s_;
+  const auto& S = st.scene.settings;
+  if (!S.output_file.empty()) {
+    std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
+    st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, S.box_periodic,
+                                          S.trajectory_every > 0, edges);
+  }
+  // Step 0: forces (and on request energy/virial) at the initial state, then sampling.
+  st.step = 0;
+  st.time = 0;
+  st.request = st.request_for(0);
+  st.compute_forces(Stage::Final);
+  st.check_finite(0);
+  st.sample(0);
+
+  struct Eval : ForceEvaluator<D> {
+    State& st;
+    explicit Eval(State& s) : st(s) {}
+    void evaluate(Stage stage) override { st.compute_forces(stage); }
+    std::uint64_t evaluations() const override { return st.evaluations; }
+  } eval(st);
+
+  const bool tty = opts.progress && isatty(STDERR_FILENO);
+  const auto t0 = Clock::now();
+  auto last_print = t0;
+  for (std::uint64_t s = 1; s <= S.steps; ++s) {
+    st.good_x = st.p.x;
+    st.good_v = st.p.v;
+    if (st.p.has_image()) st.good_image = st.p.image;
+    const bool sampled = st.any_sample(s);
+    st.request = sampled ? st.request_for(s) : ForceRequest{};
+    st.step = s;
+    StepContext<D> ctx{st.p, st.box, eval, st.time, s};
+    st.integrator->obj->step(ctx);
+    st.time = static_cast<double>(s) * st.dt;
+    if (st.thermostat) {
+      ThermostatContext<D> tc{st.p, st.box, st.time, st.dt, s};
+      st.thermostat->obj->apply(tc);
+    }
+    st.check_finite(s);
+    if (sampled) {
+      const ForceRequest r = st.request;
+      if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
+      st.sample(s);
+    }
+    if (tty) {
+      const auto now = Clock::now();
+      if (now - last_print > std::chrono::milliseconds(500) || s == S.steps) {
+        const double el = std::chrono::duration<double>(now - t0).count();
+        const double rate = static_cast<double>(s) / std::max(el, 1e-9);
+        std::fprintf(stderr, "\rstep %llu/%llu  %.0f steps/s  ETA %.0f s   ", (unsigned long long)s,
+                     (unsigned long long)S.steps, rate, static_cast<double>(S.steps - s) / rate);
+        std::fflush(stderr);
+        last_print = now;
+      }
+    }
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (tty) std::fprintf(stderr, "\n");
+  {
+    typename State::Sink sink(st);
+    for (auto& a : st.analyzers) a.obj->finish(sink);
+  }
+  if (st.out) {
+    st.out->mark_complete();
+    st.out.reset();
+  }
+  RunSummary sum;
+  sum.steps = S.steps;
+  sum.seconds = seconds;
+  sum.force_evaluations = st.evaluations;
+  sum.neighbour_builds = st.builds;
+  sum.particles = st.p.size();
+  sum.last = st.last;
+  return sum;
+}
+
+template <int D>
+ForceResult Simulation<D>::evaluate(bool energy, bool virial) {
+  auto& st = *s_;
+  st.update_neighbours();
+  std::fill(st.p.f.begin(), st.p.f.end(), Vec<D>{});
+  ForceRequest req;
+  req.energy = energy;
+  req.virial = virial;
+  ForceResult r;
+  auto ctx = st.force_context();
+  for (auto& f : st.forces) f.obj->compute(ctx, req, r);
+  return r;
+}
+
+template <int D>
+Particles<D>& Simulation<D>::particles() {
+  return s_->p;
+}
+template <int D>
+Box<D>& Simulation<D>::box() {
+  return s_->box;
+}
+template <int D>
+const PairList* Simulation<D>::pairs() const {
+  return s_->finder ? &s_->finder->obj->pairs() : nullptr;
+}
+
+template class Simulation<2>;
+template class Simulation<3>;
+
+RunSummary run_scene(const Scene& scene, const RunOptions& opts) {
+  if (scene.settings.dimension == 2) {
+    Simulation<2> sim(scene);
+    sim.initialize();
+    return sim.run(opts);
+  }
+  Simulation<3> sim(scene);
+  sim.initialize();
+  return sim.run(opts);
+}
+
+}  // namespace modmd

@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME lennard-jones SOURCES lennard_jones.cpp)

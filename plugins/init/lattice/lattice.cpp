@@ -1,0 +1,94 @@
+// Crystal lattices filling a periodic box: fcc, bcc, sc (3D); square, hexagonal (2D).
+#include <cmath>
+#include <modmd/plugin.hpp>
+#include <string>
+
+namespace {
+using namespace modmd;
+
+struct Basis {
+  std::vector<std::vector<double>> sites;  // in units of the cell edges
+  std::vector<double> aspect;              // cell edge / a per axis
+};
+
+Basis basis_of(const std::string& name) {
+  if (name == "sc") return {{{0, 0, 0}}, {1, 1, 1}};
+  if (name == "bcc") return {{{0, 0, 0}, {0.5, 0.5, 0.5}}, {1, 1, 1}};
+  if (name == "fcc") return {{{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}}, {1, 1, 1}};
+  if (name == "square") return {{{0, 0}}, {1, 1}};
+  // hexagonal (triangular) lattice in a rectangular a x sqrt(3) a cell with two sites
+  return {{{0, 0}, {0.5, 0.5}}, {1, std::sqrt(3.0)}};
+}
+
+template <int D>
+class Lattice final : public Initializer<D> {
+ public:
+  explicit Lattice(const Params& p) : type_(p.string("lattice")), mass_(p.number("mass")) {
+    const bool ok3 = type_ == "fcc" || type_ == "bcc" || type_ == "sc";
+    if (D == 3 && !ok3) throw ParamError("lattice", "in 3D use fcc, bcc or sc");
+    if (D == 2 && ok3) throw ParamError("lattice", "in 2D use square or hexagonal");
+    const auto c = p.integers("cells");
+    for (int k = 0; k < D; ++k) cells_[k] = static_cast<int>(c[k]);
+    if (p.has("density") == p.has("spacing"))
+      throw ParamError(p.has("density") ? "spacing" : "density", "give exactly one of 'density' and 'spacing'");
+    if (p.has("density")) density_ = p.number("density");
+    if (p.has("spacing")) spacing_ = p.number("spacing");
+  }
+  Requirements requirements() const override { return {}; }
+
+  void apply(InitContext<D>& ctx) override {
+    const Basis b = basis_of(type_);
+    double cell_volume_over_a = 1;  // volume of one cell / a^D
+    for (int k = 0; k < D; ++k) cell_volume_over_a *= b.aspect[k];
+    // density = sites per cell / cell volume  ->  a
+    const double a = spacing_ > 0 ? spacing_
+                                  : std::pow(static_cast<double>(b.sites.size()) / (density_ * cell_volume_over_a),
+                                             1.0 / D);
+    Vec<D> L;
+    std::array<bool, D> periodic;
+    for (int k = 0; k < D; ++k) {
+      L[k] = cells_[k] * a * b.aspect[k];
+      periodic[k] = true;
+    }
+    ctx.box.set(L, periodic);
+    ctx.box_set = true;
+    std::array<int, D> c{};
+    const std::size_t ncells = [&] {
+      std::size_t n = 1;
+      for (int k = 0; k < D; ++k) n *= static_cast<std::size_t>(cells_[k]);
+      return n;
+    }();
+    // z slowest, x fastest, like LAMMPS' create_atoms: neighbours in space are close in memory.
+    for (std::size_t idx = 0; idx < ncells; ++idx) {
+      std::size_t r = idx;
+      for (int k = 0; k < D; ++k) {
+        c[k] = static_cast<int>(r % static_cast<std::size_t>(cells_[k]));
+        r /= static_cast<std::size_t>(cells_[k]);
+      }
+      for (const auto& s : b.sites) {
+        Vec<D> x;
+        for (int k = 0; k < D; ++k) x[k] = (c[k] + s[k]) * a * b.aspect[k];
+        ctx.particles.add(x, Vec<D>{}, 1.0 / mass_);
+      }
+    }
+  }
+
+ private:
+  std::string type_;
+  double mass_;
+  std::array<int, D> cells_{};
+  double density_ = 0, spacing_ = 0;
+};
+}  // namespace
+
+MODMD_PLUGIN(modmd::PluginManifest{
+    "lattice", modmd::Kind::Initializer, "1.0",
+    "particles on a crystal lattice (fcc, bcc, sc; square, hexagonal); sets a periodic box",
+    {modmd::param_string("lattice", std::nullopt, "lattice type", {"fcc", "bcc", "sc", "square", "hexagonal"}),
+     modmd::param_ints("cells", std::nullopt, "unit cells per axis", -1, 1),
+     modmd::optional_param(modmd::positive(
+         modmd::param_float("density", std::nullopt, "1/length^D", "number density; sets the lattice constant"))),
+     modmd::optional_param(modmd::positive(
+         modmd::param_float("spacing", std::nullopt, "length", "lattice constant (instead of density)"))),
+     modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass"))},
+    modmd::factory2<Lattice>(), modmd::factory3<Lattice>()})

@@ -1,0 +1,156 @@
+// Linked cells building a half Verlet list with a skin (digest section 2). Cells of side
+// >= r_c + skin, so every partner within the list radius lies in the own or an adjacent cell;
+// each unordered pair of cells is visited once (from the lower cell index), each pair of
+// particles within one cell once (i < j). The list is rebuilt when some particle has moved more
+// than skin/2 since the last build (then no pair can have come from beyond the list radius).
+#include <algorithm>
+#include <cmath>
+#include <modmd/plugin.hpp>
+
+namespace {
+using namespace modmd;
+
+template <int D>
+class CellList final : public NeighbourFinder<D> {
+ public:
+  explicit CellList(const Params& p) : skin_(p.number("skin")) {}
+
+  double setup(const SetupContext<D>&, double cutoff) override {
+    list_.radius = cutoff + skin_;
+    return list_.radius;
+  }
+
+  bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
+    if (!built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
+    const double lim2 = 0.25 * skin_ * skin_;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec<D> d = box.displacement(p.x[i], x0_[i]);
+      if (dot<D>(d, d) > lim2) return true;
+    }
+    return false;
+  }
+
+  void build(const Particles<D>& p, const Box<D>& box) override {
+    const std::size_t n = p.size();
+    const double r = list_.radius, r2 = r * r;
+    // Cell grid.
+    std::array<int, D> nc;
+    Vec<D> inv_a;
+    std::size_t ncell = 1;
+    for (int k = 0; k < D; ++k) {
+      nc[k] = std::max(1, static_cast<int>(std::floor(box.length(k) / r)));
+      if (!box.periodic(k)) nc[k] = std::max(1, std::min(nc[k], 1 << 20));
+      inv_a[k] = nc[k] / box.length(k);
+      ncell *= static_cast<std::size_t>(nc[k]);
+    }
+    if (nc != nc_) {
+      nc_ = nc;
+      make_stencils(box);
+    }
+    // Counting sort of particles into cells (stable: ascending index within a cell).
+    cell_of_.resize(n);
+    start_.assign(ncell + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t c = 0;
+      for (int k = D - 1; k >= 0; --k) {
+        int ck = static_cast<int>(std::floor(p.x[i][k] * inv_a[k]));
+        ck = std::clamp(ck, 0, nc[k] - 1);  // non-periodic: outside particles join the edge cell
+        c = c * static_cast<std::size_t>(nc[k]) + static_cast<std::size_t>(ck);
+      }
+      cell_of_[i] = static_cast<std::uint32_t>(c);
+      ++start_[c + 1];
+    }
+    for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
+    members_.resize(n);
+    fill_ = std::vector<std::uint32_t>(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+
+    // The half list, particle by particle.
+    list_.offset.resize(n + 1);
+    list_.j.clear();
+    list_.j.reserve(n * 8);
+    for (std::size_t i = 0; i < n; ++i) {
+      list_.offset[i] = static_cast<std::uint32_t>(list_.j.size());
+      const std::uint32_t c = cell_of_[i];
+      const Vec<D> xi = p.x[i];
+      for (std::uint32_t s = stencil_start_[c]; s < stencil_start_[c + 1]; ++s) {
+        const std::uint32_t c2 = stencil_[s];
+        for (std::uint32_t m = start_[c2]; m < start_[c2 + 1]; ++m) {
+          const std::uint32_t j = members_[m];
+          if (c2 == c && j <= i) continue;
+          const Vec<D> d = box.displacement(xi, p.x[j]);
+          if (dot<D>(d, d) < r2) list_.j.push_back(j);
+        }
+      }
+    }
+    list_.offset[n] = static_cast<std::uint32_t>(list_.j.size());
+    ++list_.builds;
+    x0_ = p.x;
+    generation_ = p.generation();
+    box_lengths_ = box.lengths();
+    built_ = true;
+  }
+
+  const PairList& pairs() const override { return list_; }
+
+ private:
+  // For every cell: itself and every distinct adjacent cell with a larger index.
+  void make_stencils(const Box<D>& box) {
+    std::size_t ncell = 1;
+    for (int k = 0; k < D; ++k) ncell *= static_cast<std::size_t>(nc_[k]);
+    stencil_start_.assign(ncell + 1, 0);
+    stencil_.clear();
+    std::vector<std::uint32_t> nb;
+    for (std::size_t c = 0; c < ncell; ++c) {
+      std::array<int, D> cc;
+      std::size_t rest = c;
+      for (int k = 0; k < D; ++k) {
+        cc[k] = static_cast<int>(rest % static_cast<std::size_t>(nc_[k]));
+        rest /= static_cast<std::size_t>(nc_[k]);
+      }
+      nb.clear();
+      int total = 1;
+      for (int k = 0; k < D; ++k) total *= 3;
+      for (int o = 0; o < total; ++o) {
+        int oo = o;
+        std::size_t idx = 0, mul = 1;
+        bool ok = true;
+        for (int k = 0; k < D; ++k) {
+          int ck = cc[k] + (oo % 3) - 1;
+          oo /= 3;
+          if (ck < 0 || ck >= nc_[k]) {
+            if (!box.periodic(k)) {
+              ok = false;
+              break;
+            }
+            ck = (ck + nc_[k]) % nc_[k];
+          }
+          idx += mul * static_cast<std::size_t>(ck);
+          mul *= static_cast<std::size_t>(nc_[k]);
+        }
+        if (ok && idx >= c) nb.push_back(static_cast<std::uint32_t>(idx));
+      }
+      std::sort(nb.begin(), nb.end());
+      nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+      stencil_.insert(stencil_.end(), nb.begin(), nb.end());
+      stencil_start_[c + 1] = static_cast<std::uint32_t>(stencil_.size());
+    }
+  }
+
+  double skin_;
+  PairList list_;
+  bool built_ = false;
+  std::uint64_t generation_ = 0;
+  Vec<D> box_lengths_{};
+  std::vector<Vec<D>> x0_;
+  std::array<int, D> nc_{};
+  std::vector<std::uint32_t> stencil_start_, stencil_;
+  std::vector<std::uint32_t> cell_of_, start_, members_, fill_;
+};
+}  // namespace
+
+MODMD_PLUGIN(modmd::PluginManifest{
+    "cell-list", modmd::Kind::NeighbourFinder, "1.0",
+    "linked cells (cubic in 3D, square in 2D) building a half Verlet list with skin, rebuilt on need",
+    {modmd::param_float("skin", 0.3, "length", "list radius minus the largest cutoff", 0.0)},
+    modmd::factory2<CellList>(), modmd::factory3<CellList>()})
