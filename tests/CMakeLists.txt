@@ -4,7 +4,7 @@
 find_package(doctest REQUIRED)
 set(MODMD_TEST_PYTHON /usr/bin/python3)
 add_library(modmd_test_main STATIC support/doctest_main.cpp)
-target_link_libraries(modmd_test_main PUBLIC doctest::doctest modmd_core)
+target_link_libraries(modmd_test_main PUBLIC doctest::doctest modmd_core fmt::fmt)
 target_include_directories(modmd_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)

@@ -27,7 +27,7 @@ std::string base_label(const ComponentSpec& spec) {  // "force[0]" from "force[0
 
 template <int D>
 struct Simulation<D>::State {
-  const Scene& scene;
+  const Scene scene;  // a copy: specs point into it, and it keeps the plugin libraries loaded
   Particles<D> p;
   Box<D> box;
   bool box_set = false;
@@ -60,6 +60,7 @@ struct Simulation<D>::State {
 
   std::unique_ptr<H5mdWriter> out;
   std::map<std::string, double> last;
+  std::function<void(const std::string&, std::uint64_t, double, double)> on_scalar;
   std::vector<Vec<D>> good_x, good_v;  // state at the start of the current step
   std::vector<IVec<D>> good_image;
 
@@ -175,6 +176,7 @@ struct Simulation<D>::State {
     explicit Sink(State& s) : st(s) {}
     void scalar(const std::string& name, double value, const std::string& unit) override {
       st.last[name] = value;
+      if (st.on_scalar) st.on_scalar(name, st.step, st.time, value);
       if (st.out) st.out->scalar(name, st.step, st.time, value, unit);
     }
     void vector(const std::string& name, std::span<const double> v, const std::string& unit) override {
@@ -447,6 +449,7 @@ template <int D>
 RunSummary Simulation<D>::run(const RunOptions& opts) {
   auto& st = *s_;
   const auto& S = st.scene.settings;
+  st.on_scalar = opts.on_scalar;
   if (!S.output_file.empty()) {
     std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
     st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, S.box_periodic,

@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <map>
 #include <memory>
@@ -15,6 +16,9 @@ class H5mdWriter;
 
 struct RunOptions {
   bool progress = false;  // a progress line on stderr (the CLI enables it on a terminal)
+  // Called for every scalar observable sample (tools and tests that want the time series
+  // without reading the output file).
+  std::function<void(const std::string& name, std::uint64_t step, double time, double value)> on_scalar;
 };
 
 struct RunSummary {

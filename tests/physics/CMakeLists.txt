@@ -1,0 +1,12 @@
+add_executable(test_lj_forces test_lj_forces.cpp)
+target_link_libraries(test_lj_forces PRIVATE modmd_test_main)
+add_test(NAME physics.lj-forces COMMAND test_lj_forces)
+
+add_executable(test_cell_list test_cell_list.cpp)
+target_link_libraries(test_cell_list PRIVATE modmd_test_main)
+add_test(NAME physics.cell-list COMMAND test_cell_list)
+
+add_executable(test_nve test_nve.cpp)
+target_link_libraries(test_nve PRIVATE modmd_test_main)
+add_test(NAME physics.nve-energy COMMAND test_nve)
+set_tests_properties(physics.nve-energy PROPERTIES TIMEOUT 600)

@@ -1,0 +1,134 @@
+// cell-list must return exactly the pair set of an independent all-pairs search (exact minimum
+// image) for the same list radius: random configurations in 2D and 3D, periodic and not, boxes
+// 2 to 3 cells wide, and particles placed exactly on cell faces and box faces.
+#include <doctest/doctest.h>
+
+#include <fmt/format.h>
+#include <set>
+
+#include "scene_helpers.hpp"
+
+using namespace modmd;
+
+namespace {
+template <int D>
+std::set<std::pair<std::int64_t, std::int64_t>> listed(const Simulation<D>& sim, const Particles<D>& p) {
+  std::set<std::pair<std::int64_t, std::int64_t>> s;
+  const PairList& L = *sim.pairs();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (auto q = L.offset[i]; q < L.offset[i + 1]; ++q) {
+      auto a = p.id[i], b = p.id[L.j[q]];
+      const bool fresh = s.insert({std::min(a, b), std::max(a, b)}).second;
+      REQUIRE(fresh);  // every pair once
+    }
+  return s;
+}
+template <int D>
+std::set<std::pair<std::int64_t, std::int64_t>> all_pairs(const Particles<D>& p, const Box<D>& box, double r) {
+  std::set<std::pair<std::int64_t, std::int64_t>> s;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      double r2 = 0;
+      for (int k = 0; k < D; ++k) {
+        double d = p.x[i][k] - p.x[j][k];
+        if (box.periodic(k)) d -= box.length(k) * std::round(d / box.length(k));
+        r2 += d * d;
+      }
+      if (r2 < r * r) s.insert({std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j])});
+    }
+  return s;
+}
+
+template <int D>
+void check(double cells_wide, bool periodic, int count, std::uint64_t seed, bool on_faces) {
+  const double rc = 1.2, skin = 0.3, r = rc + skin;
+  const double L = cells_wide * r;
+  std::string lengths = fmt::format("{}", L);
+  for (int k = 1; k < D; ++k) lengths += fmt::format(", {}", L * (1.0 + 0.1 * k));
+  const std::string scene = fmt::format(R"(
+[system]
+dimension = {}
+seed = {}
+[box]
+lengths = [{}]
+periodic = {}
+[[init]]
+plugin = "random"
+count = {}
+[neighbours]
+plugin = "cell-list"
+skin = {}
+[[force]]
+plugin = "lennard-jones"
+cutoff = {}
+[run]
+steps = 0
+)",
+                                        D, seed, lengths, periodic ? "true" : "false", count, skin, rc);
+  Simulation<D> sim(test::scene_from(scene));
+  sim.initialize();
+  auto& p = sim.particles();
+  if (on_faces) {  // snap every third particle onto a cell face (and some onto the box face 0)
+    for (std::size_t i = 0; i < p.size(); i += 3)
+      for (int k = 0; k < D; ++k) {
+        const double Lk = sim.box().length(k);
+        const int n = std::max(1, int(std::floor(Lk / r)));
+        const double a = Lk / n;
+        p.x[i][k] = a * std::floor(p.x[i][k] / a);
+      }
+  }
+  sim.evaluate(false, false);  // builds the list
+  const auto got = listed(sim, p);
+  const auto want = all_pairs(p, sim.box(), sim.pairs()->radius);
+  CAPTURE(cells_wide);
+  CAPTURE(periodic);
+  CAPTURE(D);
+  CHECK(want.size() > 0);
+  CHECK(got == want);
+}
+}  // namespace
+
+TEST_CASE("cell-list equals all-pairs search, 3D") {
+  for (bool periodic : {true, false})
+    for (double w : {2.0, 2.5, 3.0, 3.5, 5.2}) {
+      check<3>(w, periodic, 300, 11, false);
+      check<3>(w, periodic, 300, 12, true);
+    }
+}
+TEST_CASE("cell-list equals all-pairs search, 2D") {
+  for (bool periodic : {true, false})
+    for (double w : {2.0, 2.5, 3.0, 3.5, 7.3}) {
+      check<2>(w, periodic, 200, 21, false);
+      check<2>(w, periodic, 200, 22, true);
+    }
+}
+TEST_CASE("cell-list after the particles moved: rebuilds keep it exact") {
+  // A short LJ run from a lattice: the list stays a superset of the pairs within the cutoff.
+  const std::string scene = R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [5, 5, 5]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 3.0
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[run]
+steps = 300
+)";
+  Simulation<3> sim(test::scene_from(scene));
+  sim.initialize();
+  const auto sum = sim.run();
+  CHECK(sum.neighbour_builds > 3);
+  auto& p = sim.particles();
+  const auto got = listed(sim, p);
+  const auto within_rc = all_pairs(p, sim.box(), 2.5);
+  for (const auto& pr : within_rc) CHECK(got.count(pr) == 1);
+}
