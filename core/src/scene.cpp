@@ -372,7 +372,10 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
       val.error(label, fmt::format("[{}] is a single table: write {}.key=value", section, section));
       return;
     }
-    if (!sec) sec = root.insert_or_assign(section, toml::table{}).first->second.as_table();
+    if (!sec) {
+      sec = root.insert_or_assign(section, toml::table{}).first->second.as_table();
+      val.overrides_[sec] = label;  // problems with a section the --set created point at the --set
+    }
     tbl = sec->as_table();
     if (!tbl) {
       val.error(label, fmt::format("'{}' is not a table in the scene", section));
@@ -585,7 +588,8 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
     }
   }
   if (S.steps > 0 && !scene.find(Kind::Integrator))
-    val.error(source_name, fmt::format("[run] steps = {} needs an [integrator] section (`modmd plugins --kind "
+    val.error(val.where(section("run").get("steps"), source_name),
+              fmt::format("[run] steps = {} needs an [integrator] section (`modmd plugins --kind "
                                        "integrator` lists them)",
                                        S.steps));
 

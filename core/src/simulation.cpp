@@ -215,27 +215,28 @@ struct Simulation<D>::State {
     return o;
   }
 
+  // Writes wrapped positions with image counters, in id order. The state itself is not wrapped
+  // here: between neighbour-list builds positions must not jump by a box length (PairList).
   void write_frame(std::uint64_t s, double t) {
-    wrap_positions();
     const auto order = id_order();
     const std::size_t n = p.size();
     std::vector<double> x(n * D), v, rad;
-    std::vector<std::int32_t> img;
+    std::vector<std::int32_t> img(p.has_image() ? n * D : 0);
     std::vector<std::int64_t> ids(n);
     for (std::size_t r = 0; r < n; ++r) {
       const auto i = order[r];
-      for (int k = 0; k < D; ++k) x[r * D + k] = p.x[i][k];
+      Vec<D> xi = p.x[i];
+      IVec<D> im = p.has_image() ? p.image[i] : IVec<D>{};
+      box.wrap(xi, im);
+      for (int k = 0; k < D; ++k) x[r * D + k] = xi[k];
+      if (p.has_image())
+        for (int k = 0; k < D; ++k) img[r * D + k] = im[k];
       ids[r] = p.id[i];
     }
     if (scene.settings.write_velocities) {
       v.resize(n * D);
       for (std::size_t r = 0; r < n; ++r)
         for (int k = 0; k < D; ++k) v[r * D + k] = p.v[order[r]][k];
-    }
-    if (p.has_image()) {
-      img.resize(n * D);
-      for (std::size_t r = 0; r < n; ++r)
-        for (int k = 0; k < D; ++k) img[r * D + k] = p.image[order[r]][k];
     }
     if (p.has_field(fields::radius)) {
       const auto& R = p.field(fields::radius);
@@ -248,7 +249,9 @@ struct Simulation<D>::State {
     f.image = img.empty() ? nullptr : img.data();
     f.id = ids.data();
     f.radius = rad.empty() ? nullptr : rad.data();
-    f.box_edges = edges.data();
+    // The writer has a box/edges time series only for a time-dependent box (trajectory_every > 0);
+    // otherwise /particles/all/box/edges is a static dataset and must not be appended to.
+    f.box_edges = scene.settings.trajectory_every > 0 ? edges.data() : nullptr;
     out->write_frame(f);
   }
 

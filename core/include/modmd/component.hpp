@@ -66,8 +66,14 @@ class Initializer : public Component {
 // A half neighbour list in compressed-row form: the partners of particle i are
 // j[offset[i]] ... j[offset[i+1]-1]; each unordered pair appears once. The list holds every pair
 // closer than `radius` = largest pair cutoff + skin at build time.
+// Each row is split at image[i]: for partners j[offset[i]] ... j[image[i]-1] the plain
+// difference x_i - x_j is already the nearest image; only j[image[i]] ... j[offset[i+1]-1] need
+// Box::minimum_image. This stays true until the next build because positions are wrapped only
+// right before a build and the periodic box is at least 2 * radius long: a pair whose image
+// would change is then farther apart than the cutoff either way.
 struct PairList {
   std::vector<std::uint32_t> offset;  // size N+1
+  std::vector<std::uint32_t> image;   // size N: start of the partners that need minimum_image
   std::vector<std::uint32_t> j;
   double radius = 0;
   std::uint64_t builds = 0;  // incremented at each rebuild

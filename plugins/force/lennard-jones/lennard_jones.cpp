@@ -59,33 +59,44 @@ class LennardJones final : public Force<D> {
     const std::size_t n = P.size();
     const double rc2 = rc2_, sig2 = sig2_, e4 = 4.0 * eps_, e24 = 24.0 * eps_, us = ushift_;
     double energy = 0, virial = 0;
+    // One pair, given the displacement d = x_i - x_j (nearest image).
+    auto pair = [&](std::size_t i, std::uint32_t j, const Vec<D>& d, Vec<D>& fi) {
+      const double r2 = dot<D>(d, d);
+      if (r2 >= rc2) return;
+      const double ir2 = 1.0 / r2;
+      const double s2 = sig2 * ir2;
+      const double s6 = s2 * s2 * s2;
+      const double fr = e24 * s6 * (2.0 * s6 - 1.0) * ir2;  // |F| / r
+      for (int k = 0; k < D; ++k) {
+        fi[k] += fr * d[k];
+        f[j][k] -= fr * d[k];
+      }
+      if constexpr (EV) {
+        const double u = e4 * s6 * (s6 - 1.0) - us;
+        energy += u;
+        virial += fr * r2;
+        if constexpr (PerParticle) {
+          pe[i] += 0.5 * u;
+          pe[j] += 0.5 * u;
+        }
+      }
+    };
+    const std::uint32_t* img = L.image.data();
     for (std::size_t i = 0; i < n; ++i) {
       const Vec<D> xi = x[i];
       Vec<D> fi{};
-      for (std::uint32_t q = off[i]; q < off[i + 1]; ++q) {
+      for (std::uint32_t q = off[i]; q < img[i]; ++q) {  // plain differences
+        const std::uint32_t j = nb[q];
+        Vec<D> d;
+        for (int k = 0; k < D; ++k) d[k] = xi[k] - x[j][k];
+        pair(i, j, d, fi);
+      }
+      for (std::uint32_t q = img[i]; q < off[i + 1]; ++q) {  // across a periodic face
         const std::uint32_t j = nb[q];
         Vec<D> d;
         for (int k = 0; k < D; ++k) d[k] = xi[k] - x[j][k];
         box.minimum_image(d);
-        const double r2 = dot<D>(d, d);
-        if (r2 >= rc2) continue;
-        const double ir2 = 1.0 / r2;
-        const double s2 = sig2 * ir2;
-        const double s6 = s2 * s2 * s2;
-        const double fr = e24 * s6 * (2.0 * s6 - 1.0) * ir2;  // |F| / r
-        for (int k = 0; k < D; ++k) {
-          fi[k] += fr * d[k];
-          f[j][k] -= fr * d[k];
-        }
-        if constexpr (EV) {
-          const double u = e4 * s6 * (s6 - 1.0) - us;
-          energy += u;
-          virial += fr * r2;
-          if constexpr (PerParticle) {
-            pe[i] += 0.5 * u;
-            pe[j] += 0.5 * u;
-          }
-        }
+        pair(i, j, d, fi);
       }
       for (int k = 0; k < D; ++k) f[i][k] += fi[k];
     }

@@ -18,13 +18,21 @@ class BruteForce final : public NeighbourFinder<D> {
     const std::size_t n = p.size();
     const double r2 = list_.radius * list_.radius;
     list_.offset.resize(n + 1);
+    list_.image.resize(n);
     list_.j.clear();
+    std::vector<std::uint32_t> wrapped;
     for (std::size_t i = 0; i < n; ++i) {
       list_.offset[i] = static_cast<std::uint32_t>(list_.j.size());
+      wrapped.clear();
       for (std::size_t j = i + 1; j < n; ++j) {
         const Vec<D> d = box.displacement_exact(p.x[i], p.x[j]);
-        if (dot<D>(d, d) < r2) list_.j.push_back(static_cast<std::uint32_t>(j));
+        if (dot<D>(d, d) >= r2) continue;
+        bool plain = true;  // is the plain difference the nearest image? (see PairList)
+        for (int k = 0; k < D; ++k) plain &= d[k] == p.x[i][k] - p.x[j][k];
+        (plain ? list_.j : wrapped).push_back(static_cast<std::uint32_t>(j));
       }
+      list_.image[i] = static_cast<std::uint32_t>(list_.j.size());
+      list_.j.insert(list_.j.end(), wrapped.begin(), wrapped.end());
     }
     list_.offset[n] = static_cast<std::uint32_t>(list_.j.size());
     ++list_.builds;

@@ -1,10 +1,11 @@
 // Linked cells building a half Verlet list with a skin (digest section 2). Cells of side
-// >= r_c + skin, so every partner within the list radius lies in the own or an adjacent cell;
-// each unordered pair of cells is visited once (from the lower cell index), each pair of
-// particles within one cell once (i < j). The list is rebuilt when some particle has moved more
+// >= (r_c + skin) / 2, so every partner within the list radius lies within two cells; each
+// unordered pair of cells is visited once (from the lower cell index), each pair of particles
+// within one cell once (i < j). The list is rebuilt when some particle has moved more
 // than skin/2 since the last build (then no pair can have come from beyond the list radius).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <modmd/plugin.hpp>
 
 namespace {
@@ -33,19 +34,19 @@ class CellList final : public NeighbourFinder<D> {
   void build(const Particles<D>& p, const Box<D>& box) override {
     const std::size_t n = p.size();
     const double r = list_.radius, r2 = r * r;
-    // Cell grid.
+    // Cell grid: cells of side >= r / kSub, so partners lie within kSub cells in every direction.
     std::array<int, D> nc;
-    Vec<D> inv_a;
+    Vec<D> inv_a, half_L;
     std::size_t ncell = 1;
     for (int k = 0; k < D; ++k) {
-      nc[k] = std::max(1, static_cast<int>(std::floor(box.length(k) / r)));
-      if (!box.periodic(k)) nc[k] = std::max(1, std::min(nc[k], 1 << 20));
+      nc[k] = std::clamp(static_cast<int>(std::floor(box.length(k) * kSub / r)), 1, 1 << 16);
       inv_a[k] = nc[k] / box.length(k);
+      half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
       ncell *= static_cast<std::size_t>(nc[k]);
     }
-    if (nc != nc_) {
+    if (nc != nc_ || box.lengths() != box_lengths_) {
       nc_ = nc;
-      make_stencils(box);
+      make_stencils(box, r);
     }
     // Counting sort of particles into cells (stable: ascending index within a cell).
     cell_of_.resize(n);
@@ -62,15 +63,20 @@ class CellList final : public NeighbourFinder<D> {
     }
     for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
     members_.resize(n);
-    fill_ = std::vector<std::uint32_t>(start_.begin(), start_.end() - 1);
+    fill_.assign(start_.begin(), start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+    xs_.resize(n);  // positions in cell order: the candidate loop streams through memory
+    for (std::size_t m = 0; m < n; ++m) xs_[m] = p.x[members_[m]];
 
-    // The half list, particle by particle.
+    // The half list, particle by particle; within a row the partners whose plain difference is
+    // the nearest image come first (see PairList).
     list_.offset.resize(n + 1);
+    list_.image.resize(n);
     list_.j.clear();
-    list_.j.reserve(n * 8);
+    list_.j.reserve(expected_pairs_);
     for (std::size_t i = 0; i < n; ++i) {
       list_.offset[i] = static_cast<std::uint32_t>(list_.j.size());
+      wrapped_.clear();
       const std::uint32_t c = cell_of_[i];
       const Vec<D> xi = p.x[i];
       for (std::uint32_t s = stencil_start_[c]; s < stencil_start_[c + 1]; ++s) {
@@ -78,12 +84,25 @@ class CellList final : public NeighbourFinder<D> {
         for (std::uint32_t m = start_[c2]; m < start_[c2 + 1]; ++m) {
           const std::uint32_t j = members_[m];
           if (c2 == c && j <= i) continue;
-          const Vec<D> d = box.displacement(xi, p.x[j]);
-          if (dot<D>(d, d) < r2) list_.j.push_back(j);
+          Vec<D> d;
+          bool plain = true;
+          for (int k = 0; k < D; ++k) {
+            d[k] = xi[k] - xs_[m][k];
+            plain &= std::fabs(d[k]) <= half_L[k];
+          }
+          if (plain) {
+            if (dot<D>(d, d) < r2) list_.j.push_back(j);
+          } else {
+            box.minimum_image(d);
+            if (dot<D>(d, d) < r2) wrapped_.push_back(j);
+          }
         }
       }
+      list_.image[i] = static_cast<std::uint32_t>(list_.j.size());
+      list_.j.insert(list_.j.end(), wrapped_.begin(), wrapped_.end());
     }
     list_.offset[n] = static_cast<std::uint32_t>(list_.j.size());
+    expected_pairs_ = list_.j.size() + list_.j.size() / 8;
     ++list_.builds;
     x0_ = p.x;
     generation_ = p.generation();
@@ -94,12 +113,24 @@ class CellList final : public NeighbourFinder<D> {
   const PairList& pairs() const override { return list_; }
 
  private:
-  // For every cell: itself and every distinct adjacent cell with a larger index.
-  void make_stencils(const Box<D>& box) {
+  // Cells are cut kSub times finer than the list radius (LAMMPS bins at half the cutoff by
+  // default): the stencil then covers less volume than the 3^D cells of side r.
+  static constexpr int kSub = 2;
+
+  // For every cell: itself and every distinct cell of larger index within kSub cells whose
+  // smallest distance to it is below the list radius.
+  void make_stencils(const Box<D>& box, double r) {
     std::size_t ncell = 1;
-    for (int k = 0; k < D; ++k) ncell *= static_cast<std::size_t>(nc_[k]);
+    Vec<D> a;
+    for (int k = 0; k < D; ++k) {
+      ncell *= static_cast<std::size_t>(nc_[k]);
+      a[k] = box.length(k) / nc_[k];
+    }
     stencil_start_.assign(ncell + 1, 0);
     stencil_.clear();
+    constexpr int width = 2 * kSub + 1;
+    int total = 1;
+    for (int k = 0; k < D; ++k) total *= width;
     std::vector<std::uint32_t> nb;
     for (std::size_t c = 0; c < ncell; ++c) {
       std::array<int, D> cc;
@@ -109,26 +140,28 @@ class CellList final : public NeighbourFinder<D> {
         rest /= static_cast<std::size_t>(nc_[k]);
       }
       nb.clear();
-      int total = 1;
-      for (int k = 0; k < D; ++k) total *= 3;
       for (int o = 0; o < total; ++o) {
         int oo = o;
         std::size_t idx = 0, mul = 1;
         bool ok = true;
+        double gap2 = 0;
         for (int k = 0; k < D; ++k) {
-          int ck = cc[k] + (oo % 3) - 1;
-          oo /= 3;
+          const int off = (oo % width) - kSub;
+          oo /= width;
+          const double gap = std::max(std::abs(off) - 1, 0) * a[k];
+          gap2 += gap * gap;
+          int ck = cc[k] + off;
           if (ck < 0 || ck >= nc_[k]) {
             if (!box.periodic(k)) {
               ok = false;
               break;
             }
-            ck = (ck + nc_[k]) % nc_[k];
+            ck = ((ck % nc_[k]) + nc_[k]) % nc_[k];
           }
           idx += mul * static_cast<std::size_t>(ck);
           mul *= static_cast<std::size_t>(nc_[k]);
         }
-        if (ok && idx >= c) nb.push_back(static_cast<std::uint32_t>(idx));
+        if (ok && gap2 < r * r && idx >= c) nb.push_back(static_cast<std::uint32_t>(idx));
       }
       std::sort(nb.begin(), nb.end());
       nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
@@ -145,7 +178,9 @@ class CellList final : public NeighbourFinder<D> {
   std::vector<Vec<D>> x0_;
   std::array<int, D> nc_{};
   std::vector<std::uint32_t> stencil_start_, stencil_;
-  std::vector<std::uint32_t> cell_of_, start_, members_, fill_;
+  std::vector<std::uint32_t> cell_of_, start_, members_, fill_, wrapped_;
+  std::vector<Vec<D>> xs_;
+  std::size_t expected_pairs_ = 0;
 };
 }  // namespace
 
