@@ -36,6 +36,14 @@ void attr_int(hid_t obj, const char* name, std::vector<int> v, bool scalar) {
   H5Aclose(a);
   H5Sclose(s);
 }
+// Box edges as the D x D matrix of edge vectors (diagonal for our orthorhombic boxes). H5MD
+// also allows a D-vector for cuboid boxes, but the matrix form is what MDAnalysis reads.
+std::vector<double> edge_matrix(const std::vector<double>& L) {
+  const std::size_t d = L.size();
+  std::vector<double> m(d * d, 0.0);
+  for (std::size_t k = 0; k < d; ++k) m[k * d + k] = L[k];
+  return m;
+}
 hid_t group(hid_t parent, const std::string& name) {
   if (H5Lexists(parent, name.c_str(), H5P_DEFAULT) > 0) return H5Gopen2(parent, name.c_str(), H5P_DEFAULT);
   hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
@@ -131,10 +139,11 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
     H5Tclose(t);
   }
   if (!time_dependent_box) {
-    hsize_t n = static_cast<hsize_t>(dimension);
-    hid_t s = H5Screate_simple(1, &n, nullptr);
+    hsize_t n[2] = {static_cast<hsize_t>(dimension), static_cast<hsize_t>(dimension)};
+    const auto m = edge_matrix(box_edges);
+    hid_t s = H5Screate_simple(2, n, nullptr);
     hid_t d = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, box_edges.data());
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data());
     H5Dclose(d);
     H5Sclose(s);
   }
@@ -184,7 +193,10 @@ void H5mdWriter::write_frame(const Frame& f) {
   if (f.image) series("particles/all/image", 2, {n, d}, H5T_NATIVE_INT32, "").add(f.step, f.time, f.image);
   if (f.id) series("particles/all/id", 1, {n}, H5T_NATIVE_INT64, "").add(f.step, f.time, f.id);
   if (f.radius) series("particles/all/radius", 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.radius);
-  if (f.box_edges) series("particles/all/box/edges", 1, {d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.box_edges);
+  if (f.box_edges) {
+    const auto m = edge_matrix(std::vector<double>(f.box_edges, f.box_edges + d));
+    series("particles/all/box/edges", 2, {d, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, m.data());
+  }
 }
 
 void H5mdWriter::scalar(const std::string& name, std::uint64_t step, double time, double value,

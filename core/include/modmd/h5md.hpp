@@ -12,6 +12,8 @@ namespace modmd {
 // Writer of the H5MD 1.1 layout (de Buyl, Colberg, Hoefling 2014):
 //   /h5md {version; creator; author}
 //   /particles/all/{position,velocity,image,id,radius}/{step,time,value}, box {dimension,boundary,edges}
+//     (edges: the D x D matrix of edge vectors, diagonal; time-dependent {step,time,value} when a
+//     trajectory is written, a fixed dataset otherwise)
 //   /observables/<name>/{step,time,value}
 //   /parameters/scene   the resolved scene (TOML text)
 // The root attribute `complete` is 0 while the run goes on and set to 1 only after the last

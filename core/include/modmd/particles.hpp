@@ -38,11 +38,10 @@ class Particles {
   // Appends a particle; its id is the next free one (ids are 0..N-1 unless set otherwise).
   std::size_t add(const Vec<D>& pos, const Vec<D>& vel = {}, double inverse_mass = 1.0) {
     const std::size_t i = size();
-    resize(i + 1);
+    resize(i + 1);  // assigns the next id
     x[i] = pos;
     v[i] = vel;
     inv_mass[i] = inverse_mass;
-    id[i] = next_id_++;
     return i;
   }
   void resize(std::size_t n) {
