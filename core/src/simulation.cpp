@@ -310,11 +310,13 @@ struct Simulation<D>::State {
   [[noreturn]] void fail_with_last_good(std::uint64_t s, const std::string& what) {
     std::string saved;
     if (out && !good_x.empty()) {
-      p.x = good_x;
-      p.v = good_v;
-      if (p.has_image()) p.image = good_image;
-      write_frame(s - 1, static_cast<double>(s - 1) * dt);
-      out->flush();
+      if (!trajectory_due(s - 1)) {  // else step s - 1 is in the trajectory already: no second frame
+        p.x = good_x;
+        p.v = good_v;
+        if (p.has_image()) p.image = good_image;
+        write_frame(s - 1, static_cast<double>(s - 1) * dt);
+        out->flush();
+      }
       saved = fmt::format("; the last good state (step {}) was written to {}", s - 1, out->path().string());
     }
     throw RunError(fmt::format("step {}: {}{}", s, what, saved));
@@ -324,7 +326,7 @@ struct Simulation<D>::State {
 template <int D>
 Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene)) {
   auto& st = *s_;
-  for (const auto& spec : scene.components) {
+  for (const auto& spec : st.scene.components) {  // the copy: specs must outlive the caller's scene
     switch (spec.kind) {
       case Kind::Initializer: st.inits.push_back(st.template make<Initializer<D>>(spec)); break;
       case Kind::NeighbourFinder: st.finder = st.template make<NeighbourFinder<D>>(spec); break;

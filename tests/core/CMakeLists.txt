@@ -1,0 +1,11 @@
+set(probe_dir ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+modmd_add_plugin(NAME probe-force SOURCES plugins/probe.cpp OUTPUT_DIRECTORY ${probe_dir})
+target_compile_definitions(modmd-plugin-probe-force PRIVATE PROBE_KIND=1)
+modmd_add_plugin(NAME probe-integrator SOURCES plugins/probe.cpp OUTPUT_DIRECTORY ${probe_dir})
+target_compile_definitions(modmd-plugin-probe-integrator PRIVATE PROBE_KIND=2)
+
+add_executable(test_core test_core.cpp)
+target_link_libraries(test_core PRIVATE modmd_test_main)
+target_compile_definitions(test_core PRIVATE PROBE_DIR="${probe_dir}")
+add_dependencies(test_core modmd-plugin-probe-force modmd-plugin-probe-integrator)
+add_test(NAME core.unit COMMAND test_core)

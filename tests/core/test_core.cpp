@@ -1,0 +1,191 @@
+// Core pieces against their definitions: minimum image and wrapping, optional fields, random
+// streams, scene overrides and diagnostics, reproducibility, compute-on-demand and the
+// accepted-step history contract (probed from inside by test-only plugins).
+#include <doctest/doctest.h>
+
+#include <fmt/format.h>
+
+#include "scene_helpers.hpp"
+
+using namespace modmd;
+
+TEST_CASE("minimum image equals round-to-nearest for |d| < 8L; wrap counts crossings") {
+  Box<3> box({10.0, 7.0, 5.0}, {true, true, false});
+  Rng rng(3);
+  for (int n = 0; n < 100000; ++n) {
+    Vec<3> d{rng.uniform(-79, 79), rng.uniform(-55, 55), rng.uniform(-39, 39)};
+    Vec<3> e = d;
+    box.minimum_image(d);
+    CHECK(std::fabs(d[0]) <= 5.0 + 1e-12);
+    CHECK(std::fabs(d[1]) <= 3.5 + 1e-12);
+    CHECK(d[2] == e[2]);  // non-periodic axis untouched
+    CHECK(std::fabs(std::remainder(d[0] - e[0], 10.0)) < 1e-9);
+  }
+  Vec<3> x{-0.5, 15.0, 2.0};
+  IVec<3> img{};
+  box.wrap(x, img);
+  CHECK(x[0] == doctest::Approx(9.5));
+  CHECK(x[1] == doctest::Approx(1.0));
+  CHECK(img == IVec<3>{-1, 2, 0});
+}
+
+TEST_CASE("optional fields are allocated on request and survive reordering") {
+  Particles<2> p;
+  for (int i = 0; i < 5; ++i) p.add({double(i), 0.0});
+  CHECK(!p.has_field(fields::radius));
+  CHECK(!p.has_image());
+  CHECK_THROWS(p.field(fields::radius));
+  auto& r = p.enable_field(fields::radius);
+  for (int i = 0; i < 5; ++i) r[std::size_t(i)] = 10.0 + i;
+  p.reorder({4, 2, 0, 1, 3});
+  CHECK(p.id == std::vector<std::int64_t>{4, 2, 0, 1, 3});
+  CHECK(p.field(fields::radius)[0] == 14.0);
+  CHECK(p.x[1][0] == 2.0);
+}
+
+TEST_CASE("random streams: reproducible, distinct per component") {
+  Rng a = Rng::derive(42, "force[0]"), b = Rng::derive(42, "force[0]"), c = Rng::derive(42, "force[1]");
+  bool differ = false;
+  for (int i = 0; i < 100; ++i) {
+    const auto x = a(), y = b(), z = c();
+    CHECK(x == y);
+    differ |= x != z;
+  }
+  CHECK(differ);
+  double s = 0, s2 = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double g = a.normal();
+    s += g, s2 += g * g;
+  }
+  CHECK(std::fabs(s / 200000) < 0.01);
+  CHECK(std::fabs(s2 / 200000 - 1) < 0.01);
+}
+
+namespace {
+const char* lj_scene = R"(
+[system]
+seed = 3
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [4, 4, 4]
+density = 0.8
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.5
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[[force]]
+plugin = "harmonic-trap"
+k = 0.0
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[run]
+steps = 100
+)";
+}
+
+TEST_CASE("--set overrides: single entry, indexed entry, new section; defaults resolved") {
+  Scene s = test::scene_from(lj_scene, {"integrator.dt=0.002", "force.1.k=2.5", "output.author=me"});
+  CHECK(s.find(Kind::Integrator)->params.number("dt") == 0.002);
+  CHECK(s.all(Kind::Force)[1]->params.number("k") == 2.5);
+  CHECK(s.all(Kind::Force)[0]->params.boolean("shift") == false);  // default filled in
+  CHECK(s.settings.author == "me");
+  CHECK(s.resolved_toml.find("k = 2.5") != std::string::npos);
+  CHECK(s.resolved_toml.find("shift = false") != std::string::npos);
+  // ambiguous: two [[force]] entries
+  try {
+    test::scene_from(lj_scene, {"force.k=1"});
+    FAIL("no error");
+  } catch (const SceneError& e) {
+    REQUIRE(e.diagnostics.size() == 1);
+    CHECK(e.diagnostics[0].where == "--set force.k=1");
+    CHECK(e.diagnostics[0].message.find("force.N.k") != std::string::npos);
+  }
+}
+
+TEST_CASE("all problems are reported, each with line and column") {
+  const std::string bad = R"([system]
+dimension = 3
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [4, 4]
+[[force]]
+plugin = "lennard-jones"
+cutof = 2.5
+[integrator]
+plugin = "velocity-verlet"
+dt = -1
+[run]
+steps = 10
+)";
+  try {
+    test::scene_from(bad);
+    FAIL("no error");
+  } catch (const SceneError& e) {
+    std::string all = e.what();
+    INFO(all);
+    CHECK(e.diagnostics.size() == 3);
+    CHECK(all.find("<test scene>:6:9") != std::string::npos);   // cells: 2 entries, need 3
+    CHECK(all.find("<test scene>:9:1") != std::string::npos);   // unknown key cutof
+    CHECK(all.find("accepted keys: epsilon, sigma, cutoff") != std::string::npos);
+    CHECK(all.find("<test scene>:12:6") != std::string::npos);  // dt out of range
+  }
+}
+
+TEST_CASE("runs are bit-reproducible; the seed changes them") {
+  auto final_x = [](std::vector<std::string> ov) {
+    Simulation<3> sim(test::scene_from(lj_scene, std::move(ov)));
+    sim.initialize();
+    sim.run();
+    return sim.particles().x;
+  };
+  const auto a = final_x({}), b = final_x({}), c = final_x({"system.seed=4"});
+  CHECK(a == b);
+  CHECK(a != c);
+}
+
+TEST_CASE("energy is computed only on sampled steps; history commits once per accepted step") {
+  const std::string probe = fmt::format(R"(
+[plugins]
+path = ["{}"]
+[box]
+lengths = [5.0, 5.0, 5.0]
+[[init]]
+plugin = "random"
+count = 10
+[[force]]
+plugin = "probe-force"
+energy_every = 7
+[integrator]
+plugin = "probe-integrator"
+[[analyzer]]
+plugin = "thermo"
+every = 7
+[run]
+steps = 50
+)",
+                                        PROBE_DIR);
+  std::vector<std::pair<std::uint64_t, double>> pe;
+  RunOptions opts;
+  opts.on_scalar = [&](const std::string& n, std::uint64_t step, double, double v) {
+    if (n == "potential_energy") pe.emplace_back(step, v);
+  };
+  Simulation<3> sim(test::scene_from(probe));
+  sim.initialize();
+  const RunSummary s = sim.run(opts);  // the probe throws on any violation
+  CHECK(s.force_evaluations == 1 + 50 * 4);
+  REQUIRE(pe.size() == 8);  // steps 0, 7, ..., 49
+  for (std::size_t i = 0; i < pe.size(); ++i) {
+    CHECK(pe[i].first == 7 * i);
+    CHECK(pe[i].second == doctest::Approx(0.1));  // energy 1 from the probe / 10 particles
+  }
+  // The probe does detect a violation: sampling every 3 steps is not allowed by energy_every = 7.
+  Simulation<3> bad(test::scene_from(probe, {"analyzer.every=3"}));
+  bad.initialize();
+  CHECK_THROWS_WITH_AS(bad.run(), doctest::Contains("unsampled step 3"), RunError);
+}
