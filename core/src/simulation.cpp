@@ -200,7 +200,7 @@ struct Simulation<D>::State {
       }
       wrote = true;
     }
-    if (s % 1 == 0 && thermostat && wrote) thermostat->obj->sample(sink);
+    if (thermostat && wrote) thermostat->obj->sample(sink);  // its conserved quantities beside the analyzers' samples
     if (trajectory_due(s)) {
       write_frame(s, time);
       wrote = true;
