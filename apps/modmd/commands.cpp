@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -101,8 +102,10 @@ int cmd_describe(const std::string& name) {
     for (const auto& s : ps) {
       std::string def = s.default_value ? format_value(*s.default_value) : (s.optional ? "(optional)" : "(required)");
       std::string range;
-      if (!std::isinf(s.min)) range += fmt::format(" {}{}", s.min_exclusive ? ">" : ">=", s.min);
-      if (!std::isinf(s.max)) range += fmt::format(" <={}", s.max);
+      constexpr double unbounded = 9.0e18;  // int64 limits: no bound worth printing
+      if (!std::isinf(s.min) && std::fabs(s.min) < unbounded)
+        range += fmt::format(" {}{}", s.min_exclusive ? ">" : ">=", s.min);
+      if (!std::isinf(s.max) && std::fabs(s.max) < unbounded) range += fmt::format(" <={}", s.max);
       if (!s.choices.empty()) range += fmt::format(" one of {}", fmt::join(s.choices, "|"));
       std::printf("  %-18s %-18s %-14s %-16s%s\n      %s\n", s.name.c_str(), to_string(s.type), def.c_str(),
                   s.unit.empty() ? "-" : s.unit.c_str(), range.c_str(), s.doc.c_str());

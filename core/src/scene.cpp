@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <set>
@@ -229,8 +230,11 @@ class Validator {
     return "?";
   }
   static std::string range_text(const ParamSpec& s) {
-    std::string lo = std::isinf(s.min) ? "" : fmt::format("{} {}", s.min_exclusive ? ">" : ">=", s.min);
-    std::string hi = std::isinf(s.max) ? "" : fmt::format("<= {}", s.max);
+    constexpr double unbounded = 9.0e18;  // int64 limits
+    const bool has_lo = !std::isinf(s.min) && std::fabs(s.min) < unbounded;
+    const bool has_hi = !std::isinf(s.max) && std::fabs(s.max) < unbounded;
+    std::string lo = has_lo ? fmt::format("{} {}", s.min_exclusive ? ">" : ">=", s.min) : "";
+    std::string hi = has_hi ? fmt::format("<= {}", s.max) : "";
     if (!lo.empty() && !hi.empty()) return lo + " and " + hi;
     return lo + hi;
   }
@@ -352,6 +356,8 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
     std::size_t index = 0;
     if (parts.size() == 3) {
       try {
+        if (parts[1].empty() || parts[1].find_first_not_of("0123456789") != std::string::npos)
+          throw std::invalid_argument("not a number");
         index = std::stoul(parts[1]);
       } catch (...) {
         val.error(label, fmt::format("'{}' is not an entry number of [[{}]]", parts[1], section));
@@ -543,8 +549,10 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
     }
     const PluginManifest& m = *info->manifest;
     if (m.kind != kind) {
-      val.error(val.where(pn), fmt::format("{}: '{}' is a {} plugin, not a {} plugin (it belongs in [{}])", label,
-                                           *pname, describe_kind(m.kind), describe_kind(kind), to_string(m.kind)));
+      auto article = [](const char* k) { return std::string(std::strchr("aeiou", k[0]) ? "an " : "a ") + k; };
+      val.error(val.where(pn), fmt::format("{}: '{}' is {} plugin, not {} plugin (it belongs in [{}])", label, *pname,
+                                           article(describe_kind(m.kind)), article(describe_kind(kind)),
+                                           to_string(m.kind)));
       return;
     }
     if ((dim == 2 && !m.make2) || (dim == 3 && !m.make3)) {

@@ -314,8 +314,12 @@ struct Simulation<D>::State {
         p.x = good_x;
         p.v = good_v;
         if (p.has_image()) p.image = good_image;
-        write_frame(s - 1, static_cast<double>(s - 1) * dt);
-        out->flush();
+        try {
+          write_frame(s - 1, static_cast<double>(s - 1) * dt);
+          out->flush();
+        } catch (const std::exception& e) {  // keep the original diagnosis
+          throw RunError(fmt::format("step {}: {}; writing the last good state failed too: {}", s, what, e.what()));
+        }
       }
       saved = fmt::format("; the last good state (step {}) was written to {}", s - 1, out->path().string());
     }
@@ -457,7 +461,8 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   st.on_scalar = opts.on_scalar;
   if (!S.output_file.empty()) {
     std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
-    st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, S.box_periodic,
+    std::vector<bool> periodic(st.box.periodic().begin(), st.box.periodic().end());  // as initialized
+    st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, periodic,
                                           S.trajectory_every > 0, edges);
   }
   // Step 0: forces (and on request energy/virial) at the initial state, then sampling.

@@ -1,0 +1,13 @@
+# Whole-program tests of the modmd command line: broken scenes and plugin loading.
+# Drivers run with Debian's python (h5py) and get the modmd binary as their first argument.
+set(MODMD_CLI_PLUGIN_ROOT ${CMAKE_CURRENT_BINARY_DIR}/plugin-dirs)
+add_subdirectory(plugins)
+
+add_test(NAME cli.bad-scenes
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bad_scenes.py $<TARGET_FILE:modmd>
+          --plugin-root ${MODMD_CLI_PLUGIN_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/work-bad-scenes)
+add_test(NAME cli.plugin-loading
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plugin_loading.py $<TARGET_FILE:modmd>
+          --plugin-root ${MODMD_CLI_PLUGIN_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/work-plugin-loading
+          --abi-header ${PROJECT_SOURCE_DIR}/core/include/modmd/abi.hpp)
+set_tests_properties(cli.bad-scenes cli.plugin-loading PROPERTIES TIMEOUT 120)
