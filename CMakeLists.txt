@@ -51,6 +51,8 @@ add_subdirectory(bench)
 
 # ---- SDK: headers, core library, CMake package -----------------------------------------------
 include(CMakePackageConfigHelpers)
+# Exported as modmd::core (what modmd_add_plugin links outside the tree), not modmd::modmd_core.
+set_target_properties(modmd_core PROPERTIES EXPORT_NAME core)
 install(TARGETS modmd_core EXPORT modmdTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -24,7 +24,10 @@ function(modmd_add_plugin)
   if(ARG_OUTPUT_DIRECTORY)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${ARG_OUTPUT_DIRECTORY})
   elseif(DEFINED MODMD_PLUGIN_OUTPUT_DIR)
-    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${MODMD_PLUGIN_OUTPUT_DIR})
+    # Installed in <libdir>/modmd/plugins: libmodmd_core.so is two directories up (the global
+    # CMAKE_INSTALL_RPATH $ORIGIN/../lib would point at <libdir>/modmd/lib).
+    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${MODMD_PLUGIN_OUTPUT_DIR}
+      INSTALL_RPATH "$ORIGIN/../..")
     install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/modmd/plugins)
   endif()
 endfunction()

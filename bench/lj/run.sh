@@ -6,7 +6,7 @@
 # step vs every 100 steps). Medians of REPEATS runs (default 3): machines here are noisy.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-build=${1:-$here/../../build}
+build=$(cd "${1:-$here/../../build}" && pwd)
 reps=${2:-3}
 modmd=$build/bin/modmd
 work=$(mktemp -d)
