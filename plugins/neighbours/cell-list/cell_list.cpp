@@ -64,45 +64,60 @@ class CellList final : public NeighbourFinder<D> {
     for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
     members_.resize(n);
     fill_.assign(start_.begin(), start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) members_[fill_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+    position_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      position_[i] = fill_[cell_of_[i]]++;
+      members_[position_[i]] = static_cast<std::uint32_t>(i);
+    }
     xs_.resize(n);  // positions in cell order: the candidate loop streams through memory
     for (std::size_t m = 0; m < n; ++m) xs_[m] = p.x[members_[m]];
 
     // The half list, particle by particle; within a row the partners whose plain difference is
-    // the nearest image come first (see PairList).
+    // the nearest image come first (see PairList). Candidates come in runs of cells that are
+    // consecutive in memory; the loop over a run is branch-free (every candidate is written,
+    // the fill counters advance only for pairs within the radius).
     list_.offset.resize(n + 1);
     list_.image.resize(n);
-    list_.j.clear();
-    list_.j.reserve(expected_pairs_);
+    std::size_t np = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      list_.offset[i] = static_cast<std::uint32_t>(list_.j.size());
-      wrapped_.clear();
+      list_.offset[i] = static_cast<std::uint32_t>(np);
       const std::uint32_t c = cell_of_[i];
       const Vec<D> xi = p.x[i];
+      const std::uint32_t own = position_[i];
+      std::size_t candidates = 0;
+      for (std::uint32_t s = stencil_start_[c]; s < stencil_start_[c + 1]; ++s)
+        candidates += start_[runs_[s].last + 1] - start_[runs_[s].first];
+      if (list_.j.size() < np + candidates) list_.j.resize(2 * (np + candidates));
+      if (wrapped_.size() < candidates) wrapped_.resize(candidates);
+      std::uint32_t* out = list_.j.data() + np;
+      std::uint32_t* wout = wrapped_.data();
+      std::size_t a = 0, w = 0;
       for (std::uint32_t s = stencil_start_[c]; s < stencil_start_[c + 1]; ++s) {
-        const std::uint32_t c2 = stencil_[s];
-        for (std::uint32_t m = start_[c2]; m < start_[c2 + 1]; ++m) {
-          const std::uint32_t j = members_[m];
-          if (c2 == c && j <= i) continue;
+        // the run that starts with the own cell begins after i (pairs i < j within a cell)
+        const std::uint32_t m0 = runs_[s].first == c ? own + 1 : start_[runs_[s].first];
+        const std::uint32_t m1 = start_[runs_[s].last + 1];
+        for (std::uint32_t m = m0; m < m1; ++m) {
           Vec<D> d;
           bool plain = true;
           for (int k = 0; k < D; ++k) {
             d[k] = xi[k] - xs_[m][k];
             plain &= std::fabs(d[k]) <= half_L[k];
           }
-          if (plain) {
-            if (dot<D>(d, d) < r2) list_.j.push_back(j);
-          } else {
-            box.minimum_image(d);
-            if (dot<D>(d, d) < r2) wrapped_.push_back(j);
-          }
+          box.minimum_image(d);
+          const bool in = dot<D>(d, d) < r2;
+          const std::uint32_t j = members_[m];
+          out[a] = j;
+          wout[w] = j;
+          a += in & plain;
+          w += in & !plain;
         }
       }
-      list_.image[i] = static_cast<std::uint32_t>(list_.j.size());
-      list_.j.insert(list_.j.end(), wrapped_.begin(), wrapped_.end());
+      list_.image[i] = static_cast<std::uint32_t>(np + a);
+      std::copy(wout, wout + w, out + a);
+      np += a + w;
     }
-    list_.offset[n] = static_cast<std::uint32_t>(list_.j.size());
-    expected_pairs_ = list_.j.size() + list_.j.size() / 8;
+    list_.j.resize(np);
+    list_.offset[n] = static_cast<std::uint32_t>(np);
     ++list_.builds;
     x0_ = p.x;
     generation_ = p.generation();
@@ -127,7 +142,7 @@ class CellList final : public NeighbourFinder<D> {
       a[k] = box.length(k) / nc_[k];
     }
     stencil_start_.assign(ncell + 1, 0);
-    stencil_.clear();
+    runs_.clear();
     constexpr int width = 2 * kSub + 1;
     int total = 1;
     for (int k = 0; k < D; ++k) total *= width;
@@ -165,8 +180,13 @@ class CellList final : public NeighbourFinder<D> {
       }
       std::sort(nb.begin(), nb.end());
       nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
-      stencil_.insert(stencil_.end(), nb.begin(), nb.end());
-      stencil_start_[c + 1] = static_cast<std::uint32_t>(stencil_.size());
+      for (std::size_t q = 0; q < nb.size(); ++q) {  // merge cells consecutive in memory into runs
+        if (!runs_.empty() && stencil_start_[c] < runs_.size() && runs_.back().last + 1 == nb[q])
+          runs_.back().last = nb[q];
+        else
+          runs_.push_back({nb[q], nb[q]});
+      }
+      stencil_start_[c + 1] = static_cast<std::uint32_t>(runs_.size());
     }
   }
 
@@ -177,10 +197,13 @@ class CellList final : public NeighbourFinder<D> {
   Vec<D> box_lengths_{};
   std::vector<Vec<D>> x0_;
   std::array<int, D> nc_{};
-  std::vector<std::uint32_t> stencil_start_, stencil_;
-  std::vector<std::uint32_t> cell_of_, start_, members_, fill_, wrapped_;
+  struct Run {
+    std::uint32_t first, last;  // cells first..last, consecutive in memory
+  };
+  std::vector<std::uint32_t> stencil_start_;
+  std::vector<Run> runs_;
+  std::vector<std::uint32_t> cell_of_, start_, members_, fill_, position_, wrapped_;
   std::vector<Vec<D>> xs_;
-  std::size_t expected_pairs_ = 0;
 };
 }  // namespace
 
