@@ -1,5 +1,5 @@
 // Linked cells building a half Verlet list with a skin (digest section 2). Cells of side
-// >= (r_c + skin) / 2, so every partner within the list radius lies within two cells; each
+// >= (r_c + skin) / 3, so every partner within the list radius lies within three cells; each
 // unordered pair of cells is visited once (from the lower cell index), each pair of particles
 // within one cell once (i < j). The list is rebuilt when some particle has moved more
 // than skin/2 since the last build (then no pair can have come from beyond the list radius).
@@ -128,9 +128,10 @@ class CellList final : public NeighbourFinder<D> {
   const PairList& pairs() const override { return list_; }
 
  private:
-  // Cells are cut kSub times finer than the list radius (LAMMPS bins at half the cutoff by
-  // default): the stencil then covers less volume than the 3^D cells of side r.
-  static constexpr int kSub = 2;
+  // Cells are cut kSub times finer than the list radius: the pruned stencil then covers less
+  // volume than the 3^D cells of side r: the half of the cell swept by a ball of radius r
+  // (Steiner) is about 4 r^3 at a = r/3, against 13.5 r^3 for the half stencil of side-r cells. Measured on in.lj (bench/lj): kSub = 2: 6.15 s, 3: 5.93 s, 4: 6.03 s.
+  static constexpr int kSub = 3;
 
   // For every cell: itself and every distinct cell of larger index within kSub cells whose
   // smallest distance to it is below the list radius.
