@@ -130,7 +130,8 @@ class CellList final : public NeighbourFinder<D> {
  private:
   // Cells are cut kSub times finer than the list radius: the pruned stencil then covers less
   // volume than the 3^D cells of side r: the half of the cell swept by a ball of radius r
-  // (Steiner) is about 4 r^3 at a = r/3, against 13.5 r^3 for the half stencil of side-r cells. Measured on in.lj (bench/lj): kSub = 2: 6.15 s, 3: 5.93 s, 4: 6.03 s.
+  // (Steiner) is about 4 r^3 at a = r/3, against 13.5 r^3 for the half stencil of side-r cells.
+  // Measured on in.lj (bench/lj): kSub = 2: 6.15 s, 3: 5.93 s, 4: 6.03 s.
   static constexpr int kSub = 3;
 
   // For every cell: itself and every distinct cell of larger index within kSub cells whose
