@@ -10,3 +10,7 @@ add_executable(test_nve test_nve.cpp)
 target_link_libraries(test_nve PRIVATE modmd_test_main)
 add_test(NAME physics.nve-energy COMMAND test_nve)
 set_tests_properties(physics.nve-energy PROPERTIES TIMEOUT 600)
+
+add_executable(test_cell_geometries test_cell_geometries.cpp)
+target_link_libraries(test_cell_geometries PRIVATE modmd_test_main)
+add_test(NAME physics.cell-geometries COMMAND test_cell_geometries)

@@ -76,7 +76,10 @@ struct PairList {
   std::vector<std::uint32_t> image;   // size N: start of the partners that need minimum_image
   std::vector<std::uint32_t> j;
   double radius = 0;
-  std::uint64_t builds = 0;  // incremented at each rebuild
+  std::uint64_t builds = 0;      // incremented at each rebuild
+  std::uint64_t candidates = 0;  // candidate pairs the last build examined (0 if not counted)
+  std::size_t cells = 0;         // cells of the last build (0 if the finder has none)
+  double stencil = 0;            // mean number of cells in a half stencil, the own cell included
   std::size_t pairs() const { return j.size(); }
 };
 

@@ -8,13 +8,26 @@
 #include <limits>
 #include <modmd/plugin.hpp>
 
+#include "tiling.hpp"
+
 namespace {
 using namespace modmd;
 
 template <int D>
 class CellList final : public NeighbourFinder<D> {
  public:
-  explicit CellList(const Params& p) : skin_(p.number("skin")) {}
+  explicit CellList(const Params& p)
+      : skin_(p.number("skin")), cell_size_(p.number("cell_size")), cells_mode_(p.string("mode") == "cells") {
+    const std::string name = p.has("geometry") ? p.string("geometry") : cells::geometries<D>().front().name;
+    std::string known;
+    for (const auto& g : cells::geometries<D>()) {
+      if (g.name == name) geometry_ = g;
+      known += (known.empty() ? "" : ", ") + g.name;
+    }
+    if (geometry_.name.empty())
+      throw ParamError("geometry", "'" + name + "' is not a " + std::to_string(D) + "D cell geometry; choose one of " + known);
+    if (cells_mode_) skin_ = 0;  // pairs from the cells at every evaluation: no skin needed
+  }
 
   double setup(const SetupContext<D>&, double cutoff) override {
     list_.radius = cutoff + skin_;
@@ -22,7 +35,7 @@ class CellList final : public NeighbourFinder<D> {
   }
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
-    if (!built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
+    if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
     const double lim2 = 0.25 * skin_ * skin_;
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Vec<D> d = box.displacement(p.x[i], x0_[i]);
@@ -34,31 +47,27 @@ class CellList final : public NeighbourFinder<D> {
   void build(const Particles<D>& p, const Box<D>& box) override {
     const std::size_t n = p.size();
     const double r = list_.radius, r2 = r * r;
-    // Cell grid: cells of side >= r / kSub, so partners lie within kSub cells in every direction.
-    std::array<int, D> nc;
-    Vec<D> inv_a, half_L;
-    std::size_t ncell = 1;
+    Vec<D> half_L;
+    // The tiling: for non-periodic axes it covers the particles' current extent.
+    Vec<D> lo, hi;
     for (int k = 0; k < D; ++k) {
-      nc[k] = std::clamp(static_cast<int>(std::floor(box.length(k) * kSub / r)), 1, 1 << 16);
-      inv_a[k] = nc[k] / box.length(k);
+      lo[k] = std::numeric_limits<double>::infinity();
+      hi[k] = -lo[k];
       half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
-      ncell *= static_cast<std::size_t>(nc[k]);
     }
-    if (nc != nc_ || box.lengths() != box_lengths_) {
-      nc_ = nc;
-      make_stencils(box, r);
-    }
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) {
+        lo[k] = std::min(lo[k], p.x[i][k]);
+        hi[k] = std::max(hi[k], p.x[i][k]);
+      }
+    tiling_.setup(geometry_, cell_size_, r, box, lo, hi);
+    const std::size_t ncell = tiling_.cells();
     // Counting sort of particles into cells (stable: ascending index within a cell).
     cell_of_.resize(n);
     start_.assign(ncell + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
-      std::size_t c = 0;
-      for (int k = D - 1; k >= 0; --k) {
-        int ck = static_cast<int>(std::floor(p.x[i][k] * inv_a[k]));
-        ck = std::clamp(ck, 0, nc[k] - 1);  // non-periodic: outside particles join the edge cell
-        c = c * static_cast<std::size_t>(nc[k]) + static_cast<std::size_t>(ck);
-      }
-      cell_of_[i] = static_cast<std::uint32_t>(c);
+      const std::uint32_t c = tiling_.cell_of(p.x[i]);
+      cell_of_[i] = c;
       ++start_[c + 1];
     }
     for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
@@ -79,23 +88,25 @@ class CellList final : public NeighbourFinder<D> {
     list_.offset.resize(n + 1);
     list_.image.resize(n);
     std::size_t np = 0;
+    std::uint64_t examined = 0;
     for (std::size_t i = 0; i < n; ++i) {
       list_.offset[i] = static_cast<std::uint32_t>(np);
       const std::uint32_t c = cell_of_[i];
       const Vec<D> xi = p.x[i];
       const std::uint32_t own = position_[i];
       std::size_t candidates = 0;
-      for (std::uint32_t s = stencil_start_[c]; s < stencil_start_[c + 1]; ++s)
-        candidates += start_[runs_[s].last + 1] - start_[runs_[s].first];
+      const cells::Run* rb = tiling_.stencil_begin(c);
+      const cells::Run* re = tiling_.stencil_end(c);
+      for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
       if (list_.j.size() < np + candidates) list_.j.resize(2 * (np + candidates));
       if (wrapped_.size() < candidates) wrapped_.resize(candidates);
       std::uint32_t* out = list_.j.data() + np;
       std::uint32_t* wout = wrapped_.data();
       std::size_t a = 0, w = 0;
-      for (std::uint32_t s = stencil_start_[c]; s < stencil_start_[c + 1]; ++s) {
+      for (const cells::Run* run = rb; run != re; ++run) {
         // the run that starts with the own cell begins after i (pairs i < j within a cell)
-        const std::uint32_t m0 = runs_[s].first == c ? own + 1 : start_[runs_[s].first];
-        const std::uint32_t m1 = start_[runs_[s].last + 1];
+        const std::uint32_t m0 = run->first == c ? own + 1 : start_[run->first];
+        const std::uint32_t m1 = start_[run->last + 1];
         for (std::uint32_t m = m0; m < m1; ++m) {
           Vec<D> d;
           bool plain = true;
@@ -112,12 +123,16 @@ class CellList final : public NeighbourFinder<D> {
           w += in & !plain;
         }
       }
+      examined += candidates - (own + 1 - start_[c]);
       list_.image[i] = static_cast<std::uint32_t>(np + a);
       std::copy(wout, wout + w, out + a);
       np += a + w;
     }
     list_.j.resize(np);
     list_.offset[n] = static_cast<std::uint32_t>(np);
+    list_.candidates = examined;
+    list_.cells = tiling_.cells();
+    list_.stencil = tiling_.mean_half_stencil();
     ++list_.builds;
     x0_ = p.x;
     generation_ = p.generation();
@@ -128,82 +143,15 @@ class CellList final : public NeighbourFinder<D> {
   const PairList& pairs() const override { return list_; }
 
  private:
-  // Cells are cut kSub times finer than the list radius: the pruned stencil then covers less
-  // volume than the 3^D cells of side r: the half of the cell swept by a ball of radius r
-  // (Steiner) is about 4 r^3 at a = r/3, against 13.5 r^3 for the half stencil of side-r cells.
-  // Measured on in.lj (bench/lj): kSub = 2: 6.15 s, 3: 5.93 s, 4: 6.03 s.
-  static constexpr int kSub = 3;
-
-  // For every cell: itself and every distinct cell of larger index within kSub cells whose
-  // smallest distance to it is below the list radius.
-  void make_stencils(const Box<D>& box, double r) {
-    std::size_t ncell = 1;
-    Vec<D> a;
-    for (int k = 0; k < D; ++k) {
-      ncell *= static_cast<std::size_t>(nc_[k]);
-      a[k] = box.length(k) / nc_[k];
-    }
-    stencil_start_.assign(ncell + 1, 0);
-    runs_.clear();
-    constexpr int width = 2 * kSub + 1;
-    int total = 1;
-    for (int k = 0; k < D; ++k) total *= width;
-    std::vector<std::uint32_t> nb;
-    for (std::size_t c = 0; c < ncell; ++c) {
-      std::array<int, D> cc;
-      std::size_t rest = c;
-      for (int k = 0; k < D; ++k) {
-        cc[k] = static_cast<int>(rest % static_cast<std::size_t>(nc_[k]));
-        rest /= static_cast<std::size_t>(nc_[k]);
-      }
-      nb.clear();
-      for (int o = 0; o < total; ++o) {
-        int oo = o;
-        std::size_t idx = 0, mul = 1;
-        bool ok = true;
-        double gap2 = 0;
-        for (int k = 0; k < D; ++k) {
-          const int off = (oo % width) - kSub;
-          oo /= width;
-          const double gap = std::max(std::abs(off) - 1, 0) * a[k];
-          gap2 += gap * gap;
-          int ck = cc[k] + off;
-          if (ck < 0 || ck >= nc_[k]) {
-            if (!box.periodic(k)) {
-              ok = false;
-              break;
-            }
-            ck = ((ck % nc_[k]) + nc_[k]) % nc_[k];
-          }
-          idx += mul * static_cast<std::size_t>(ck);
-          mul *= static_cast<std::size_t>(nc_[k]);
-        }
-        if (ok && gap2 < r * r && idx >= c) nb.push_back(static_cast<std::uint32_t>(idx));
-      }
-      std::sort(nb.begin(), nb.end());
-      nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
-      for (std::size_t q = 0; q < nb.size(); ++q) {  // merge cells consecutive in memory into runs
-        if (!runs_.empty() && stencil_start_[c] < runs_.size() && runs_.back().last + 1 == nb[q])
-          runs_.back().last = nb[q];
-        else
-          runs_.push_back({nb[q], nb[q]});
-      }
-      stencil_start_[c + 1] = static_cast<std::uint32_t>(runs_.size());
-    }
-  }
-
-  double skin_;
+  double skin_, cell_size_;
+  bool cells_mode_;
+  cells::Geometry<D> geometry_;
+  cells::Tiling<D> tiling_;
   PairList list_;
   bool built_ = false;
   std::uint64_t generation_ = 0;
   Vec<D> box_lengths_{};
   std::vector<Vec<D>> x0_;
-  std::array<int, D> nc_{};
-  struct Run {
-    std::uint32_t first, last;  // cells first..last, consecutive in memory
-  };
-  std::vector<std::uint32_t> stencil_start_;
-  std::vector<Run> runs_;
   std::vector<std::uint32_t> cell_of_, start_, members_, fill_, position_, wrapped_;
   std::vector<Vec<D>> xs_;
 };
@@ -211,6 +159,17 @@ class CellList final : public NeighbourFinder<D> {
 
 MODMD_PLUGIN(modmd::PluginManifest{
     "cell-list", modmd::Kind::NeighbourFinder, "1.0",
-    "linked cells (cubic in 3D, square in 2D) building a half Verlet list with skin, rebuilt on need",
-    {modmd::param_float("skin", 0.3, "length", "list radius minus the largest cutoff", 0.0)},
+    "linked cells of a chosen geometry building a half Verlet list with skin (or pairs every step)",
+    {modmd::param_float("skin", 0.3, "length", "list radius minus the largest cutoff (mode = verlet)", 0.0),
+     modmd::optional_param(modmd::param_string(
+         "geometry", std::nullopt,
+         "cell shape: square, hexagonal, triangular (2D); cubic, hex-prism, truncated-octahedral (3D); "
+         "default square / cubic")),
+     modmd::positive(modmd::param_float(
+         "cell_size", 1.0 / 3.0, "",
+         "cell scale relative to the one at which the touching cells hold every partner (measured fastest: 1/3)")),
+     modmd::param_string("mode", "verlet",
+                         "verlet: half Verlet list with skin, rebuilt on need; cells: pairs from the cells at "
+                         "every evaluation (no skin)",
+                         {"verlet", "cells"})},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})

@@ -1,0 +1,372 @@
+#include "tiling.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+namespace modmd::cells {
+
+template <>
+std::vector<Geometry<2>> geometries<2>() {
+  const double s3 = std::sqrt(3.0);
+  return {
+      {"square", {1, 1}, {{0.5, 0.5}}},
+      {"hexagonal", {1, s3}, {{0.25, 0.25}, {0.75, 0.75}}},
+      // honeycomb sites: their Voronoi cells are equilateral triangles
+      {"triangular", {1, s3}, {{0.25, 0.1}, {0.75, 0.2666666666666667}, {0.75, 0.6}, {0.25, 0.7666666666666667}}},
+  };
+}
+template <>
+std::vector<Geometry<3>> geometries<3>() {
+  const double s3 = std::sqrt(3.0);
+  return {
+      {"cubic", {1, 1, 1}, {{0.5, 0.5, 0.5}}},
+      // prism height = hexagon side (1/sqrt 3 for unit site spacing): equal gaps in-plane and along z
+      {"hex-prism", {1, s3, 1 / s3}, {{0.25, 0.25, 0.5}, {0.75, 0.75, 0.5}}},
+      {"truncated-octahedral", {1, 1, 1}, {{0.25, 0.25, 0.25}, {0.75, 0.75, 0.75}}},
+  };
+}
+
+namespace {
+
+template <int D>
+Vec<D> site(const Geometry<D>& g, const Vec<D>& A, const std::array<int, D>& cell, int b) {
+  Vec<D> s;
+  for (int k = 0; k < D; ++k) s[k] = (cell[k] + g.basis[static_cast<std::size_t>(b)][k]) * A[k];
+  return s;
+}
+
+// Solves the D x D system M x = c (Cramer / Gauss); false if singular.
+template <int D>
+bool solve(std::array<Vec<D>, D> M, Vec<D> c, Vec<D>& x) {
+  for (int col = 0; col < D; ++col) {
+    int piv = col;
+    for (int r = col + 1; r < D; ++r)
+      if (std::fabs(M[r][col]) > std::fabs(M[piv][col])) piv = r;
+    if (std::fabs(M[piv][col]) < 1e-12) return false;
+    std::swap(M[piv], M[col]);
+    std::swap(c[piv], c[col]);
+    for (int r = 0; r < D; ++r) {
+      if (r == col) continue;
+      const double f = M[r][col] / M[col][col];
+      for (int k = 0; k < D; ++k) M[r][k] -= f * M[col][k];
+      c[r] -= f * c[col];
+    }
+  }
+  for (int k = 0; k < D; ++k) x[k] = c[k] / M[k][k];
+  return true;
+}
+
+// Vertices of the Voronoi cell of basis site b (in conventional cell 0) of the lattice with
+// conventional edges A: intersections of D bisector planes that satisfy all bisector constraints.
+template <int D>
+std::vector<Vec<D>> voronoi_vertices(const Geometry<D>& g, const Vec<D>& A, int b) {
+  const Vec<D> s = site<D>(g, A, {}, b);
+  std::vector<Vec<D>> normal;
+  std::vector<double> rhs;
+  std::array<int, D> c{};
+  const int range = 2, width = 2 * range + 1;
+  int total = 1;
+  for (int k = 0; k < D; ++k) total *= width;
+  for (int o = 0; o < total; ++o) {
+    int oo = o;
+    for (int k = 0; k < D; ++k) {
+      c[k] = oo % width - range;
+      oo /= width;
+    }
+    for (int b2 = 0; b2 < static_cast<int>(g.basis.size()); ++b2) {
+      const Vec<D> p = site<D>(g, A, c, b2);
+      Vec<D> n;
+      double r = 0, len2 = 0;
+      for (int k = 0; k < D; ++k) {
+        n[k] = p[k] - s[k];
+        r += n[k] * 0.5 * (p[k] + s[k]);
+        len2 += n[k] * n[k];
+      }
+      if (len2 < 1e-20) continue;  // the site itself
+      normal.push_back(n);
+      rhs.push_back(r);
+    }
+  }
+  std::vector<Vec<D>> verts;
+  const std::size_t m = normal.size();
+  auto feasible = [&](const Vec<D>& x) {
+    for (std::size_t q = 0; q < m; ++q) {
+      double v = 0;
+      for (int k = 0; k < D; ++k) v += normal[q][k] * x[k];
+      if (v > rhs[q] + 1e-9) return false;
+    }
+    return true;
+  };
+  auto add = [&](const Vec<D>& x) {
+    for (const auto& v : verts) {
+      double d2 = 0;
+      for (int k = 0; k < D; ++k) d2 += (v[k] - x[k]) * (v[k] - x[k]);
+      if (d2 < 1e-18) return;
+    }
+    verts.push_back(x);
+  };
+  std::array<std::size_t, 3> idx{};
+  for (idx[0] = 0; idx[0] < m; ++idx[0])
+    for (idx[1] = idx[0] + 1; idx[1] < m; ++idx[1]) {
+      if constexpr (D == 2) {
+        Vec<D> x;
+        if (solve<D>({normal[idx[0]], normal[idx[1]]}, {rhs[idx[0]], rhs[idx[1]]}, x) && feasible(x)) add(x);
+      } else {
+        for (idx[2] = idx[1] + 1; idx[2] < m; ++idx[2]) {
+          Vec<D> x;
+          if (solve<D>({normal[idx[0]], normal[idx[1]], normal[idx[2]]}, {rhs[idx[0]], rhs[idx[1]], rhs[idx[2]]}, x) &&
+              feasible(x))
+            add(x);
+        }
+      }
+    }
+  return verts;
+}
+
+template <int D>
+std::vector<Vec<D>> shifted(std::vector<Vec<D>> v, const Vec<D>& by) {
+  for (auto& x : v)
+    for (int k = 0; k < D; ++k) x[k] += by[k];
+  return v;
+}
+
+template <int D>
+double circumradius(const std::vector<Vec<D>>& v, const Vec<D>& s) {
+  double r = 0;
+  for (const auto& x : v) {
+    double d2 = 0;
+    for (int k = 0; k < D; ++k) d2 += (x[k] - s[k]) * (x[k] - s[k]);
+    r = std::max(r, std::sqrt(d2));
+  }
+  return r;
+}
+
+// Calls f(offset, basis2, distance between cell (0, b) and cell (offset, basis2)) for every
+// cell whose sites are closer than `reach` to site b.
+template <int D, class F>
+void for_cells_near(const Geometry<D>& g, const Vec<D>& A, int b, double reach,
+                    const std::vector<std::vector<Vec<D>>>& verts, F&& f) {
+  const Vec<D> s = site<D>(g, A, {}, b);
+  std::array<int, D> range;
+  int total = 1;
+  for (int k = 0; k < D; ++k) {
+    range[k] = static_cast<int>(std::ceil(reach / A[k])) + 1;
+    total *= 2 * range[k] + 1;
+  }
+  std::array<int, D> c;
+  for (int o = 0; o < total; ++o) {
+    int oo = o;
+    for (int k = 0; k < D; ++k) {
+      c[k] = oo % (2 * range[k] + 1) - range[k];
+      oo /= 2 * range[k] + 1;
+    }
+    for (int b2 = 0; b2 < static_cast<int>(g.basis.size()); ++b2) {
+      const Vec<D> p = site<D>(g, A, c, b2);
+      double d2 = 0;
+      for (int k = 0; k < D; ++k) d2 += (p[k] - s[k]) * (p[k] - s[k]);
+      if (std::sqrt(d2) >= reach) continue;
+      const Vec<D> shift = [&] {
+        Vec<D> sh;
+        const Vec<D> p0 = site<D>(g, A, {}, b2);
+        for (int k = 0; k < D; ++k) sh[k] = p[k] - p0[k];
+        return sh;
+      }();
+      const double dist = polytope_distance<D>(verts[static_cast<std::size_t>(b)],
+                                               shifted<D>(verts[static_cast<std::size_t>(b2)], shift));
+      f(c, b2, dist);
+    }
+  }
+}
+
+
+// One-ring scale of the unit geometry (1 / the smallest gap between cells that do not touch),
+// computed once per geometry and process: it needs many exact distance computations.
+template <int D>
+double one_ring_scale_of(const Geometry<D>& g) {
+  static std::mutex m;
+  static std::map<std::string, double> cache;
+  std::lock_guard<std::mutex> lock(m);
+  if (auto it = cache.find(g.name); it != cache.end()) return it->second;
+  std::vector<std::vector<Vec<D>>> verts;
+  double rc = 0;
+  for (int b = 0; b < static_cast<int>(g.basis.size()); ++b) {
+    verts.push_back(voronoi_vertices<D>(g, g.conventional, b));
+    rc = std::max(rc, circumradius<D>(verts.back(), site<D>(g, g.conventional, {}, b)));
+  }
+  double gap = std::numeric_limits<double>::infinity();
+  for (int b = 0; b < static_cast<int>(g.basis.size()); ++b)
+    for_cells_near<D>(g, g.conventional, b, 4 * rc, verts, [&](const std::array<int, D>&, int, double dist) {
+      if (dist > 1e-9) gap = std::min(gap, dist);
+    });
+  return cache[g.name] = 1.0 / gap;  // unit geometry scaled by r / gap: the one ring suffices
+}
+
+}  // namespace
+
+template <int D>
+void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r) {
+  const int nb = static_cast<int>(g.basis.size());
+  std::vector<std::vector<Vec<D>>> verts(static_cast<std::size_t>(nb));
+  double rc = 0;
+  for (int b = 0; b < nb; ++b) {
+    verts[static_cast<std::size_t>(b)] = voronoi_vertices<D>(g, A, b);
+    rc = std::max(rc, circumradius<D>(verts[static_cast<std::size_t>(b)], site<D>(g, A, {}, b)));
+  }
+  offsets_.assign(static_cast<std::size_t>(nb), {});
+  cell_volume_ = 1;
+  for (int k = 0; k < D; ++k) cell_volume_ *= A[k];
+  cell_volume_ /= nb;
+  for (int b = 0; b < nb; ++b)
+    for_cells_near<D>(g, A, b, r + 2 * rc + 1e-9, verts, [&](const std::array<int, D>& c, int b2, double dist) {
+      if (dist < r) offsets_[static_cast<std::size_t>(b)].push_back({c, b2});
+    });
+}
+
+template <int D>
+void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
+                      const Vec<D>& hi) {
+  if (g.name != geom_.name) {
+    geom_ = g;
+    one_ring_ = one_ring_scale_of(g);
+    simple_ = g.basis.size() == 1;
+  }
+  Vec<D> A;
+  for (int k = 0; k < D; ++k) {
+    periodic_[k] = box.periodic(k);
+    const double target = g.conventional[k] * one_ring_ * cell_size * r;
+    if (periodic_[k]) {
+      n_[k] = std::clamp(static_cast<int>(std::floor(box.length(k) / target)), 1, 1 << 16);
+      A[k] = box.length(k) / n_[k];  // stretched to tile the box exactly
+      origin_[k] = 0;
+    } else {
+      A[k] = target;
+      n_[k] = std::clamp(static_cast<int>(std::ceil((hi[k] - lo[k]) / A[k])) + 2, 3, 1 << 16);
+      origin_[k] = lo[k] - A[k];  // one spare cell on each side: every nearest site exists
+    }
+  }
+  if (A != derived_A_ || r != derived_r_) {
+    derive_offsets(g, A, r);
+    derived_A_ = A;
+    derived_r_ = r;
+    n_cells_ = 0;  // force the expansion below
+  }
+  A_ = A;
+  std::size_t cells = g.basis.size();
+  for (int k = 0; k < D; ++k) cells *= static_cast<std::size_t>(n_[k]);
+  if (cells != n_cells_ || start_.empty()) {
+    n_cells_ = cells;
+    expand(box);
+  }
+}
+
+template <int D>
+void Tiling<D>::expand(const Box<D>&) {
+  const std::size_t nb = geom_.basis.size();
+  start_.assign(n_cells_ + 1, 0);
+  runs_.clear();
+  std::vector<std::uint32_t> nbrs;
+  for (std::size_t c = 0; c < n_cells_; ++c) {
+    const int b = static_cast<int>(c % nb);
+    std::size_t rest = c / nb;
+    std::array<int, D> cc;
+    for (int k = 0; k < D; ++k) {
+      cc[k] = static_cast<int>(rest % static_cast<std::size_t>(n_[k]));
+      rest /= static_cast<std::size_t>(n_[k]);
+    }
+    nbrs.clear();
+    for (const auto& off : offsets_[static_cast<std::size_t>(b)]) {
+      std::size_t idx = 0, mul = 1;
+      bool ok = true;
+      for (int k = 0; k < D; ++k) {
+        int ck = cc[k] + off.d[k];
+        if (ck < 0 || ck >= n_[k]) {
+          if (!periodic_[k]) {
+            ok = false;
+            break;
+          }
+          ck = ((ck % n_[k]) + n_[k]) % n_[k];
+        }
+        idx += mul * static_cast<std::size_t>(ck);
+        mul *= static_cast<std::size_t>(n_[k]);
+      }
+      const std::size_t c2 = idx * nb + static_cast<std::size_t>(off.basis);
+      if (ok && c2 >= c) nbrs.push_back(static_cast<std::uint32_t>(c2));
+    }
+    std::sort(nbrs.begin(), nbrs.end());
+    nbrs.erase(std::unique(nbrs.begin(), nbrs.end()), nbrs.end());
+    for (std::size_t q = 0; q < nbrs.size(); ++q) {
+      if (start_[c] < runs_.size() && runs_.back().last + 1 == nbrs[q])
+        runs_.back().last = nbrs[q];
+      else
+        runs_.push_back({nbrs[q], nbrs[q]});
+    }
+    start_[c + 1] = static_cast<std::uint32_t>(runs_.size());
+  }
+}
+
+template <int D>
+std::uint32_t Tiling<D>::cell_of(const Vec<D>& x) const {
+  std::array<int, D> i;
+  for (int k = 0; k < D; ++k)
+    i[k] = std::clamp(static_cast<int>(std::floor((x[k] - origin_[k]) / A_[k])), 0, n_[k] - 1);
+  const std::size_t nb = geom_.basis.size();
+  if (simple_) {
+    std::size_t idx = 0;
+    for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(n_[k]) + static_cast<std::size_t>(i[k]);
+    return static_cast<std::uint32_t>(idx);
+  }
+  // nearest site among the 3^D surrounding conventional cells
+  double best = std::numeric_limits<double>::infinity();
+  std::size_t best_idx = 0;
+  int total = 1;
+  for (int k = 0; k < D; ++k) total *= 3;
+  for (int o = 0; o < total; ++o) {
+    int oo = o;
+    std::array<int, D> c;
+    std::size_t idx = 0, mul = 1;
+    bool ok = true;
+    for (int k = 0; k < D; ++k) {
+      c[k] = i[k] + oo % 3 - 1;
+      oo /= 3;
+      int ck = c[k];
+      if (ck < 0 || ck >= n_[k]) {
+        if (!periodic_[k]) {
+          ok = false;
+          break;
+        }
+        ck = ((ck % n_[k]) + n_[k]) % n_[k];
+      }
+      idx += mul * static_cast<std::size_t>(ck);
+      mul *= static_cast<std::size_t>(n_[k]);
+    }
+    if (!ok) continue;
+    for (std::size_t b = 0; b < nb; ++b) {
+      double d2 = 0;
+      for (int k = 0; k < D; ++k) {
+        const double s = origin_[k] + (c[k] + geom_.basis[b][k]) * A_[k];
+        d2 += (x[k] - s) * (x[k] - s);
+      }
+      if (d2 < best) {
+        best = d2;
+        best_idx = idx * nb + b;
+      }
+    }
+  }
+  return static_cast<std::uint32_t>(best_idx);
+}
+
+template <int D>
+double Tiling<D>::mean_half_stencil() const {
+  std::size_t total = 0;
+  for (const auto& r : runs_) total += r.last - r.first + 1;
+  return n_cells_ ? static_cast<double>(total) / static_cast<double>(n_cells_) : 0.0;
+}
+
+template class Tiling<2>;
+template class Tiling<3>;
+
+}  // namespace modmd::cells

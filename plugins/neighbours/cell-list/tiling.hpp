@@ -1,0 +1,84 @@
+#pragma once
+// Cell tilings for the cell list: the cells are the Voronoi cells of a periodic set of sites (a
+// lattice with a basis), which covers the box exactly when the conventional cell is stretched
+// to divide the box lengths:
+//   square / cubic         simple square / cubic lattice      -> squares / cubes
+//   hexagonal              triangular lattice                 -> hexagons (side = spacing / sqrt 3)
+//   triangular             honeycomb lattice                  -> equilateral triangles
+//   hex-prism              triangular lattice x layers in z   -> hexagonal prisms
+//   truncated-octahedral   bcc lattice                        -> truncated octahedra
+// The half stencil of a cell is derived, not typed in: every cell whose (exact, CGAL) minimum
+// distance to it is below the list radius, kept once per unordered pair by cell index.
+// The size: `cell_size` = 1 is the scale at which the cells touching a cell (the one ring)
+// already contain every partner, i.e. the smallest gap between non-touching cells equals the
+// list radius; smaller cells need larger stencils, derived the same way.
+#include <modmd/box.hpp>
+#include <string>
+#include <vector>
+
+namespace modmd::cells {
+
+template <int D>
+double polytope_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b);
+
+template <int D>
+struct Geometry {
+  std::string name;
+  Vec<D> conventional;         // edge lengths of the conventional cell at unit scale
+  std::vector<Vec<D>> basis;   // sites, in fractions of the conventional cell
+};
+
+// Known geometries for dimension D; the first one is the default.
+template <int D>
+std::vector<Geometry<D>> geometries();
+
+struct Run {
+  std::uint32_t first, last;  // cells first..last, consecutive in memory
+};
+
+template <int D>
+class Tiling {
+ public:
+  // Sets up cells of the named geometry for list radius r. Periodic axes are tiled exactly;
+  // non-periodic axes cover [lo, hi] (the particles' extent) with one spare cell each side.
+  void setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
+             const Vec<D>& hi);
+  std::size_t cells() const { return n_cells_; }
+  // The cell (nearest site) of a position.
+  std::uint32_t cell_of(const Vec<D>& x) const;
+  // Half stencil of cell c as runs of consecutive cell indices; the first run starts at c.
+  const Run* stencil_begin(std::uint32_t c) const { return runs_.data() + start_[c]; }
+  const Run* stencil_end(std::uint32_t c) const { return runs_.data() + start_[c + 1]; }
+  // Volume (area) of one cell, number of cells in the half stencil of each basis type.
+  double cell_volume() const { return cell_volume_; }
+  double mean_half_stencil() const;  // averaged over cells, own cell included
+  const std::array<int, D>& grid() const { return n_; }
+  // Scale at which the one ring suffices, in units of the list radius (for docs and tests).
+  double one_ring_scale() const { return one_ring_; }
+
+ private:
+  struct Offset {
+    std::array<int, D> d;  // conventional-cell offset
+    int basis;             // basis index of the other cell
+  };
+  void derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r);
+  void expand(const Box<D>& box);
+
+  Geometry<D> geom_;
+  Vec<D> A_{};       // actual conventional cell edges
+  Vec<D> origin_{};  // lower corner of the tiled region
+  std::array<int, D> n_{};
+  std::array<bool, D> periodic_{};
+  std::size_t n_cells_ = 0;
+  double cell_volume_ = 0, one_ring_ = 0;
+  bool simple_ = false;  // one site per conventional cell at its centre: cell_of is a floor
+  std::vector<std::vector<Offset>> offsets_;  // per basis type
+  std::vector<std::uint32_t> start_;
+  std::vector<Run> runs_;
+  // cache of the derivation
+  Vec<D> derived_A_{};
+  double derived_r_ = -1;
+  std::string derived_name_;
+};
+
+}  // namespace modmd::cells
