@@ -1,0 +1,3 @@
+add_test(NAME neighbours.compare-command
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_compare.py $<TARGET_FILE:modmd>
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
