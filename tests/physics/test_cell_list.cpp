@@ -132,3 +132,41 @@ steps = 300
   const auto within_rc = all_pairs(p, sim.box(), 2.5);
   for (const auto& pr : within_rc) CHECK(got.count(pr) == 1);
 }
+
+TEST_CASE("re-sorting by cell keeps ids and physics (up to summation order)") {
+  const std::string scene = R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [5, 5, 5]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 3.0
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.002
+[run]
+steps = 60
+)";
+  auto final_state = [&](const char* sort) {
+    Simulation<3> sim(test::scene_from(scene, {std::string("neighbours.sort_every=") + sort}));
+    sim.initialize();
+    sim.run();
+    const auto& p = sim.particles();
+    std::vector<Vec<3>> by_id(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) by_id[static_cast<std::size_t>(p.id[i])] = p.x[i];
+    return std::make_pair(by_id, p.id);
+  };
+  const auto [plain, ids_plain] = final_state("0");
+  const auto [sorted, ids_sorted] = final_state("1");
+  CHECK(ids_plain != ids_sorted);  // the sort did reorder the particles
+  double err = 0;
+  for (std::size_t i = 0; i < plain.size(); ++i)
+    for (int k = 0; k < 3; ++k) err = std::max(err, std::fabs(plain[i][k] - sorted[i][k]));
+  CHECK(err < 1e-9);
+}
