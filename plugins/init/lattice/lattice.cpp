@@ -1,7 +1,9 @@
 // Crystal lattices filling a periodic box: fcc, bcc, sc (3D); square, hexagonal (2D).
+#include <algorithm>
 #include <cmath>
 #include <modmd/plugin.hpp>
 #include <string>
+#include <vector>
 
 namespace {
 using namespace modmd;
@@ -33,6 +35,7 @@ class Lattice final : public Initializer<D> {
       throw ParamError(p.has("density") ? "spacing" : "density", "give exactly one of 'density' and 'spacing'");
     if (p.has("density")) density_ = p.number("density");
     if (p.has("spacing")) spacing_ = p.number("spacing");
+    if (p.has("count")) count_ = p.integer("count");
   }
   Requirements requirements() const override { return {}; }
 
@@ -40,9 +43,20 @@ class Lattice final : public Initializer<D> {
     const Basis b = basis_of(type_);
     double cell_volume_over_a = 1;  // volume of one cell / a^D
     for (int k = 0; k < D; ++k) cell_volume_over_a *= b.aspect[k];
-    // density = sites per cell / cell volume  ->  a
+    const std::size_t nsites = [&] {
+      std::size_t s = b.sites.size();
+      for (int k = 0; k < D; ++k) s *= static_cast<std::size_t>(cells_[k]);
+      return s;
+    }();
+    if (count_ > 0 && static_cast<std::size_t>(count_) > nsites)
+      throw ParamError("count", "count (" + std::to_string(count_) + ") exceeds the " + std::to_string(nsites) +
+                                    " lattice sites; use more cells");
+    // density = sites per cell / cell volume  ->  a; with count, density is that of the kept
+    // particles, so the full lattice is denser by nsites / count
+    const double site_density =
+        count_ > 0 ? density_ * static_cast<double>(nsites) / static_cast<double>(count_) : density_;
     const double a = spacing_ > 0 ? spacing_
-                                  : std::pow(static_cast<double>(b.sites.size()) / (density_ * cell_volume_over_a),
+                                  : std::pow(static_cast<double>(b.sites.size()) / (site_density * cell_volume_over_a),
                                              1.0 / D);
     Vec<D> L;
     std::array<bool, D> periodic;
@@ -58,6 +72,19 @@ class Lattice final : public Initializer<D> {
       for (int k = 0; k < D; ++k) n *= static_cast<std::size_t>(cells_[k]);
       return n;
     }();
+    // vacancies: keep `count` sites chosen uniformly (partial Fisher-Yates on the site indices)
+    std::vector<char> keep(nsites, 1);
+    if (count_ > 0 && static_cast<std::size_t>(count_) < nsites) {
+      std::vector<std::size_t> idx(nsites);
+      for (std::size_t q = 0; q < nsites; ++q) idx[q] = q;
+      const std::size_t remove = nsites - static_cast<std::size_t>(count_);
+      for (std::size_t q = 0; q < remove; ++q) {
+        const std::size_t r = q + static_cast<std::size_t>(ctx.rng.uniform() * static_cast<double>(nsites - q));
+        std::swap(idx[q], idx[std::min(r, nsites - 1)]);
+        keep[idx[q]] = 0;
+      }
+    }
+    std::size_t site = 0;
     // z slowest, x fastest, like LAMMPS' create_atoms: neighbours in space are close in memory.
     for (std::size_t idx = 0; idx < ncells; ++idx) {
       std::size_t r = idx;
@@ -66,6 +93,7 @@ class Lattice final : public Initializer<D> {
         r /= static_cast<std::size_t>(cells_[k]);
       }
       for (const auto& s : b.sites) {
+        if (!keep[site++]) continue;
         Vec<D> x;
         for (int k = 0; k < D; ++k) x[k] = (c[k] + s[k]) * a * b.aspect[k];
         ctx.particles.add(x, Vec<D>{}, 1.0 / mass_);
@@ -78,6 +106,7 @@ class Lattice final : public Initializer<D> {
   double mass_;
   std::array<int, D> cells_{};
   double density_ = 0, spacing_ = 0;
+  std::int64_t count_ = 0;  // 0: every site
 };
 }  // namespace
 
@@ -90,5 +119,9 @@ MODMD_PLUGIN(modmd::PluginManifest{
          modmd::param_float("density", std::nullopt, "1/length^D", "number density; sets the lattice constant"))),
      modmd::optional_param(modmd::positive(
          modmd::param_float("spacing", std::nullopt, "length", "lattice constant (instead of density)"))),
+     modmd::optional_param(modmd::param_int(
+         "count", std::nullopt,
+         "keep this many sites, chosen at random (vacancies); 'density' is then the density of the kept particles",
+         1)),
      modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass"))},
     modmd::factory2<Lattice>(), modmd::factory3<Lattice>()})

@@ -1,0 +1,686 @@
+// Lubachevsky-Stillinger packer: event-driven hard spheres (discs in 2D) whose radii grow
+// linearly in time, in a periodic cube (square), from random points with zero radii, until a
+// target packing fraction or jamming (reduced pressure above max_pressure).
+//
+// Algorithm (Lubachevsky & Stillinger 1990; Donev, Torquato & Stillinger 2005):
+//  - radii R_i(t) = r_i G(t), G(t) = G0 + g t; r_i are the fixed relative radii (number mean 1),
+//    g = growth_rate / 2 so that growth_rate = d(mean diameter)/dt at kT = m = 1;
+//  - one scheduled event per particle (its earliest collision or cell crossing) in an indexed
+//    binary heap; a collision stores the partner's collision counter at prediction time and is
+//    dropped (the particle re-predicted) if the partner collided since;
+//  - cell lists whose cells are at least the largest diameter at a cap packing fraction; a grid
+//    event rebuilds them (larger cells) if the radii outgrow them;
+//  - collision rule for growing spheres: the normal relative velocity v_n becomes 2 s - v_n,
+//    s = (r_i + r_j) g the growth speed of the contact distance, so the gap opens as fast as it
+//    closed;
+//  - every `window` collisions per particle all particles are synchronised, the reduced pressure
+//    Z = 1 + sum(sigma_ij |dp_ij|) / (D N kT dt) is measured, velocities are rescaled to kT = 1,
+//    the local time origin is reset (event times stay small, so gaps of 1e-12 stay resolvable)
+//    and the calendar is rebuilt.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <modmd/plugin.hpp>
+#include <numeric>
+#include <string>
+#include <vector>
+
+namespace {
+using namespace modmd;
+
+constexpr double kPi = 3.14159265358979323846;
+
+template <int D>
+double ball_volume(double R) {
+  if constexpr (D == 3) return 4.0 / 3.0 * kPi * R * R * R;
+  else return kPi * R * R;
+}
+
+struct PackResult {
+  double packing_fraction = 0, reduced_pressure = 0, seconds = 0, cpu_seconds = 0;
+  std::uint64_t collisions = 0, events = 0, crossings = 0, windows = 0, regrids = 0;
+  std::string stop;  // "packing_fraction", "jammed", "max_events"
+};
+
+// Relative radii (number mean 1) from the radii/fractions options: species in order, counts
+// rounded so that they sum to N.
+inline std::vector<double> relative_radii(std::size_t n, const std::vector<double>& radii,
+                                          const std::vector<double>& fractions) {
+  std::vector<double> out;
+  out.reserve(n);
+  double ftot = 0;
+  for (double f : fractions) ftot += f;
+  double acc = 0;
+  std::size_t done = 0;
+  for (std::size_t s = 0; s < radii.size(); ++s) {
+    acc += fractions[s] / ftot;
+    const std::size_t upto =
+        s + 1 == radii.size() ? n : std::min(n, static_cast<std::size_t>(std::llround(acc * static_cast<double>(n))));
+    for (; done < upto; ++done) out.push_back(radii[s]);
+  }
+  double mean = 0;
+  for (double r : out) mean += r;
+  mean /= static_cast<double>(n);
+  for (double& r : out) r /= mean;
+  return out;
+}
+
+template <int D>
+class Packer {
+ public:
+  struct Options {
+    double growth_rate = 0.01, final_growth_rate = 0.01, switch_pressure = 1e300;
+    double phi_target = 1.0, max_pressure = 1e12, window = 10.0;
+    std::uint64_t max_events = 0;
+    bool debug = false;
+  };
+  Packer(std::size_t n, const std::vector<double>& rel, const Options& o, Rng& rng) : n_(n), o_(o) {
+    g_ = 0.5 * o.growth_rate;
+    L_ = std::pow(static_cast<double>(n), 1.0 / D);  // number density 1 inside the packer
+    p_.resize(n);
+    double vol_rel = 0;
+    rmax_ = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      p_[i].r = rel[i];
+      vol_rel += ball_volume<D>(rel[i]);
+      rmax_ = std::max(rmax_, rel[i]);
+    }
+    vol_rel_ = vol_rel;
+    Vbox_ = std::pow(L_, D);
+    Gtarget_ = std::pow(o.phi_target * Vbox_ / vol_rel, 1.0 / D);
+    count_.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int k = 0; k < D; ++k) p_[i].x[k] = rng.uniform() * L_;
+      p_[i].t = 0;
+    }
+    Vec<D> mom{};
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) {
+        p_[i].v[k] = rng.normal();
+        mom[k] += p_[i].v[k];
+      }
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) p_[i].v[k] -= mom[k] / static_cast<double>(n);
+    rescale_velocities();
+    ev_time_.assign(n, 0);
+    ev_kind_.assign(n, 0);
+    ev_count_.assign(n, 0);
+    heap_.resize(n);
+    hpos_.resize(n);
+    cell_.resize(n);
+    slot_.resize(n);
+    const double cap = std::min(o.phi_target, D == 3 ? 0.76 : 0.92);
+    regrid(cap);
+  }
+
+  PackResult run() {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
+    PackResult res;
+    double Z = 1;
+    for (;;) {
+      // one window: events until window * N collisions, the target, or the grid limit
+      predict_all();
+      const double t_stop = (Gtarget_ - G0_) / g_;
+      const double t_grid = (wmin_ / (2.0 * rmax_) - G0_) / g_;
+      const std::uint64_t coll0 = res.collisions;
+      const auto want = static_cast<std::uint64_t>(o_.window * static_cast<double>(n_));
+      virial_ = 0;
+      double tend = 0;
+      bool hit_target = false, hit_grid = false;
+      for (;;) {
+        const std::uint32_t i = heap_[0];
+        const double te = ev_time_[i];
+        if (te >= t_stop) {
+          tend = t_stop;
+          hit_target = true;
+          break;
+        }
+        if (te >= t_grid) {
+          tend = t_grid;
+          hit_grid = true;
+          break;
+        }
+        tnow_ = te;
+        ++res.events;
+        const std::int64_t kind = ev_kind_[i];
+        if (kind >= 0) {
+          const auto j = static_cast<std::uint32_t>(kind);
+          if (count_[j] == ev_count_[i]) {
+            collide(i, j);
+            ++res.collisions;
+            predict(i);
+            predict(j);
+          } else {
+            predict(i);
+          }
+        } else {
+          cross(i, static_cast<int>(-kind - 1));
+          ++res.crossings;
+          predict(i);
+        }
+        if (res.collisions - coll0 >= want || res.events >= o_.max_events) {
+          tend = tnow_;
+          break;
+        }
+      }
+      // synchronise at tend, measure, rescale, reset the local time
+      double K = 0;
+      for (std::size_t i = 0; i < n_; ++i) {
+        advance(p_[i], tend);
+        K += 0.5 * dot<D>(p_[i].v, p_[i].v);
+      }
+      const double kT_end = 2.0 * K / (D * static_cast<double>(n_));
+      const double kT = 0.5 * (1.0 + kT_end);
+      if (tend > 0) Z = 1.0 + virial_ / (D * static_cast<double>(n_) * kT * tend);
+      G0_ += g_ * tend;
+      for (auto& q : p_) q.t = 0;
+      tnow_ = 0;
+      rescale_velocities();
+      ++res.windows;
+      if (o_.debug)
+        std::fprintf(stderr, "ls: window %llu phi %.8f Z %.4g collisions %llu events %llu growth %.3g\n",
+                     static_cast<unsigned long long>(res.windows), packing_fraction(), Z,
+                     static_cast<unsigned long long>(res.collisions), static_cast<unsigned long long>(res.events),
+                     2 * g_);
+      if (hit_target) {
+        G0_ = Gtarget_;
+        res.stop = "packing_fraction";
+        break;
+      }
+      if (res.collisions - coll0 >= want && Z > o_.max_pressure) {
+        res.stop = "jammed";
+        break;
+      }
+      if (res.events >= o_.max_events) {
+        res.stop = "max_events";
+        break;
+      }
+      if (Z > o_.switch_pressure) g_ = 0.5 * o_.final_growth_rate;
+      if (hit_grid) {
+        regrid(std::min(1.0, packing_fraction() + 0.05));
+        ++res.regrids;
+      }
+    }
+    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    res.reduced_pressure = Z;
+    res.packing_fraction = packing_fraction();
+    return res;
+  }
+
+  double packing_fraction() const { return std::pow(G0_, D) * vol_rel_ / Vbox_; }
+  double box_length() const { return L_; }
+  double radius(std::size_t i) const { return p_[i].r * G0_; }
+  Vec<D> position(std::size_t i) const {  // wrapped into [0, L)
+    Vec<D> q = p_[i].x;
+    for (int k = 0; k < D; ++k) {
+      q[k] -= L_ * std::floor(q[k] / L_);
+      if (q[k] >= L_) q[k] -= L_;
+    }
+    return q;
+  }
+
+ private:
+  struct State {
+    Vec<D> x;
+    double t;  // local time at which x is valid
+    Vec<D> v;
+    double r;  // relative radius
+  };
+
+  double G(double t) const { return G0_ + g_ * t; }
+  static void advance(State& q, double t) {
+    const double dt = t - q.t;
+    for (int k = 0; k < D; ++k) q.x[k] += q.v[k] * dt;
+    q.t = t;
+  }
+  void rescale_velocities() {
+    double K = 0;
+    for (auto& q : p_) K += 0.5 * dot<D>(q.v, q.v);
+    const double f = std::sqrt(0.5 * D * static_cast<double>(n_) / K);
+    for (auto& q : p_)
+      for (int k = 0; k < D; ++k) q.v[k] *= f;
+  }
+
+  // ---- cells: fixed-capacity slots per cell ----
+  void regrid(double phi_cap) {
+    const double Gcap = std::pow(phi_cap * Vbox_ / vol_rel_, 1.0 / D);
+    const double need = 2.0 * rmax_ * Gcap * (1.0 + 1e-9);
+    int nc = static_cast<int>(std::floor(L_ / need));
+    // dilute targets: no more than about 4 cells per particle (wider cells stay valid)
+    nc = std::min(nc, std::max(3, static_cast<int>(std::floor(std::pow(4.0 * static_cast<double>(n_), 1.0 / D)))));
+    if (nc < 3) {
+      // small systems: three cells per axis as long as the current radii allow it
+      if (2.0 * rmax_ * G0_ * (1 + 1e-6) >= L_ / 3.0)
+        throw RunError(fmt::format("lubachevsky-stillinger: {} particles are too few for the cell grid "
+                                   "(the largest diameter exceeds a third of the box); use more particles",
+                                   n_));
+      nc = 3;
+    }
+    ncell_ = 1;
+    for (int k = 0; k < D; ++k) {
+      nc_[k] = nc;
+      w_[k] = L_ / nc;
+      ncell_ *= static_cast<std::size_t>(nc);
+    }
+    wmin_ = w_[0];
+    for (std::size_t i = 0; i < n_; ++i) {
+      IVec<D> c;
+      for (int k = 0; k < D; ++k) {
+        double xk = p_[i].x[k] - L_ * std::floor(p_[i].x[k] / L_);
+        if (xk >= L_) xk -= L_;
+        p_[i].x[k] = xk;  // all particles are synchronised when regrid runs
+        c[k] = std::clamp(static_cast<int>(xk / w_[k]), 0, nc_[k] - 1);
+      }
+      cell_[i] = c;
+    }
+    layout(D == 3 ? 8 : 6);
+  }
+  void layout(std::size_t cap) {  // (re)fills the slots from cell_; grows cap until all fit
+    for (;;) {
+      cap_ = cap;
+      members_.assign(ncell_ * cap_, 0);
+      cnt_.assign(ncell_, 0);
+      bool ok = true;
+      for (std::size_t i = 0; i < n_ && ok; ++i) {
+        const std::size_t c = flat(cell_[i]);
+        if (cnt_[c] == cap_) ok = false;
+        else {
+          slot_[i] = cnt_[c];
+          members_[c * cap_ + cnt_[c]++] = static_cast<std::uint32_t>(i);
+        }
+      }
+      if (ok) return;
+      cap *= 2;
+    }
+  }
+  std::size_t flat(const IVec<D>& c) const {
+    std::size_t f = 0;
+    for (int k = D - 1; k >= 0; --k) f = f * static_cast<std::size_t>(nc_[k]) + static_cast<std::size_t>(c[k]);
+    return f;
+  }
+  void cross(std::uint32_t i, int code) {
+    advance(p_[i], tnow_);
+    const int k = code >> 1;
+    const bool up = code & 1;
+    // remove from the old cell (swap with the last member)
+    std::size_t c = flat(cell_[i]);
+    const std::uint32_t last = members_[c * cap_ + --cnt_[c]];
+    members_[c * cap_ + slot_[i]] = last;
+    slot_[last] = slot_[i];
+    if (up) {
+      if (++cell_[i][k] == nc_[k]) {
+        cell_[i][k] = 0;
+        p_[i].x[k] -= L_;
+      }
+    } else {
+      if (--cell_[i][k] < 0) {
+        cell_[i][k] = nc_[k] - 1;
+        p_[i].x[k] += L_;
+      }
+    }
+    c = flat(cell_[i]);
+    if (cnt_[c] == cap_) {
+      layout(2 * cap_);
+      return;
+    }
+    slot_[i] = cnt_[c];
+    members_[c * cap_ + cnt_[c]++] = i;
+  }
+
+  // ---- collisions ----
+  void collide(std::uint32_t i, std::uint32_t j) {
+    State& a = p_[i];
+    State& b = p_[j];
+    advance(a, tnow_);
+    advance(b, tnow_);
+    Vec<D> d;
+    double r2 = 0;
+    for (int k = 0; k < D; ++k) {
+      d[k] = b.x[k] - a.x[k];
+      d[k] -= L_ * std::round(d[k] / L_);
+      r2 += d[k] * d[k];
+    }
+    const double r = std::sqrt(r2);
+    double vn = 0;
+    for (int k = 0; k < D; ++k) {
+      d[k] /= r;
+      vn += (b.v[k] - a.v[k]) * d[k];
+    }
+    const double sum = a.r + b.r;
+    const double s = sum * g_;
+    const double delta = 2.0 * (s - vn);  // v_n -> 2 s - v_n
+    ++count_[i];
+    ++count_[j];
+    if (delta <= 0) return;  // already separating faster than the growth (roundoff case)
+    const double h = 0.5 * delta;  // equal unit masses: each gets half
+    for (int k = 0; k < D; ++k) {
+      a.v[k] -= h * d[k];
+      b.v[k] += h * d[k];
+    }
+    virial_ += sum * G(tnow_) * h;  // sigma_ij * |dp|, |dp| = mu * delta = delta / 2
+  }
+
+  // The earliest event of i from now on: a collision with a particle in the 3^D cells around
+  // it, or leaving its cell.
+  void predict(std::uint32_t i) {
+    State& me = p_[i];
+    advance(me, tnow_);
+    const Vec<D> xi = me.x, vi = me.v;
+    const double ri = me.r;
+    const double Gn = G(tnow_), g = g_;
+    double best = std::numeric_limits<double>::infinity();
+    std::int64_t kind = -1;
+    for (int k = 0; k < D; ++k) {  // cell crossing
+      if (vi[k] > 0) {
+        const double tc = ((cell_[i][k] + 1) * w_[k] - xi[k]) / vi[k];
+        if (tc < best) {
+          best = tc;
+          kind = -1 - (2 * k + 1);
+        }
+      } else if (vi[k] < 0) {
+        const double tc = (cell_[i][k] * w_[k] - xi[k]) / vi[k];
+        if (tc < best) {
+          best = tc;
+          kind = -1 - (2 * k);
+        }
+      }
+    }
+    if (best < 0) best = 0;
+    std::uint32_t partner = 0;
+    bool coll = false;
+    std::array<std::array<std::size_t, 3>, D> nb;  // neighbour cell coordinates (times strides)
+    std::array<std::array<double, 3>, D> sh;       // and their periodic shifts
+    std::size_t stride = 1;
+    for (int k = 0; k < D; ++k) {
+      for (int o = 0; o < 3; ++o) {
+        int c = cell_[i][k] + o - 1;
+        double s = 0;
+        if (c < 0) {
+          c += nc_[k];
+          s = -L_;
+        } else if (c >= nc_[k]) {
+          c -= nc_[k];
+          s = L_;
+        }
+        nb[k][o] = static_cast<std::size_t>(c) * stride;
+        sh[k][o] = s;
+      }
+      stride *= static_cast<std::size_t>(nc_[k]);
+    }
+    const double tn = tnow_;
+    const State* P = p_.data();
+    const std::uint32_t* M = members_.data();
+    const std::size_t cap = cap_;
+    auto scan = [&](std::size_t c, const Vec<D>& base) {  // base = shift - x_i
+      const std::uint32_t* m = M + c * cap;
+      const std::uint32_t cnt = cnt_[c];
+      for (std::uint32_t q = 0; q < cnt; ++q) {
+        const std::uint32_t j = m[q];
+        const State& o = P[j];
+        const double dtj = tn - o.t;
+        double C = 0, b0 = 0, A0 = 0;
+        for (int k = 0; k < D; ++k) {
+          const double dx = o.x[k] + o.v[k] * dtj + base[k];
+          const double dv = o.v[k] - vi[k];
+          C += dx * dx;
+          b0 += dx * dv;
+          A0 += dv * dv;
+        }
+        const double sum = ri + o.r;
+        const double sig = sum * Gn, s = sum * g;
+        const double b = b0 - sig * s;
+        const double A = A0 - s * s;
+        if (b >= 0 && A >= 0) continue;
+        C -= sig * sig;
+        double tc;
+        if (C <= 0) {
+          if (b >= 0 || j == i) continue;
+          tc = 0;  // touching (roundoff overlap) and approaching
+        } else {
+          const double disc = b * b - A * C;
+          if (disc < 0) continue;
+          tc = C / (-b + std::sqrt(disc));
+        }
+        if (tc < best && j != i) {
+          best = tc;
+          partner = j;
+          coll = true;
+        }
+      }
+    };
+    if constexpr (D == 3) {
+      for (int c = 0; c < 3; ++c)
+        for (int bb = 0; bb < 3; ++bb)
+          for (int a = 0; a < 3; ++a)
+            scan(nb[2][c] + nb[1][bb] + nb[0][a],
+                 Vec<D>{sh[0][a] - xi[0], sh[1][bb] - xi[1], sh[2][c] - xi[2]});
+    } else {
+      for (int bb = 0; bb < 3; ++bb)
+        for (int a = 0; a < 3; ++a) scan(nb[1][bb] + nb[0][a], Vec<D>{sh[0][a] - xi[0], sh[1][bb] - xi[1]});
+    }
+    if (coll) {
+      kind = partner;
+      ev_count_[i] = count_[partner];
+    }
+    ev_kind_[i] = kind;
+    const double tnew = tn + best;
+    const double told = ev_time_[i];
+    ev_time_[i] = tnew;
+    if (in_heap_) {
+      if (tnew < told) sift_up(hpos_[i]);
+      else sift_down(hpos_[i]);
+    }
+  }
+
+  void predict_all() {
+    in_heap_ = false;
+    for (std::size_t i = 0; i < n_; ++i) predict(static_cast<std::uint32_t>(i));
+    for (std::size_t i = 0; i < n_; ++i) {
+      heap_[i] = static_cast<std::uint32_t>(i);
+      hpos_[i] = i;
+    }
+    for (std::size_t k = n_ / 2 + 1; k-- > 0;) sift_down(k);
+    in_heap_ = true;
+  }
+
+  // ---- indexed binary min-heap on ev_time_ ----
+  void sift_up(std::size_t k) {
+    const std::uint32_t e = heap_[k];
+    const double te = ev_time_[e];
+    while (k > 0) {
+      const std::size_t par = (k - 1) / 2;
+      if (ev_time_[heap_[par]] <= te) break;
+      heap_[k] = heap_[par];
+      hpos_[heap_[k]] = k;
+      k = par;
+    }
+    heap_[k] = e;
+    hpos_[e] = k;
+  }
+  void sift_down(std::size_t k) {
+    if (k >= n_) return;
+    const std::uint32_t e = heap_[k];
+    const double te = ev_time_[e];
+    for (;;) {
+      std::size_t c = 2 * k + 1;
+      if (c >= n_) break;
+      if (c + 1 < n_ && ev_time_[heap_[c + 1]] < ev_time_[heap_[c]]) ++c;
+      if (ev_time_[heap_[c]] >= te) break;
+      heap_[k] = heap_[c];
+      hpos_[heap_[k]] = k;
+      k = c;
+    }
+    heap_[k] = e;
+    hpos_[e] = k;
+  }
+
+  std::size_t n_;
+  Options o_;
+  double g_ = 0;
+  double L_ = 0, Vbox_ = 0, vol_rel_ = 0, rmax_ = 0, Gtarget_ = 0;
+  double G0_ = 0, tnow_ = 0, virial_ = 0;
+  std::vector<State> p_;
+  std::vector<std::uint64_t> count_;
+  // events: kind >= 0: collision with that particle; kind = -1 - (2 axis + up): cell crossing
+  std::vector<double> ev_time_;
+  std::vector<std::int64_t> ev_kind_;
+  std::vector<std::uint64_t> ev_count_;
+  std::vector<std::uint32_t> heap_;
+  std::vector<std::size_t> hpos_;
+  bool in_heap_ = false;
+  // cells
+  std::array<int, D> nc_{};
+  Vec<D> w_{};
+  double wmin_ = 0;
+  std::size_t ncell_ = 0, cap_ = 8;
+  std::vector<std::uint32_t> members_, cnt_, slot_;
+  std::vector<IVec<D>> cell_;
+};
+
+template <int D>
+class LubachevskyStillinger final : public Initializer<D> {
+ public:
+  explicit LubachevskyStillinger(const Params& p)
+      : count_(static_cast<std::size_t>(p.integer("count"))),
+        growth_(p.number("growth_rate")),
+        final_growth_(p.has("final_growth_rate") ? p.number("final_growth_rate") : p.number("growth_rate")),
+        switch_(p.number("switch_pressure")),
+        Zmax_(p.number("max_pressure")),
+        mean_radius_(p.number("mean_radius")),
+        mass_(p.number("mass")),
+        max_events_(static_cast<std::uint64_t>(p.integer("max_events"))),
+        window_(p.number("window")),
+        radii_(p.numbers("radii")),
+        quiet_(p.boolean("quiet")) {
+    if (p.has("packing_fraction")) phi_ = p.number("packing_fraction");
+    fractions_ = p.has("fractions") ? p.numbers("fractions") : std::vector<double>(radii_.size(), 1.0);
+    if (fractions_.size() != radii_.size())
+      throw ParamError("fractions", "give one fraction per entry of 'radii'");
+    for (double f : fractions_)
+      if (!(f >= 0)) throw ParamError("fractions", "fractions must be >= 0");
+    if (std::accumulate(fractions_.begin(), fractions_.end(), 0.0) <= 0)
+      throw ParamError("fractions", "at least one fraction must be > 0");
+    for (double r : radii_)
+      if (!(r > 0)) throw ParamError("radii", "relative radii must be > 0");
+    if (p.has("seed")) seed_ = p.integer("seed"), has_seed_ = true;
+    if (p.has("report")) report_ = p.string("report");
+  }
+  Requirements requirements() const override {
+    Requirements r;
+    r.provides = {fields::radius};
+    return r;
+  }
+  void apply(InitContext<D>& ctx) override {
+    if (ctx.particles.size() != 0)
+      throw RunError("lubachevsky-stillinger creates the particles: put it before other initializers that add any");
+    Rng own(static_cast<std::uint64_t>(seed_));
+    Rng& rng = has_seed_ ? own : ctx.rng;
+    typename Packer<D>::Options o;
+    o.growth_rate = growth_;
+    o.final_growth_rate = final_growth_;
+    o.switch_pressure = switch_;
+    o.phi_target = phi_;
+    o.max_pressure = Zmax_;
+    o.window = window_;
+    o.max_events = max_events_;
+    o.debug = std::getenv("MODMD_LS_DEBUG") != nullptr;
+    Packer<D> pk(count_, relative_radii(count_, radii_, fractions_), o, rng);
+    const PackResult res = pk.run();
+    // scale lengths so that the number-mean radius is mean_radius
+    double mean = 0;
+    for (std::size_t i = 0; i < count_; ++i) mean += pk.radius(i);
+    mean /= static_cast<double>(count_);
+    const double lam = mean_radius_ / mean;
+    Vec<D> L;
+    std::array<bool, D> per;
+    for (int k = 0; k < D; ++k) {
+      L[k] = pk.box_length() * lam;
+      per[k] = true;
+    }
+    ctx.box.set(L, per);
+    ctx.box_set = true;
+    auto& P = ctx.particles;
+    for (std::size_t i = 0; i < count_; ++i) {
+      Vec<D> x = pk.position(i);
+      for (int k = 0; k < D; ++k) x[k] = std::min(x[k] * lam, std::nextafter(L[k], 0.0));
+      P.add(x, Vec<D>{}, 1.0 / mass_);  // velocities 0: later initializers decide
+    }
+    auto& rad = P.field(fields::radius);
+    for (std::size_t i = 0; i < count_; ++i) rad[i] = pk.radius(i) * lam;
+    const double eps = res.seconds > 0 ? static_cast<double>(res.events) / res.seconds : 0.0;
+    const std::string line = fmt::format(
+        "lubachevsky-stillinger: N = {}, D = {}, packing fraction {:.6f}, reduced pressure {:.4g}, stop: {}, "
+        "{} collisions, {} events ({} cell crossings), {:.3f} s ({:.3f} s CPU), {:.3g} events/s, {:.3g} collisions/s",
+        count_, D, res.packing_fraction, res.reduced_pressure, res.stop, res.collisions, res.events,
+        res.crossings, res.seconds, res.cpu_seconds, eps, res.seconds > 0 ? static_cast<double>(res.collisions) / res.seconds : 0.0);
+    if (!quiet_) std::printf("%s\n", line.c_str());
+    if (!report_.empty()) {
+      std::ofstream f(report_);
+      if (!f) throw RunError("lubachevsky-stillinger: cannot write the report file '" + report_ + "'");
+      f << fmt::format(
+          "{{\"count\": {}, \"dimension\": {}, \"packing_fraction\": {:.12g}, \"reduced_pressure\": {:.6g}, "
+          "\"stop\": \"{}\", \"collisions\": {}, \"events\": {}, \"cell_crossings\": {}, \"windows\": {}, "
+          "\"regrids\": {}, \"seconds\": {:.6g}, \"cpu_seconds\": {:.6g}, \"events_per_second\": {:.6g}, "
+          "\"growth_rate\": {}, "
+          "\"box_length\": {:.12g}}}\n",
+          count_, D, res.packing_fraction, res.reduced_pressure, res.stop, res.collisions, res.events,
+          res.crossings, res.windows, res.regrids, res.seconds, res.cpu_seconds, eps, growth_, L[0]);
+    }
+  }
+
+ private:
+  std::size_t count_;
+  double growth_, final_growth_, switch_, Zmax_, mean_radius_, mass_;
+  std::uint64_t max_events_;
+  double window_;
+  std::vector<double> radii_, fractions_;
+  bool quiet_;
+  double phi_ = 1.0;
+  std::int64_t seed_ = 0;
+  bool has_seed_ = false;
+  std::string report_;
+};
+}  // namespace
+
+MODMD_PLUGIN(modmd::PluginManifest{
+    "lubachevsky-stillinger", modmd::Kind::Initializer, "1.0",
+    "event-driven hard-sphere/disc packing with linearly growing radii (LS); sets a periodic cube and the radii",
+    {modmd::param_int("count", std::nullopt, "number of particles", 1, 100'000'000),
+     modmd::optional_param(modmd::param_float(
+         "packing_fraction", std::nullopt, "",
+         "stop when this packing fraction is reached (absent: grow until jammed, reduced pressure > max_pressure)", 0.0,
+         1.0)),
+     modmd::positive(modmd::param_float("growth_rate", 0.03, "",
+                                        "d(mean diameter)/dt in units of the thermal speed sqrt(kT/m) (kT = m = 1)")),
+     modmd::optional_param(modmd::positive(modmd::param_float(
+         "final_growth_rate", std::nullopt, "",
+         "growth rate once the reduced pressure exceeds switch_pressure (absent: growth_rate throughout)"))),
+     modmd::positive(modmd::param_float("switch_pressure", 1e3, "",
+                                        "reduced pressure above which final_growth_rate applies")),
+     modmd::positive(modmd::param_float("max_pressure", 1e12, "",
+                                        "jammed when the reduced pressure PV/(NkT) of a window exceeds this")),
+     modmd::param_floats("radii", std::vector<double>{1.0}, "",
+                         "relative radii of the species (ratios are kept; rescaled to mean_radius)"),
+     modmd::optional_param(modmd::param_floats("fractions", std::nullopt, "",
+                                               "number fraction of each species (default: equal)")),
+     modmd::positive(modmd::param_float("mean_radius", 1.0, "length",
+                                        "number-mean radius of the final packing (sets the length scale and box)")),
+     modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass of the created particles")),
+     modmd::param_int("max_events", 4'000'000'000, "stop (with a warning in the summary) after this many events", 1),
+     modmd::positive(modmd::param_float("window", 10.0, "",
+                                        "collisions per particle between synchronisations (pressure, rescaling)")),
+     modmd::optional_param(modmd::param_int("seed", std::nullopt,
+                                            "own seed instead of the scene's stream for this initializer", 0)),
+     modmd::optional_param(modmd::param_string("report", std::nullopt,
+                                               "write the summary as one JSON object to this file")),
+     modmd::param_bool("quiet", false, "do not print the one-line summary on stdout")},
+    modmd::factory2<LubachevskyStillinger>(), modmd::factory3<LubachevskyStillinger>()})

@@ -1,0 +1,27 @@
+# Packings: lubachevsky-stillinger, soft-compress, lattice vacancies, the packing analyzer.
+# One executable; each ctest entry runs some of its test cases (doctest filters). The scenes
+# write small report files into a scratch working directory.
+add_executable(test_packing test_packing.cpp)
+target_link_libraries(test_packing PRIVATE modmd_test_main modmd_warnings)
+add_dependencies(test_packing modmd-plugin-lubachevsky-stillinger modmd-plugin-soft-compress
+  modmd-plugin-lattice modmd-plugin-packing modmd-plugin-from-file)
+set(packing_work ${CMAKE_CURRENT_BINARY_DIR}/work)
+file(MAKE_DIRECTORY ${packing_work})
+function(packing_test name filter)
+  add_test(NAME packing.${name} COMMAND test_packing "--test-case=${filter}" WORKING_DIRECTORY ${packing_work})
+endfunction()
+packing_test(ls-no-overlaps "ls: no overlaps*")
+packing_test(ls-radii "ls: polydisperse ratios*")
+packing_test(ls-jam-500 "ls: 3D N = 500*")
+packing_test(ls-jam-4000 "ls: 3D N = 4000*")
+packing_test(ls-2d-bidisperse-4000 "ls: 2D bidisperse*")
+packing_test(ls-seeds "ls: same seed*")
+packing_test(ls-errors "ls: too few*")
+packing_test(ls-output-roundtrip "ls: steps = 0*")
+packing_test(soft-compress "soft-compress:*")
+packing_test(lattice-vacancies "lattice: vacancies*")
+packing_test(analyzer-reference "packing analyzer: fcc*")
+packing_test(analyzer-ls "packing analyzer on an LS*")
+packing_test(ls-constant-rate-4000 "ls long:*")
+set_tests_properties(packing.ls-constant-rate-4000 PROPERTIES LABELS long TIMEOUT 900)
+set_tests_properties(packing.ls-jam-4000 packing.ls-2d-bidisperse-4000 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,371 @@
+// Packings: lubachevsky-stillinger (no overlaps by an independent all-pairs search, 2D and 3D,
+// mono- and polydisperse; jamming density and pressure; 2D bidisperse density; reproducibility),
+// soft-compress (reaches its target with small overlaps), lattice vacancies, and the packing
+// analyzer (fcc reference values). Runs in a scratch working directory (report files).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "scene_helpers.hpp"
+
+using namespace modmd;
+
+namespace {
+
+template <int D>
+struct Loaded {
+  Scene scene;
+  std::unique_ptr<Simulation<D>> sim;
+  explicit Loaded(const std::string& toml) : scene(load_scene_text(toml, "<test scene>", {}, "")) {
+    sim = std::make_unique<Simulation<D>>(scene);
+    sim->initialize();
+  }
+  Particles<D>& p() { return sim->particles(); }
+  Box<D>& box() { return sim->box(); }
+};
+
+// Numbers of a one-line JSON report ("key": number).
+std::map<std::string, double> read_report(const std::string& file) {
+  std::ifstream in(file);
+  REQUIRE(in.good());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string s = ss.str();
+  std::map<std::string, double> m;
+  const std::regex re("\"([a-z_]+)\": ([-+0-9.eE]+)");
+  for (auto it = std::sregex_iterator(s.begin(), s.end(), re); it != std::sregex_iterator(); ++it)
+    m[(*it)[1].str()] = std::stod((*it)[2].str());
+  return m;
+}
+
+// Independent check: every pair by brute force with the exact minimum image; returns the
+// smallest gap r_ij - R_i - R_j divided by the smaller radius of the pair.
+template <int D>
+double min_relative_gap(const Particles<D>& p, const Box<D>& box) {
+  const auto& R = p.field("radius");
+  double g = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      double r2 = 0;
+      for (int k = 0; k < D; ++k) {
+        double d = p.x[i][k] - p.x[j][k];
+        d -= box.length(k) * std::round(d / box.length(k));
+        r2 += d * d;
+      }
+      g = std::min(g, (std::sqrt(r2) - R[i] - R[j]) / std::min(R[i], R[j]));
+    }
+  return g;
+}
+
+template <int D>
+double packing_fraction(const Particles<D>& p, const Box<D>& box) {
+  const auto& R = p.field("radius");
+  double v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) v += D == 3 ? 4.0 / 3.0 * M_PI * std::pow(R[i], 3) : M_PI * R[i] * R[i];
+  return v / box.volume();
+}
+
+std::string ls_scene(int dim, int count, const std::string& extra, std::uint64_t seed = 7) {
+  return fmt::format(R"([system]
+dimension = {}
+seed = {}
+[[init]]
+plugin = "lubachevsky-stillinger"
+count = {}
+quiet = true
+{}
+[run]
+steps = 0
+)",
+                     dim, seed, count, extra);
+}
+
+// The fast schedule of examples/packing-3d.toml and bench/packing (see docs/packing.md).
+const char* kFast = "growth_rate = 0.03\nfinal_growth_rate = 1.0\nswitch_pressure = 1e3\n";
+
+template <int D>
+void check_no_overlap(const std::string& toml, int count, double phi_expected = -1) {
+  Loaded<D> l(toml);
+  REQUIRE(l.p().size() == static_cast<std::size_t>(count));
+  const double g = min_relative_gap<D>(l.p(), l.box());
+  INFO("min relative gap " << g);
+  CHECK(g >= -1e-10);
+  const double phi = packing_fraction<D>(l.p(), l.box());
+  if (phi_expected > 0) CHECK(phi == doctest::Approx(phi_expected).epsilon(1e-9));
+  // mean radius 1 and velocities zero
+  const auto& R = l.p().field("radius");
+  double mean = 0;
+  for (double r : R) mean += r;
+  CHECK(mean / count == doctest::Approx(1.0).epsilon(1e-12));
+  for (auto& v : l.p().v)
+    for (int k = 0; k < D; ++k) CHECK(v[k] == 0.0);
+}
+
+}  // namespace
+
+TEST_CASE("ls: no overlaps, 3D monodisperse, jammed") {
+  check_no_overlap<3>(ls_scene(3, 500, kFast), 500);
+}
+TEST_CASE("ls: no overlaps, 3D polydisperse, target packing fraction") {
+  check_no_overlap<3>(ls_scene(3, 600, "radii = [1.0, 1.5, 2.0]\nfractions = [0.5, 0.3, 0.2]\npacking_fraction = 0.6"),
+                      600, 0.6);
+}
+TEST_CASE("ls: no overlaps, 3D polydisperse, jammed") {
+  check_no_overlap<3>(ls_scene(3, 600, std::string(kFast) + "radii = [1.0, 1.4]"), 600);
+}
+TEST_CASE("ls: no overlaps, 2D monodisperse and bidisperse") {
+  check_no_overlap<2>(ls_scene(2, 500, "packing_fraction = 0.8"), 500, 0.8);
+  check_no_overlap<2>(ls_scene(2, 800, "radii = [1.0, 1.4]"), 800);
+}
+
+TEST_CASE("ls: polydisperse ratios and fractions are kept") {
+  Loaded<3> l(ls_scene(3, 400, "radii = [1.0, 2.0]\nfractions = [3, 1]\npacking_fraction = 0.5"));
+  std::map<double, int> n;
+  for (double r : l.p().field("radius")) ++n[std::round(r * 1e9) / 1e9];
+  REQUIRE(n.size() == 2);
+  CHECK(n.begin()->second == 300);
+  CHECK(n.rbegin()->first / n.begin()->first == doctest::Approx(2.0));
+}
+
+TEST_CASE("ls: 3D N = 500 jams (reduced pressure >= 1e12) near random close packing") {
+  Loaded<3> l(ls_scene(3, 500, std::string(kFast) + "report = \"ls500.json\""));
+  const auto r = read_report("ls500.json");
+  CHECK(r.at("reduced_pressure") >= 1e12);
+  CHECK(r.at("packing_fraction") >= 0.62);
+  CHECK(r.at("packing_fraction") <= 0.66);
+  CHECK(packing_fraction<3>(l.p(), l.box()) == doctest::Approx(r.at("packing_fraction")).epsilon(1e-9));
+}
+
+// The issue's benchmark configuration (bench/packing/run.sh times it).
+TEST_CASE("ls: 3D N = 4000 from random points: phi >= 0.635 and reduced pressure >= 1e12") {
+  Loaded<3> l(ls_scene(3, 4000, std::string(kFast) + "report = \"ls4000.json\""));
+  const auto r = read_report("ls4000.json");
+  INFO("phi " << r.at("packing_fraction") << " Z " << r.at("reduced_pressure"));
+  CHECK(r.at("reduced_pressure") >= 1e12);
+  CHECK(r.at("packing_fraction") >= 0.635);
+  CHECK(min_relative_gap<3>(l.p(), l.box()) >= -1e-10);
+}
+
+// Plain LS (one growth rate to the end): long.
+TEST_CASE("ls long: 3D N = 4000 at constant growth rate 0.03: phi >= 0.635, Z >= 1e12, isostatic") {
+  Loaded<3> l(ls_scene(3, 4000, "growth_rate = 0.03\nreport = \"ls4000c.json\""));
+  const auto r = read_report("ls4000c.json");
+  CHECK(r.at("reduced_pressure") >= 1e12);
+  CHECK(r.at("packing_fraction") >= 0.635);
+  CHECK(min_relative_gap<3>(l.p(), l.box()) >= -1e-10);
+}
+
+TEST_CASE("ls: 2D bidisperse 50:50, ratio 1.4, N = 4000: phi >= 0.82") {
+  Loaded<2> l(ls_scene(2, 4000, "radii = [1.0, 1.4]\nfractions = [0.5, 0.5]\nreport = \"ls2d.json\""));
+  const auto r = read_report("ls2d.json");
+  INFO("phi " << r.at("packing_fraction") << " Z " << r.at("reduced_pressure"));
+  CHECK(r.at("reduced_pressure") >= 1e12);
+  CHECK(r.at("packing_fraction") >= 0.82);
+  CHECK(min_relative_gap<2>(l.p(), l.box()) >= -1e-10);
+}
+
+TEST_CASE("ls: same seed, same packing; different seeds, different packings") {
+  auto positions = [](std::uint64_t seed, const std::string& extra) {
+    Loaded<3> l(ls_scene(3, 300, "packing_fraction = 0.55\n" + extra, seed));
+    std::vector<double> out;
+    for (auto& x : l.p().x) out.insert(out.end(), x.begin(), x.end());
+    out.push_back(l.box().length(0));
+    return out;
+  };
+  const auto a = positions(11, ""), b = positions(11, ""), c = positions(12, "");
+  CHECK(a == b);
+  CHECK(a != c);
+  // the plugin's own seed overrides the scene's stream
+  CHECK(positions(11, "seed = 5") == positions(12, "seed = 5"));
+  CHECK(positions(11, "seed = 5") != positions(11, "seed = 6"));
+}
+
+TEST_CASE("ls: too few particles and bad options are reported") {
+  CHECK_THROWS(Loaded<3>(ls_scene(3, 5, "")));
+  CHECK_THROWS_AS(Loaded<3>(ls_scene(3, 100, "radii = [1.0, 2.0]\nfractions = [1.0]")), SceneError);
+  CHECK_THROWS_AS(Loaded<3>(ls_scene(3, 100, "radii = [1.0, -2.0]")), SceneError);
+}
+
+TEST_CASE("soft-compress: reaches its target packing fraction with small overlaps") {
+  for (int dim : {2, 3}) {
+    const std::string toml = fmt::format(R"([system]
+dimension = {}
+seed = 3
+[[init]]
+plugin = "soft-compress"
+count = 200
+packing_fraction = {}
+growth_step = 0.01
+radii = [1.0, 1.4]
+quiet = true
+report = "sc{}.json"
+[run]
+steps = 0
+)",
+                                         dim, dim == 3 ? 0.58 : 0.78, dim);
+    double phi, gap;
+    if (dim == 3) {
+      Loaded<3> l(toml);
+      phi = packing_fraction<3>(l.p(), l.box());
+      gap = min_relative_gap<3>(l.p(), l.box());
+    } else {
+      Loaded<2> l(toml);
+      phi = packing_fraction<2>(l.p(), l.box());
+      gap = min_relative_gap<2>(l.p(), l.box());
+    }
+    const auto r = read_report(fmt::format("sc{}.json", dim));
+    INFO("D = " << dim << " gap " << gap);
+    CHECK(phi == doctest::Approx(dim == 3 ? 0.58 : 0.78).epsilon(1e-9));
+    CHECK(gap >= -1e-2);                 // overlaps below 1 % of the radius: relaxed, not jammed
+    CHECK(r.at("max_overlap") <= 2e-2);  // in units of the mean radius
+    CHECK(r.at("steps") < 2e6);          // relaxed before max_steps
+  }
+}
+
+TEST_CASE("lattice: vacancies reach the density, sites are a random subset") {
+  auto load = [](std::uint64_t seed) {
+    return std::make_unique<Loaded<3>>(fmt::format(R"([system]
+seed = {}
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [6, 6, 6]
+count = 600
+density = 0.3
+[run]
+steps = 0
+)",
+                                                   seed));
+  };
+  auto a = load(1), b = load(1), c = load(2);
+  REQUIRE(a->p().size() == 600);
+  CHECK(600.0 / a->box().volume() == doctest::Approx(0.3));
+  // every particle on an fcc site of the full lattice (a = L / 6), no site twice
+  const double a0 = a->box().length(0) / 6;
+  std::set<std::array<long, 3>> sites;
+  for (auto& x : a->p().x) {
+    std::array<long, 3> s;
+    for (int k = 0; k < 3; ++k) {
+      const double u = x[k] / (0.5 * a0);
+      s[k] = std::lround(u);
+      CHECK(std::abs(u - static_cast<double>(s[k])) < 1e-9);
+    }
+    CHECK((s[0] + s[1] + s[2]) % 2 == 0);  // fcc: half-integer coordinates sum to an integer
+    sites.insert(s);
+  }
+  CHECK(sites.size() == 600);
+  CHECK(a->p().x == b->p().x);
+  CHECK(a->p().x != c->p().x);
+  CHECK_THROWS_AS(Loaded<3>("[[init]]\nplugin = \"lattice\"\nlattice = \"fcc\"\ncells = [2, 2, 2]\ncount = 33\n"
+                            "density = 0.3\n[run]\nsteps = 0\n"),
+                  SceneError);
+}
+
+namespace {
+std::map<std::string, double> analyze(const std::string& xyz_name, const std::string& xyz, int dim,
+                                      const std::string& extra = "") {
+  {
+    std::ofstream out(xyz_name);
+    out << xyz;
+  }
+  const std::string toml = fmt::format(R"([system]
+dimension = {}
+[[init]]
+plugin = "from-file"
+path = "{}"
+[[analyzer]]
+plugin = "packing"
+every = 1
+{}
+[run]
+steps = 0
+)",
+                                       dim, xyz_name, extra);
+  const Scene sc = load_scene_text(toml, "<test scene>", {}, "");
+  std::map<std::string, double> m;
+  RunOptions o;
+  o.on_scalar = [&](const std::string& name, std::uint64_t, double, double v) { m[name] = v; };
+  run_scene(sc, o);
+  return m;
+}
+}  // namespace
+
+TEST_CASE("packing analyzer: fcc and hexagonal reference values") {
+  // fcc of touching unit spheres: phi = pi / (3 sqrt 2), 12 contacts, Q6 = 0.57452
+  const int nc = 4;
+  const double a = 2 * std::sqrt(2.0);
+  std::string xyz = fmt::format("{}\nLattice=\"{} 0 0 0 {} 0 0 0 {}\" Properties=species:S:1:pos:R:3:radius:R:1\n",
+                                4 * nc * nc * nc, nc * a, nc * a, nc * a);
+  const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  for (int i = 0; i < nc; ++i)
+    for (int j = 0; j < nc; ++j)
+      for (int k = 0; k < nc; ++k)
+        for (auto& b : basis)
+          xyz += fmt::format("A {} {} {} 1.0\n", (i + b[0]) * a, (j + b[1]) * a, (k + b[2]) * a);
+  auto m = analyze("fcc.xyz", xyz, 3);
+  CHECK(m.at("packing_fraction") == doctest::Approx(M_PI / (3 * std::sqrt(2.0))));
+  CHECK(m.at("contact_number") == doctest::Approx(12));
+  CHECK(m.at("contact_number_nr") == doctest::Approx(12));
+  CHECK(m.at("rattler_fraction") == doctest::Approx(0));
+  CHECK(m.at("q6_global") == doctest::Approx(0.57452).epsilon(1e-4));
+  CHECK(m.at("q6_local") == doctest::Approx(0.57452).epsilon(1e-4));
+  CHECK(m.at("crystalline_fraction") == doctest::Approx(1));
+  CHECK(m.at("min_gap") == doctest::Approx(0).epsilon(1e-9));
+  // hexagonal discs: phi = pi / (2 sqrt 3), 6 contacts, psi6 = 1
+  const int nx = 8, ny = 8;  // rectangular cell 2 x 2 sqrt 3 with two discs
+  const double h = 2 * std::sqrt(3.0);
+  std::string x2 = fmt::format("{}\nLattice=\"{} 0 0 {}\" Properties=species:S:1:pos:R:2:radius:R:1\n", 2 * nx * ny,
+                               2.0 * nx, h * ny);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) {
+      x2 += fmt::format("A {} {} 1.0\n", 2.0 * i, h * j);
+      x2 += fmt::format("A {} {} 1.0\n", 2.0 * i + 1.0, h * j + 0.5 * h);
+    }
+  auto m2 = analyze("hex.xyz", x2, 2);
+  CHECK(m2.at("packing_fraction") == doctest::Approx(M_PI / (2 * std::sqrt(3.0))));
+  CHECK(m2.at("contact_number") == doctest::Approx(6));
+  CHECK(m2.at("q6_global") == doctest::Approx(1.0));
+  CHECK(m2.at("crystalline_fraction") == doctest::Approx(1));
+}
+
+TEST_CASE("packing analyzer on an LS packing: jammed contact network, amorphous") {
+  const Scene sc = load_scene_text(ls_scene(3, 1000, "growth_rate = 0.03") +
+                                       "[[analyzer]]\nplugin = \"packing\"\nevery = 1\ncontact_tolerance = 1e-6\n",
+                                   "<test scene>", {}, "");
+  std::map<std::string, double> m;
+  RunOptions o;
+  o.on_scalar = [&](const std::string& name, std::uint64_t, double, double v) { m[name] = v; };
+  run_scene(sc, o);
+  CHECK(m.at("min_gap") >= -1e-10);
+  // jammed amorphous packing: close to 2D contacts per non-rattler (isostatic = 6); measured 5.5
+  // at this tolerance (docs/packing.md), far from the 12 of a crystal and from the ~0 of a gas
+  CHECK(m.at("contact_number_nr") > 5.0);
+  CHECK(m.at("contact_number_nr") < 6.5);
+  CHECK(m.at("rattler_fraction") < 0.2);
+  CHECK(m.at("q6_global") < 0.1);
+  CHECK(m.at("crystalline_fraction") < 0.1);
+}
+
+TEST_CASE("ls: steps = 0 with trajectory_every = 1 writes the packing; from-file reads it back") {
+  const std::string toml = ls_scene(3, 300, "packing_fraction = 0.5") +
+                           "[output]\nfile = \"ls-roundtrip.h5\"\ntrajectory_every = 1\nvelocities = false\n";
+  run_scene(load_scene_text(toml, "<test scene>", {}, ""));
+  Loaded<3> direct(ls_scene(3, 300, "packing_fraction = 0.5"));
+  Loaded<3> back("[system]\ndimension = 3\n[[init]]\nplugin = \"from-file\"\npath = \"ls-roundtrip.h5\"\n[run]\nsteps = 0\n");
+  REQUIRE(back.p().size() == 300);
+  CHECK(back.box().length(0) == doctest::Approx(direct.box().length(0)).epsilon(1e-14));
+  for (std::size_t i = 0; i < 300; ++i) {
+    CHECK(back.p().field("radius")[i] == direct.p().field("radius")[i]);
+    for (int k = 0; k < 3; ++k) CHECK(back.p().x[i][k] == doctest::Approx(direct.p().x[i][k]).epsilon(1e-14));
+  }
+  CHECK(packing_fraction<3>(back.p(), back.box()) == doctest::Approx(0.5).epsilon(1e-9));
+}
