@@ -137,7 +137,7 @@ s = BASE + "\n[bogus]\nx = 1\n"
 case("unknown-section", s, [at(s, "[bogus]", 2) + r"unknown section \[bogus\]; sections are: .*\bintegrator\b.*\brun\b"])
 s = edit("cutoff = 2.5", "cutoff = 2.5\ncutof = 3.0")
 case("unknown-key-plugin", s, [at(s, "cutof = 3.0", "key") + r"force\[0\] \(lennard-jones\): unknown key 'cutof'; "
-                               r"accepted keys: epsilon, sigma, cutoff, shift, tail_correction, plugin$"])
+                               r"accepted keys: epsilon, sigma, cutoff, shift, variant, tail_correction, plugin$"])
 s = edit("steps = 10", "steps = 10\nstep = 3")
 case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
