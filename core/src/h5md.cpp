@@ -211,6 +211,23 @@ void H5mdWriter::vector(const std::string& name, std::uint64_t step, double time
   s.add(step, time, v.data());
 }
 
+void H5mdWriter::summary(const std::string& name, double mean, double error, std::uint64_t block,
+                         const std::string& unit) {
+  hid_t g = checked(group(file_, "observables/" + name), path_, "creating an observable group");
+  for (auto [key, v] : {std::pair<const char*, double>{"mean", mean}, {"error", error}}) {
+    if (H5Lexists(g, key, H5P_DEFAULT) > 0) continue;
+    hid_t s = H5Screate(H5S_SCALAR);
+    hid_t d = checked(H5Dcreate2(g, key, H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path_,
+                      "creating a summary dataset");
+    check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v), path_, "writing a summary");
+    if (!unit.empty()) attr_string(d, "unit", unit);
+    if (key[0] == 'e') attr_int(d, "block", {static_cast<int>(block)}, true);
+    H5Dclose(d);
+    H5Sclose(s);
+  }
+  H5Gclose(g);
+}
+
 void H5mdWriter::flush() { check(H5Fflush(file_, H5F_SCOPE_GLOBAL), path_, "flushing"); }
 
 void H5mdWriter::mark_complete() {

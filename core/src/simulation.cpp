@@ -25,6 +25,54 @@ std::string base_label(const ComponentSpec& spec) {  // "force[0]" from "force[0
 }
 }  // namespace
 
+BlockEstimate block_average(std::span<const double> series) {
+  BlockEstimate b;
+  b.samples = series.size();
+  if (series.empty()) return b;
+  std::vector<double> x(series.begin(), series.end());
+  double mean = 0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  b.mean = mean;
+  // err_l = sqrt(var_l / (n_l - 1)) at each blocking level l; its uncertainty err_l / sqrt(2 (n_l - 1)).
+  std::vector<double> err, unc;
+  std::vector<std::size_t> len;
+  std::size_t block = 1;
+  while (x.size() >= 4) {
+    const double n = static_cast<double>(x.size());
+    double var = 0;
+    for (double v : x) var += (v - mean) * (v - mean);
+    var /= n;
+    err.push_back(std::sqrt(var / (n - 1)));
+    unc.push_back(err.back() / std::sqrt(2.0 * (n - 1)));
+    len.push_back(block);
+    std::vector<double> y(x.size() / 2);
+    for (std::size_t i = 0; i < y.size(); ++i) y[i] = 0.5 * (x[2 * i] + x[2 * i + 1]);
+    x.swap(y);
+    block *= 2;
+  }
+  if (err.empty()) {  // too short to block: the naive estimate
+    const double n = static_cast<double>(x.size());
+    double var = 0;
+    for (double v : x) var += (v - mean) * (v - mean);
+    b.error = n > 1 ? std::sqrt(var / (n * (n - 1))) : 0.0;
+    return b;
+  }
+  // The plateau: the first level whose error agrees with every later one within their uncertainty;
+  // without one, the largest error seen (a conservative estimate for a too-short series).
+  std::size_t pick = err.size();
+  for (std::size_t l = 0; l < err.size() && pick == err.size(); ++l) {
+    bool flat = true;
+    for (std::size_t m = l + 1; m < err.size(); ++m)
+      if (err[m] > err[l] + 2.0 * std::max(unc[l], unc[m])) flat = false;
+    if (flat) pick = l;
+  }
+  if (pick == err.size()) pick = static_cast<std::size_t>(std::max_element(err.begin(), err.end()) - err.begin());
+  b.error = err[pick];
+  b.block = len[pick];
+  return b;
+}
+
 template <int D>
 struct Simulation<D>::State {
   const Scene scene;  // a copy: specs point into it, and it keeps the plugin libraries loaded
@@ -56,10 +104,12 @@ struct Simulation<D>::State {
   std::uint64_t final_step = ~0ull;  // step of the last Stage::Final evaluation
   std::uint64_t evaluations = 0;
   std::uint64_t builds = 0;
+  double neighbour_seconds = 0, force_seconds = 0;  // wall time in the finder and in the forces
   bool need_energy_field = false;
 
   std::unique_ptr<H5mdWriter> out;
   std::map<std::string, double> last;
+  std::map<std::string, std::pair<std::vector<double>, std::string>> series;  // every scalar, for block averages
   std::function<void(const std::string&, std::uint64_t, double, double)> on_scalar;
   std::vector<Vec<D>> good_x, good_v;  // state at the start of the current step
   std::vector<IVec<D>> good_image;
@@ -105,7 +155,7 @@ struct Simulation<D>::State {
   ForceContext<D> force_context() { return ForceContext<D>{p, box, finder ? &finder->obj->pairs() : nullptr, time, step}; }
 
   void update_neighbours() {
-    if (!finder) return;
+    if (!finder || pair_forces.empty()) return;  // a finder without pair forces has nothing to do
     if (!finder->obj->needs_rebuild(p, box)) return;
     wrap_positions();
     finder->obj->build(p, box);
@@ -122,7 +172,10 @@ struct Simulation<D>::State {
   }
 
   void compute_forces(Stage stage) {
+    const auto t0 = Clock::now();
     update_neighbours();
+    const auto t1 = Clock::now();
+    neighbour_seconds += std::chrono::duration<double>(t1 - t0).count();
     std::fill(p.f.begin(), p.f.end(), Vec<D>{});
     ForceRequest req = stage == Stage::Final ? request : ForceRequest{};
     req.final_stage = stage == Stage::Final;
@@ -143,6 +196,7 @@ struct Simulation<D>::State {
       }
     }
     ++evaluations;
+    force_seconds += std::chrono::duration<double>(Clock::now() - t1).count();
     if (req.final_stage) {
       potential = r;
       final_step = step;
@@ -161,6 +215,11 @@ struct Simulation<D>::State {
       r.energy |= req.energy;
       r.virial |= req.virial;
       r.per_particle_energy |= req.per_particle_energy;
+      if (thermostat) {  // its conserved quantity is sampled beside the analyzers
+        const auto tr = thermostat->obj->requirements();
+        r.energy |= tr.energy;
+        r.virial |= tr.virial;
+      }
     }
     return r;
   }
@@ -176,6 +235,9 @@ struct Simulation<D>::State {
     explicit Sink(State& s) : st(s) {}
     void scalar(const std::string& name, double value, const std::string& unit) override {
       st.last[name] = value;
+      auto& ser = st.series[name];
+      ser.first.push_back(value);
+      if (ser.second.empty()) ser.second = unit;
       if (st.on_scalar) st.on_scalar(name, st.step, st.time, value);
       if (st.out) st.out->scalar(name, st.step, st.time, value, unit);
     }
@@ -200,7 +262,10 @@ struct Simulation<D>::State {
       }
       wrote = true;
     }
-    if (thermostat && wrote) thermostat->obj->sample(sink);  // its conserved quantities beside the analyzers' samples
+    if (thermostat && wrote) {  // its conserved quantities beside the analyzers' samples
+      SampleContext<D> ctx{p, box, s, time, potential};
+      thermostat->obj->sample_state(ctx, sink);
+    }
     if (trajectory_due(s)) {
       write_frame(s, time);
       wrote = true;
@@ -402,9 +467,6 @@ void Simulation<D>::initialize() {
   if (st.p.size() == 0)
     st.diags.push_back({st.scene.source, "the scene has no particles: add an [[init]] that creates them"});
   if (!st.diags.empty()) throw SceneError(st.diags);
-  for (auto& f : provided)
-    if (f != fields::energy) st.p.enable_field(f);  // an initializer may have resized
-  if (need_image && st.p.image.size() != st.p.size()) st.p.enable_image();
 
   st.dt = st.integrator ? st.integrator->obj->dt() : 0.0;
   // Pair forces and the neighbour finder.
@@ -483,7 +545,12 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   const bool tty = opts.progress && isatty(STDERR_FILENO);
   const auto t0 = Clock::now();
   auto last_print = t0;
+  std::vector<std::uint32_t> order;
   for (std::uint64_t s = 1; s <= S.steps; ++s) {
+    if (st.finder && !st.pair_forces.empty() && st.finder->obj->sort_due()) {  // between steps only
+      st.finder->obj->sort_order(st.p, order);
+      if (order.size() == st.p.size()) st.p.reorder(order);
+    }
     st.good_x = st.p.x;
     st.good_v = st.p.v;
     if (st.p.has_image()) st.good_image = st.p.image;
@@ -521,15 +588,22 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     typename State::Sink sink(st);
     for (auto& a : st.analyzers) a.obj->finish(sink);
   }
+  RunSummary sum;
+  for (const auto& [name, ser] : st.series) {  // /observables/<name>/{mean,error} (docs/pipeline.md)
+    const BlockEstimate b = block_average(ser.first);
+    sum.averages[name] = b;
+    if (st.out) st.out->summary(name, b.mean, b.error, b.block, ser.second);
+  }
   if (st.out) {
     st.out->mark_complete();
     st.out.reset();
   }
-  RunSummary sum;
   sum.steps = S.steps;
   sum.seconds = seconds;
   sum.force_evaluations = st.evaluations;
   sum.neighbour_builds = st.builds;
+  sum.neighbour_seconds = st.neighbour_seconds;
+  sum.force_seconds = st.force_seconds;
   sum.particles = st.p.size();
   sum.last = st.last;
   return sum;

@@ -96,6 +96,12 @@ class NeighbourFinder : public Component {
   // The smallest periodic box length the finder can handle for its radius (2 * radius: the
   // minimum image must be unique).
   virtual double min_box_length() const { return 2.0 * pairs().radius; }
+  // Spatial re-sorting: when sort_due() is true at the start of a step, the pipeline asks for a
+  // permutation (new index i holds old index order[i]) and applies it to every particle array
+  // (Particles::reorder; ids stay). Components that keep per-index arrays across steps must
+  // watch Particles::generation().
+  virtual bool sort_due() const { return false; }
+  virtual void sort_order(const Particles<D>&, std::vector<std::uint32_t>& order) { order.clear(); }
 };
 
 // ---- forces ---------------------------------------------------------------------------------
@@ -171,6 +177,8 @@ class Integrator : public Component {
 
 // ---- thermostats ----------------------------------------------------------------------------
 template <int D>
+struct SampleContext;
+template <int D>
 struct ThermostatContext {
   Particles<D>& particles;
   const Box<D>& box;
@@ -184,6 +192,9 @@ class Thermostat : public Component {
   virtual void setup(const SetupContext<D>&) {}
   virtual void apply(ThermostatContext<D>& ctx) = 0;  // once per step, after the integrator
   virtual void sample(ObservableSink&) {}              // conserved quantities etc.
+  // sample() with the sampled state: ctx.potential holds the energy if requirements().energy
+  // (e.g. for an extended conserved energy K + U + reservoir). The default calls sample(out).
+  virtual void sample_state(const SampleContext<D>&, ObservableSink& out) { sample(out); }
 };
 
 // ---- analyzers ------------------------------------------------------------------------------

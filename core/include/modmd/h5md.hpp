@@ -43,6 +43,8 @@ class H5mdWriter {
   void scalar(const std::string& name, std::uint64_t step, double time, double value, const std::string& unit);
   void vector(const std::string& name, std::uint64_t step, double time, std::span<const double> v,
               const std::string& unit);
+  // /observables/<name>/mean and /error: scalar datasets (the block average of the series).
+  void summary(const std::string& name, double mean, double error, std::uint64_t block, const std::string& unit);
   void flush();
   void mark_complete();
   const std::filesystem::path& path() const { return path_; }

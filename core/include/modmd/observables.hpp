@@ -1,8 +1,22 @@
 #pragma once
+#include <cstddef>
 #include <span>
 #include <string>
 
 namespace modmd {
+
+// Mean and standard error of a correlated time series by blocking (Flyvbjerg & Petersen,
+// J. Chem. Phys. 91, 461 (1989)): the series is halved repeatedly (pairwise averages); the error
+// at each level is sigma_l / sqrt(n_l - 1), and the block size is chosen automatically as the
+// first level whose error agrees with the next one within its own statistical uncertainty
+// (the plateau). `block` is the block length in samples at that level.
+struct BlockEstimate {
+  double mean = 0;
+  double error = 0;
+  std::size_t block = 1;
+  std::size_t samples = 0;
+};
+BlockEstimate block_average(std::span<const double> series);
 
 // Where analyzers put what they measure. Each name becomes /observables/<name>/{step,time,value}
 // in the H5MD output. Energies are per particle (LAMMPS-style normalisation).

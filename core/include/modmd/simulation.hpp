@@ -26,8 +26,11 @@ struct RunSummary {
   double seconds = 0;  // wall time of the step loop
   std::uint64_t force_evaluations = 0;
   std::uint64_t neighbour_builds = 0;
+  double neighbour_seconds = 0;  // wall time spent in neighbour-list checks and builds
+  double force_seconds = 0;      // wall time spent in force evaluations (including step 0)
   std::size_t particles = 0;
   std::map<std::string, double> last;  // last value of every scalar observable
+  std::map<std::string, BlockEstimate> averages;  // block average of every scalar observable
 };
 
 // A scene bound to its components for one dimension: the pipeline and the step loop.

@@ -17,7 +17,10 @@ template <int D>
 class CellList final : public NeighbourFinder<D> {
  public:
   explicit CellList(const Params& p)
-      : skin_(p.number("skin")), cell_size_(p.number("cell_size")), cells_mode_(p.string("mode") == "cells") {
+      : skin_(p.number("skin")),
+        cell_size_(p.number("cell_size")),
+        cells_mode_(p.string("mode") == "cells"),
+        sort_every_(p.integer("sort_every")) {
     const std::string name = p.has("geometry") ? p.string("geometry") : cells::geometries<D>().front().name;
     std::string known;
     for (const auto& g : cells::geometries<D>()) {
@@ -142,9 +145,22 @@ class CellList final : public NeighbourFinder<D> {
 
   const PairList& pairs() const override { return list_; }
 
+  // Re-sorting by cell every `sort_every` builds: the order of the last build's counting sort.
+  bool sort_due() const override {
+    return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= static_cast<std::uint64_t>(sort_every_) &&
+           members_.size() == x0_.size();
+  }
+  void sort_order(const Particles<D>& p, std::vector<std::uint32_t>& order) override {
+    order.assign(members_.begin(), members_.end());
+    if (order.size() != p.size()) order.clear();
+    sorted_at_ = list_.builds + 1;  // the reorder itself forces the next build
+  }
+
  private:
   double skin_, cell_size_;
   bool cells_mode_;
+  std::int64_t sort_every_ = 0;
+  std::uint64_t sorted_at_ = 0;
   cells::Geometry<D> geometry_;
   cells::Tiling<D> tiling_;
   PairList list_;
@@ -171,5 +187,6 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::param_string("mode", "verlet",
                          "verlet: half Verlet list with skin, rebuilt on need; cells: pairs from the cells at "
                          "every evaluation (no skin)",
-                         {"verlet", "cells"})},
+                         {"verlet", "cells"}),
+     modmd::param_int("sort_every", 0, "re-sort the particles by cell every N list builds (0: never)", 0)},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})
