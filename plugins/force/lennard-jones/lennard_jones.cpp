@@ -1,7 +1,10 @@
 // Lennard-Jones pair force (digest section 6): U(r) = 4 eps [(sigma/r)^12 - (sigma/r)^6] for
-// r < r_c, optionally shifted by U(r_c) so that the energy is continuous at the cutoff, with the
-// standard tail corrections for energy and pressure of the truncated potential (Allen &
-// Tildesley, 2nd ed., sec. 2.8).
+// r < r_c in three variants: truncated (the thesis), shifted by U(r_c) so that the energy is
+// continuous at the cutoff, and force-shifted, U_fs(r) = U(r) - U(r_c) - (r - r_c) U'(r_c), whose
+// force also goes to zero at r_c (Allen & Tildesley, 2nd ed., sec. 2.8, 5.2.3; Toxvaerd & Dyre,
+// J. Chem. Phys. 134, 081102 (2011)). The standard tail corrections for energy and pressure of the
+// truncated potential are optional (not for force-shifted, whose difference from the full
+// potential is not confined to r > r_c).
 #include <cmath>
 #include <modmd/plugin.hpp>
 
@@ -17,18 +20,30 @@ class LennardJones final : public Force<D> {
         rc_(p.number("cutoff")),
         shift_(p.boolean("shift")),
         tail_(p.boolean("tail_correction")) {
+    if (p.has("variant")) {
+      const std::string v = p.string("variant");
+      if (shift_ && v == "truncated")
+        throw ParamError("variant", "'truncated' contradicts shift = true; drop one of the two keys");
+      shift_ = v != "truncated";
+      fshift_ = v == "force-shifted";
+    }
+    if (fshift_ && tail_)
+      throw ParamError("tail_correction",
+                       "tail corrections apply to the truncated and shifted variants, not to force-shifted "
+                       "(its difference from the full potential is not confined to r > r_c)");
     rc2_ = rc_ * rc_;
     sig2_ = sigma_ * sigma_;
     const double sr6 = std::pow(sigma_ / rc_, 6);
     ushift_ = shift_ ? 4.0 * eps_ * sr6 * (sr6 - 1.0) : 0.0;
+    fc_ = fshift_ ? 24.0 * eps_ * sr6 * (2.0 * sr6 - 1.0) / rc_ : 0.0;  // |F(r_c)|
   }
   double cutoff() const override { return rc_; }
 
   void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
-    // Dispatch once per evaluation on what is asked; the pair loop itself has no such branches.
-    if (req.per_particle_energy) return pairs<true, true>(ctx, out);
-    if (req.energy || req.virial) return pairs<true, false>(ctx, out);
-    pairs<false, false>(ctx, out);
+    // Dispatch once per evaluation on what is asked (and on the variant); the pair loop itself
+    // has no such branches.
+    if (fshift_) return dispatch<true>(ctx, req, out);
+    dispatch<false>(ctx, req, out);
   }
 
   // Tail corrections per particle (energy) and pressure for a homogeneous fluid of density rho,
@@ -46,7 +61,14 @@ class LennardJones final : public Force<D> {
   }
 
  private:
-  template <bool EV, bool PerParticle>
+  template <bool FS>
+  void dispatch(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
+    if (req.per_particle_energy) return pairs<true, true, FS>(ctx, out);
+    if (req.energy || req.virial) return pairs<true, false, FS>(ctx, out);
+    pairs<false, false, FS>(ctx, out);
+  }
+
+  template <bool EV, bool PerParticle, bool FS>
   void pairs(const ForceContext<D>& ctx, ForceResult& out) {
     auto& P = ctx.particles;
     const PairList& L = *ctx.pairs;
@@ -57,7 +79,7 @@ class LennardJones final : public Force<D> {
     const std::uint32_t* nb = L.j.data();
     double* pe = PerParticle ? P.field(fields::energy).data() : nullptr;
     const std::size_t n = P.size();
-    const double rc2 = rc2_, sig2 = sig2_, e4 = 4.0 * eps_, e24 = 24.0 * eps_, us = ushift_;
+    const double rc2 = rc2_, sig2 = sig2_, e4 = 4.0 * eps_, e24 = 24.0 * eps_, us = ushift_, fc = fc_, rc = rc_;
     double energy = 0, virial = 0;
     // One pair, given the displacement d = x_i - x_j (nearest image).
     auto pair = [&](std::size_t i, std::uint32_t j, const Vec<D>& d, Vec<D>& fi) {
@@ -66,13 +88,19 @@ class LennardJones final : public Force<D> {
       const double ir2 = 1.0 / r2;
       const double s2 = sig2 * ir2;
       const double s6 = s2 * s2 * s2;
-      const double fr = e24 * s6 * (2.0 * s6 - 1.0) * ir2;  // |F| / r
+      double fr = e24 * s6 * (2.0 * s6 - 1.0) * ir2;  // |F| / r
+      [[maybe_unused]] double r = 0;
+      if constexpr (FS) {  // F_fs = F - F(r_c)
+        r = std::sqrt(r2);
+        fr -= fc / r;
+      }
       for (int k = 0; k < D; ++k) {
         fi[k] += fr * d[k];
         f[j][k] -= fr * d[k];
       }
       if constexpr (EV) {
-        const double u = e4 * s6 * (s6 - 1.0) - us;
+        double u = e4 * s6 * (s6 - 1.0) - us;
+        if constexpr (FS) u += (r - rc) * fc;  // - (r - r_c) U'(r_c), U'(r_c) = -|F(r_c)|
         energy += u;
         virial += fr * r2;
         if constexpr (PerParticle) {
@@ -114,18 +142,21 @@ class LennardJones final : public Force<D> {
   }
 
   double eps_, sigma_, rc_;
-  bool shift_, tail_;
-  double rc2_, sig2_, ushift_;
+  bool shift_, tail_, fshift_ = false;
+  double rc2_, sig2_, ushift_, fc_;
 };
 }  // namespace
 
 MODMD_PLUGIN(modmd::PluginManifest{
     "lennard-jones", modmd::Kind::Force, "1.0",
-    "12-6 Lennard-Jones pair force, truncated at the cutoff, optional energy shift and tail corrections",
+    "12-6 Lennard-Jones pair force: truncated, shifted or force-shifted at the cutoff, optional tail corrections",
     {modmd::positive(modmd::param_float("epsilon", 1.0, "energy", "depth of the potential well")),
      modmd::positive(modmd::param_float("sigma", 1.0, "length", "distance at which U = 0")),
      modmd::positive(modmd::param_float("cutoff", 2.5, "length", "interaction cutoff r_c")),
      modmd::param_bool("shift", false, "subtract U(r_c) so that the energy is continuous at the cutoff"),
+     modmd::optional_param(modmd::param_string(
+         "variant", std::nullopt, "truncated, shifted (= shift true) or force-shifted (U and F continuous at r_c)",
+         {"truncated", "shifted", "force-shifted"})),
      modmd::param_bool("tail_correction", false,
                        "add the homogeneous-fluid tail corrections to energy and pressure")},
     modmd::factory2<LennardJones>(), modmd::factory3<LennardJones>()})

@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME rescale SOURCES rescale.cpp)

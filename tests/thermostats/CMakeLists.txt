@@ -1,0 +1,6 @@
+add_executable(test_thermostats test_thermostats.cpp)
+target_link_libraries(test_thermostats PRIVATE modmd_test_main)
+add_test(NAME thermostats.smoke COMMAND test_thermostats -tc=smoke*)
+add_test(NAME thermostats.canonical-long COMMAND test_thermostats -tc=long*)
+set_tests_properties(thermostats.canonical-long PROPERTIES LABELS long TIMEOUT 3600)
+set_tests_properties(thermostats.smoke PROPERTIES TIMEOUT 300)
