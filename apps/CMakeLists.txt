@@ -1,3 +1,15 @@
-add_executable(modmd modmd/main.cpp modmd/commands.cpp)
-target_link_libraries(modmd PRIVATE modmd_core modmd_warnings fmt::fmt CLI11::CLI11)
+add_executable(modmd modmd/main.cpp modmd/commands.cpp modmd/python_tools.cpp modmd/compare_integrators.cpp modmd/compare_neighbours.cpp
+  modmd/isotherms.cpp)
+target_link_libraries(modmd PRIVATE modmd_core modmd_warnings fmt::fmt CLI11::CLI11 tomlplusplus::tomlplusplus)
+# modmd isotherms writes its table as HDF5 too
+target_link_libraries(modmd PRIVATE ${HDF5_C_LIBRARIES})
+target_include_directories(modmd PRIVATE ${HDF5_C_INCLUDE_DIRS})
 install(TARGETS modmd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Python tools behind modmd plot/render/export, copied beside the binary: <bin>/../share/modmd/python.
+file(GLOB modmd_python_tools ${CMAKE_CURRENT_SOURCE_DIR}/modmd/python/*.py)
+foreach(tool ${modmd_python_tools})
+  get_filename_component(tool_name ${tool} NAME)
+  configure_file(${tool} ${PROJECT_BINARY_DIR}/share/modmd/python/${tool_name} COPYONLY)
+endforeach()
+install(FILES ${modmd_python_tools} DESTINATION ${CMAKE_INSTALL_DATADIR}/modmd/python)

@@ -4,6 +4,10 @@
 
 #include <modmd/abi.hpp>
 
+namespace CLI {
+class App;
+}
+
 namespace modmd::app {
 struct RunArgs {
   std::string scene;
@@ -15,4 +19,9 @@ int cmd_run(const RunArgs& a);
 int cmd_validate(const RunArgs& a);
 int cmd_plugins(const std::string& kind);
 int cmd_describe(const std::string& name);
+// plot, render, export: run the Python tool of that name with the remaining arguments.
+int cmd_python_tool(const std::string& tool, const std::vector<std::string>& args);
+// compare neighbours (compare_neighbours.cpp), registered under the `compare` verb
+CLI::App* add_compare_neighbours(CLI::App& compare);
+int cmd_compare_neighbours();
 }  // namespace modmd::app

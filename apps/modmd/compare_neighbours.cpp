@@ -88,8 +88,8 @@ std::vector<Row> compare(const std::vector<std::string>& base_overrides) {
       scene.settings.output_file.clear();
       Simulation<D> sim(scene);
       sim.initialize();
+      sim.evaluate(false, false);  // first build: sets up the tiling (exact stencil derivation) untimed
       if (r == 0) {  // the pair set at the initial configuration
-        sim.evaluate(false, false);
         const PairList& L = *sim.pairs();
         const std::size_t n = sim.particles().size();
         double rc = 0;

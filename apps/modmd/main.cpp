@@ -4,6 +4,16 @@
 
 #include "commands.hpp"
 
+namespace modmd::app {  // isotherms.cpp
+CLI::App* add_isotherms_command(CLI::App& app);
+int cmd_isotherms();
+}  // namespace modmd::app
+
+namespace modmd::app {  // compare_integrators.cpp
+CLI::App* add_compare_command(CLI::App& app);
+int run_compare_command();
+}  // namespace modmd::app
+
 int main(int argc, char** argv) {
   CLI::App app{"modmd: molecular dynamics of wet granular media and simple fluids, built from plugins"};
   app.require_subcommand(1);
@@ -29,6 +39,23 @@ int main(int argc, char** argv) {
   auto* desc_cmd = app.add_subcommand("describe", "parameters, defaults and units of a plugin (or a core section)");
   desc_cmd->add_option("name", name, "plugin name, or one of system, box, output, run, plugins")->required();
 
+  auto* cmp_cmd = modmd::app::add_compare_command(app);
+  auto* nb_cmd = modmd::app::add_compare_neighbours(*cmp_cmd);
+
+  // Python tools: every argument after the verb goes to the tool (which has its own --help).
+  std::vector<std::pair<std::string, CLI::App*>> tools;
+  for (const auto& [verb, what] : {std::pair{"plot", "plot observables of H5MD outputs (PNG)"},
+                                   std::pair{"render", "picture or movie of configurations (PNG, GIF, MP4)"},
+                                   std::pair{"export", "write extended XYZ or a LAMMPS dump from an H5MD output"}}) {
+    auto* t = app.add_subcommand(verb, what);
+    t->prefix_command();
+    t->set_help_flag();
+    t->allow_extras();
+    tools.emplace_back(verb, t);
+  }
+
+  auto* iso_cmd = modmd::app::add_isotherms_command(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -39,5 +66,10 @@ int main(int argc, char** argv) {
   if (*val_cmd) return modmd::app::cmd_validate(val);
   if (*plug_cmd) return modmd::app::cmd_plugins(kind);
   if (*desc_cmd) return modmd::app::cmd_describe(name);
+  if (*iso_cmd) return modmd::app::cmd_isotherms();
+  for (auto& [verb, t] : tools)
+    if (*t) return modmd::app::cmd_python_tool(verb, t->remaining());
+  if (*nb_cmd) return modmd::app::cmd_compare_neighbours();
+  if (*cmp_cmd) return modmd::app::run_compare_command();
   return 2;
 }
