@@ -28,6 +28,8 @@
 #include <fstream>
 #include <limits>
 #include <modmd/plugin.hpp>
+
+#include "../common/species.hpp"
 #include <numeric>
 #include <string>
 #include <vector>
@@ -51,27 +53,6 @@ struct PackResult {
 
 // Relative radii (number mean 1) from the radii/fractions options: species in order, counts
 // rounded so that they sum to N.
-inline std::vector<double> relative_radii(std::size_t n, const std::vector<double>& radii,
-                                          const std::vector<double>& fractions) {
-  std::vector<double> out;
-  out.reserve(n);
-  double ftot = 0;
-  for (double f : fractions) ftot += f;
-  double acc = 0;
-  std::size_t done = 0;
-  for (std::size_t s = 0; s < radii.size(); ++s) {
-    acc += fractions[s] / ftot;
-    const std::size_t upto =
-        s + 1 == radii.size() ? n : std::min(n, static_cast<std::size_t>(std::llround(acc * static_cast<double>(n))));
-    for (; done < upto; ++done) out.push_back(radii[s]);
-  }
-  double mean = 0;
-  for (double r : out) mean += r;
-  mean /= static_cast<double>(n);
-  for (double& r : out) r /= mean;
-  return out;
-}
-
 template <int D>
 class Packer {
  public:
@@ -559,18 +540,9 @@ class LubachevskyStillinger final : public Initializer<D> {
         mass_(p.number("mass")),
         max_events_(static_cast<std::uint64_t>(p.integer("max_events"))),
         window_(p.number("window")),
-        radii_(p.numbers("radii")),
+        species_(packing::Species::from(p)),
         quiet_(p.boolean("quiet")) {
     if (p.has("packing_fraction")) phi_ = p.number("packing_fraction");
-    fractions_ = p.has("fractions") ? p.numbers("fractions") : std::vector<double>(radii_.size(), 1.0);
-    if (fractions_.size() != radii_.size())
-      throw ParamError("fractions", "give one fraction per entry of 'radii'");
-    for (double f : fractions_)
-      if (!(f >= 0)) throw ParamError("fractions", "fractions must be >= 0");
-    if (std::accumulate(fractions_.begin(), fractions_.end(), 0.0) <= 0)
-      throw ParamError("fractions", "at least one fraction must be > 0");
-    for (double r : radii_)
-      if (!(r > 0)) throw ParamError("radii", "relative radii must be > 0");
     if (p.has("seed")) seed_ = p.integer("seed"), has_seed_ = true;
     if (p.has("report")) report_ = p.string("report");
   }
@@ -593,7 +565,7 @@ class LubachevskyStillinger final : public Initializer<D> {
     o.window = window_;
     o.max_events = max_events_;
     o.debug = std::getenv("MODMD_LS_DEBUG") != nullptr;
-    Packer<D> pk(count_, relative_radii(count_, radii_, fractions_), o, rng);
+    Packer<D> pk(count_, species_.particle_radii(count_, 1.0), o, rng);
     const PackResult res = pk.run();
     // scale lengths so that the number-mean radius is mean_radius
     double mean = 0;
@@ -642,7 +614,7 @@ class LubachevskyStillinger final : public Initializer<D> {
   double growth_, final_growth_, switch_, Zmax_, mean_radius_, mass_;
   std::uint64_t max_events_;
   double window_;
-  std::vector<double> radii_, fractions_;
+  packing::Species species_;
   bool quiet_;
   double phi_ = 1.0;
   std::int64_t seed_ = 0;

@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <fstream>
 #include <modmd/plugin.hpp>
+
+#include "../common/species.hpp"
 #include <numeric>
 #include <vector>
 
@@ -31,7 +33,7 @@ class SoftCompress final : public Initializer<D> {
   explicit SoftCompress(const Params& p)
       : count_(static_cast<std::size_t>(p.integer("count"))),
         phi_(p.number("packing_fraction")),
-        radii_(p.numbers("radii")),
+        species_(packing::Species::from(p)),
         mean_radius_(p.number("mean_radius")),
         k_(p.number("stiffness")),
         friction_(p.number("friction")),
@@ -41,12 +43,6 @@ class SoftCompress final : public Initializer<D> {
         max_steps_(static_cast<std::uint64_t>(p.integer("max_steps"))),
         mass_(p.number("mass")),
         quiet_(p.boolean("quiet")) {
-    fractions_ = p.has("fractions") ? p.numbers("fractions") : std::vector<double>(radii_.size(), 1.0);
-    if (fractions_.size() != radii_.size()) throw ParamError("fractions", "give one fraction per entry of 'radii'");
-    for (double r : radii_)
-      if (!(r > 0)) throw ParamError("radii", "relative radii must be > 0");
-    if (std::accumulate(fractions_.begin(), fractions_.end(), 0.0) <= 0)
-      throw ParamError("fractions", "at least one fraction must be > 0");
     if (p.has("seed")) seed_ = p.integer("seed"), has_seed_ = true;
     if (p.has("report")) report_ = p.string("report");
   }
@@ -63,19 +59,7 @@ class SoftCompress final : public Initializer<D> {
     Rng& rng = has_seed_ ? own : ctx.rng;
     const std::size_t n = count_;
     // final radii: species in order, number mean = mean_radius
-    std::vector<double> R;
-    {
-      double ft = std::accumulate(fractions_.begin(), fractions_.end(), 0.0), acc = 0;
-      for (std::size_t s = 0; s < radii_.size(); ++s) {
-        acc += fractions_[s] / ft;
-        const std::size_t upto = s + 1 == radii_.size()
-                                     ? n
-                                     : std::min(n, static_cast<std::size_t>(std::llround(acc * static_cast<double>(n))));
-        while (R.size() < upto) R.push_back(radii_[s]);
-      }
-      const double mean = std::accumulate(R.begin(), R.end(), 0.0) / static_cast<double>(n);
-      for (double& r : R) r *= mean_radius_ / mean;
-    }
+    const std::vector<double> R = species_.particle_radii(n, mean_radius_);
     double vol = 0, rmax = 0;
     for (double r : R) {
       vol += ball_volume<D>(r);
@@ -258,7 +242,7 @@ class SoftCompress final : public Initializer<D> {
  private:
   std::size_t count_;
   double phi_;
-  std::vector<double> radii_, fractions_;
+  packing::Species species_;
   double mean_radius_, k_, friction_, dt_, ke_, step_;
   std::uint64_t max_steps_;
   double mass_;
