@@ -2,29 +2,22 @@
 // force for integrator tests (omega = sqrt(k / m)).
 #include <modmd/plugin.hpp>
 
+#include "../common/center.hpp"
+
 namespace {
 using namespace modmd;
 
 template <int D>
 class HarmonicTrap final : public Force<D> {
  public:
-  explicit HarmonicTrap(const Params& p) : k_(p.number("k")) {
-    if (p.has("center")) {
-      const auto c = p.numbers("center");
-      for (int a = 0; a < D; ++a) c_[a] = c[a];
-      center_given_ = true;
-    }
-  }
-  void setup(const SetupContext<D>& ctx) override {
-    if (!center_given_)
-      for (int a = 0; a < D; ++a) c_[a] = 0.5 * ctx.box.length(a);
-  }
+  explicit HarmonicTrap(const Params& p) : k_(p.number("k")), center_(p) {}
+  void setup(const SetupContext<D>& ctx) override { center_.setup(ctx.box); }
   void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
     auto& P = ctx.particles;
     double e = 0;
     double* pe = req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
     for (std::size_t i = 0; i < P.size(); ++i) {
-      const Vec<D> d = ctx.box.displacement_exact(P.x[i], c_);  // nearest image of the centre
+      const Vec<D> d = ctx.box.displacement_exact(P.x[i], center_.point());  // nearest image of the centre
       for (int a = 0; a < D; ++a) P.f[i][a] -= k_ * d[a];
       const double u = 0.5 * k_ * dot<D>(d, d);
       e += u;
@@ -35,8 +28,7 @@ class HarmonicTrap final : public Force<D> {
 
  private:
   double k_;
-  Vec<D> c_{};
-  bool center_given_ = false;
+  forces::Center<D> center_;
 };
 }  // namespace
 

@@ -4,6 +4,8 @@
 // integrator tests, beside harmonic-trap.
 #include <modmd/plugin.hpp>
 
+#include "../common/center.hpp"
+
 #include <cmath>
 
 namespace {
@@ -12,17 +14,8 @@ using namespace modmd;
 template <int D>
 class Kepler final : public Force<D> {
  public:
-  explicit Kepler(const Params& p) : gm_(p.number("gm")) {
-    if (p.has("center")) {
-      const auto c = p.numbers("center");
-      for (int a = 0; a < D; ++a) c_[a] = c[a];
-      center_given_ = true;
-    }
-  }
-  void setup(const SetupContext<D>& ctx) override {
-    if (!center_given_)
-      for (int a = 0; a < D; ++a) c_[a] = 0.5 * ctx.box.length(a);
-  }
+  explicit Kepler(const Params& p) : gm_(p.number("gm")), center_(p) {}
+  void setup(const SetupContext<D>& ctx) override { center_.setup(ctx.box); }
   void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
     auto& P = ctx.particles;
     const std::size_t n = P.size();
@@ -34,7 +27,7 @@ class Kepler final : public Force<D> {
     double e = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (im[i] == 0.0) continue;  // an immobile particle (infinite mass) feels no field here
-      const Vec<D> d = ctx.box.displacement_exact(x[i], c_);  // nearest image of the centre
+      const Vec<D> d = ctx.box.displacement_exact(x[i], center_.point());  // nearest image of the centre
       const double r2 = dot<D>(d, d);
       const double r = std::sqrt(r2);
       const double gmm = gm / im[i];
@@ -49,8 +42,7 @@ class Kepler final : public Force<D> {
 
  private:
   double gm_;
-  Vec<D> c_{};
-  bool center_given_ = false;
+  forces::Center<D> center_;
 };
 }  // namespace
 

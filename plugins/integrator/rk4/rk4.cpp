@@ -51,32 +51,24 @@ class RK4 final : public Integrator<D> {
         x[i][k] += d[i][k];
         v[i][k] += h2 * a;
       }
-    ctx.forces.evaluate(Stage::Trial);
-    // k2 = (v1, a1); stage 3 state: x0 + dt/2 v1, v0 + dt/2 a1
-    f = P.f.data();
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < D; ++k) {
-        const double a = im[i] * f[i][k];
-        ax[i][k] += 2.0 * v[i][k];
-        av[i][k] += 2.0 * a;
-        const double dn = h2 * v[i][k];
-        x[i][k] += dn - d[i][k];
-        d[i][k] = dn;
-        v[i][k] = v0[i][k] + h2 * a;
-      }
-    ctx.forces.evaluate(Stage::Trial);
-    // k3 = (v2, a2); stage 4 state: x0 + dt v2, v0 + dt a2
-    f = P.f.data();
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < D; ++k) {
-        const double a = im[i] * f[i][k];
-        ax[i][k] += 2.0 * v[i][k];
-        av[i][k] += 2.0 * a;
-        const double dn = h * v[i][k];
-        x[i][k] += dn - d[i][k];
-        d[i][k] = dn;
-        v[i][k] = v0[i][k] + h * a;
-      }
+    // Stages 2 and 3 differ only in the step to the next trial state: with k_s = (v_s, a_s)
+    // accumulate k_s twice, then move to x0 + step v_s, v0 + step a_s.
+    auto middle_stage = [&](double step) {
+      ctx.forces.evaluate(Stage::Trial);
+      const Vec<D>* fs = P.f.data();
+      for (std::size_t i = 0; i < n; ++i)
+        for (int k = 0; k < D; ++k) {
+          const double a = im[i] * fs[i][k];
+          ax[i][k] += 2.0 * v[i][k];
+          av[i][k] += 2.0 * a;
+          const double dn = step * v[i][k];
+          x[i][k] += dn - d[i][k];
+          d[i][k] = dn;
+          v[i][k] = v0[i][k] + step * a;
+        }
+    };
+    middle_stage(h2);  // k2 = (v1, a1); stage 3 state: x0 + dt/2 v1, v0 + dt/2 a1
+    middle_stage(h);   // k3 = (v2, a2); stage 4 state: x0 + dt v2, v0 + dt a2
     ctx.forces.evaluate(Stage::Trial);
     // k4 = (v3, a3); the new state
     f = P.f.data();
