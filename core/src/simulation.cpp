@@ -91,6 +91,7 @@ struct Simulation<D>::State {
   std::optional<Entry<NeighbourFinder<D>>> finder;
   std::vector<Entry<Force<D>>> forces;
   std::vector<Force<D>*> pair_forces, history_forces;
+  std::vector<const Force<D>*> const_forces;
   std::optional<Entry<Integrator<D>>> integrator;
   std::optional<Entry<Thermostat<D>>> thermostat;
   std::vector<Entry<Analyzer<D>>> analyzers;
@@ -254,7 +255,7 @@ struct Simulation<D>::State {
       const auto req = a.obj->requirements();
       if (req.energy && !std::isfinite(potential.energy))
         throw RunError(fmt::format("step {}: non-finite potential energy{}", s, culprit_energy()));
-      SampleContext<D> ctx{p, box, s, time, potential};
+      SampleContext<D> ctx{p, box, s, time, potential, const_forces};
       try {
         a.obj->sample(ctx, sink);
       } catch (const std::exception& e) {
@@ -263,7 +264,7 @@ struct Simulation<D>::State {
       wrote = true;
     }
     if (thermostat && wrote) {  // its conserved quantities beside the analyzers' samples
-      SampleContext<D> ctx{p, box, s, time, potential};
+      SampleContext<D> ctx{p, box, s, time, potential, const_forces};
       thermostat->obj->sample_state(ctx, sink);
     }
     if (trajectory_due(s)) {
@@ -482,6 +483,7 @@ void Simulation<D>::initialize() {
                                                        e.spec->label, rc)});
     }
     if (e.obj->has_history()) st.history_forces.push_back(e.obj.get());
+    st.const_forces.push_back(e.obj.get());
   }
   if (!st.diags.empty()) throw SceneError(st.diags);
   auto setup_ctx = [&](auto& e) { return SetupContext<D>{st.p, st.box, e.rng, st.dt}; };

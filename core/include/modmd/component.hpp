@@ -7,6 +7,7 @@
 #include "modmd/observables.hpp"
 #include "modmd/particles.hpp"
 #include "modmd/rng.hpp"
+#include "modmd/state.hpp"
 
 namespace modmd {
 
@@ -30,6 +31,13 @@ class Component {
  public:
   virtual ~Component();
   virtual Requirements requirements() const { return {}; }
+  // Checkpoints (docs/reliability.md): everything the component changes during the run and the
+  // continued run needs (history, accumulators, counters, cached per-index arrays) goes into
+  // save_state(); on a restart load_state() gets it back, after setup(). The pipeline itself
+  // saves the particles, the box, the step and time, and the component's random stream (the
+  // Rng the SetupContext hands out keeps its identity, so a stored pointer stays valid).
+  virtual void save_state(StateArchive&) const {}
+  virtual void load_state(const StateArchive&) {}
   // Name of the component in the scene, set by the pipeline ("force[0] (lennard-jones)").
   const std::string& label() const { return label_; }
   void set_label(std::string l) { label_ = std::move(l); }
@@ -140,6 +148,13 @@ class Force : public Component {
   // once per accepted step, at the accepted positions, right before the final-stage compute().
   virtual bool has_history() const { return false; }
   virtual void accept(const ForceContext<D>&) {}
+  // Forces that keep pair bonds (capillary bridges, contacts) list them for analyzers: the
+  // particle indices of each bond and its rupture distance. Called on sample steps only.
+  struct Bond {
+    std::uint32_t i, j;
+    double rupture;
+  };
+  virtual void bonds(const Particles<D>&, std::vector<Bond>& out) const { out.clear(); }
 };
 
 // ---- integrators ----------------------------------------------------------------------------
@@ -205,6 +220,7 @@ struct SampleContext {
   std::uint64_t step;
   double time;
   const ForceResult& potential;   // valid as far as requirements() asked for it
+  const std::vector<const Force<D>*>& forces;  // the scene's forces (for Force::bonds)
 };
 template <int D>
 class Analyzer : public Component {
