@@ -9,7 +9,8 @@ target_include_directories(modmd_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/su
 
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${test_dirs})
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+  get_filename_component(name ${dir} NAME)
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT name IN_LIST MODMD_EXCLUDE_DIRS)
     add_subdirectory(${dir})
   endif()
 endforeach()

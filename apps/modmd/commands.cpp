@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
+#include <modmd/checkpoint.hpp>
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
 
@@ -28,16 +30,110 @@ Scene load(const RunArgs& a) {
   if (a.scene.empty()) return load_scene_text(default_scene, "<built-in default scene>", ov, "modmd-default.h5");
   return load_scene_file(a.scene, ov);
 }
+
+// Signals: the first SIGINT/SIGTERM asks the run to stop after the current step (checkpoint,
+// output closed); a second one exits at once. SIGUSR1 asks for a checkpoint.
+volatile std::sig_atomic_t g_stop = 0, g_checkpoint = 0;
+extern "C" void on_stop_signal(int sig) {
+  if (g_stop) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_stop = 1;
+}
+extern "C" void on_checkpoint_signal(int) { g_checkpoint = 1; }
+
+std::string quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '\\' || c == '"') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// The checkpoint to restart from and the scene to run it with. Without a scene file the
+// checkpoint's own (resolved) scene is used, with the command line's --set overrides.
+struct Restart {
+  std::filesystem::path checkpoint;
+  Scene scene;
+};
+Restart resolve_restart(const RunArgs& a) {
+  Restart r;
+  std::vector<std::filesystem::path> candidates;
+  if (!a.restart.empty()) candidates.push_back(a.restart);
+  RunArgs b = a;
+  if (!a.continue_.empty()) {
+    b.overrides.push_back("output.file=" + quote(a.continue_));
+    std::filesystem::path ck = checkpoint_name(a.continue_);
+    if (!a.scene.empty()) ck = load(b).settings.checkpoint_file;  // the scene may name its checkpoint file
+    candidates = {ck, previous_checkpoint(ck)};
+  }
+  std::string errors;
+  for (const auto& c : candidates) {
+    try {
+      CheckpointData d = read_checkpoint(c);  // readable and complete?
+      r.checkpoint = c;
+      if (b.scene.empty()) {
+        std::vector<std::string> ov = b.overrides;
+        if (a.continue_.empty() && !d.output_file.empty()) ov.push_back("output.file=" + quote(d.output_file));
+        r.scene = load_scene_text(d.scene, c.string() + ":/scene", ov, d.output_file);
+      } else {
+        r.scene = load(b);
+      }
+      if (c != candidates.front())
+        std::fprintf(stderr, "modmd: warning: %s; using the previous checkpoint %s\n", errors.c_str(), c.c_str());
+      return r;
+    } catch (const SceneError&) {
+      throw;
+    } catch (const std::exception& e) {
+      errors += (errors.empty() ? "" : "; ") + std::string(e.what());
+    }
+  }
+  throw RunError("no usable checkpoint: " + errors);
+}
 }  // namespace
 
 int cmd_run(const RunArgs& a) {
   std::string output;
   try {
-    Scene scene = load(a);
+    std::filesystem::path restart;
+    Scene scene;
+    if (!a.restart.empty() || !a.continue_.empty()) {
+      Restart r = resolve_restart(a);
+      restart = r.checkpoint;
+      scene = std::move(r.scene);
+    } else {
+      scene = load(a);
+    }
+    if (restart.empty() && !a.overwrite && !scene.settings.output_file.empty() &&
+        std::filesystem::exists(scene.settings.output_file)) {
+      std::fprintf(stderr,
+                   "modmd: error: %s: the output file exists; pass --overwrite to replace it, --continue %s to go on "
+                   "with it from its last checkpoint, or choose another with -o\n",
+                   scene.settings.output_file.c_str(), scene.settings.output_file.c_str());
+      return 2;
+    }
     output = scene.settings.output_file;
     RunOptions opts;
     opts.progress = !a.quiet;
-    const RunSummary s = run_scene(scene, opts);
+    opts.overwrite = a.overwrite;
+    opts.stop = &g_stop;
+    opts.checkpoint = &g_checkpoint;
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+    std::signal(SIGUSR1, on_checkpoint_signal);
+    const RunSummary s = run_scene(scene, opts, restart);
+    if (s.interrupted) {
+      std::fprintf(stderr, "modmd: stopped by a signal after step %llu; %s\n", (unsigned long long)s.steps,
+                   s.last_checkpoint.empty()
+                       ? "no checkpoint was written (the scene has no output or checkpoint file)"
+                       : fmt::format("checkpoint {}; go on with: modmd run --restart {}", s.last_checkpoint,
+                                     s.last_checkpoint)
+                             .c_str());
+      return exit_interrupted;
+    }
     if (!a.quiet) {
       std::printf("modmd: %llu steps of %zu particles in %.3f s (%.3g s per particle-step), %llu force evaluations, "
                   "%llu neighbour-list builds\n",

@@ -14,7 +14,12 @@ struct RunArgs {
   std::vector<std::string> overrides;
   std::string output;
   bool quiet = false;
+  std::string restart;    // --restart CHECKPOINT
+  std::string continue_;  // --continue OUTPUT (its newest checkpoint)
+  bool overwrite = false;
 };
+// Exit status of a run stopped by SIGINT/SIGTERM after writing its checkpoint (EX_TEMPFAIL).
+inline constexpr int exit_interrupted = 75;
 int cmd_run(const RunArgs& a);
 int cmd_validate(const RunArgs& a);
 int cmd_plugins(const std::string& kind);

@@ -1,5 +1,5 @@
 // modmd: the command line. Exit status: 0 success, 1 the run failed, 2 bad input (scene,
-// options, plugins).
+// options, plugins), 75 a run stopped by SIGINT/SIGTERM after writing its checkpoint.
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
@@ -25,6 +25,12 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--set", run.overrides, "override a scene key: section.key=value (repeatable)");
   run_cmd->add_option("-o,--output", run.output, "output file (overrides [output] file)");
   run_cmd->add_flag("-q,--quiet", run.quiet, "no progress line and no summary");
+  auto* rs = run_cmd->add_option("--restart", run.restart, "go on from this checkpoint file (appends to its output)");
+  auto* ct = run_cmd->add_option("--continue", run.continue_,
+                                 "go on with this output file from its newest checkpoint (OUTPUT.ckpt.h5 or "
+                                 "OUTPUT.ckpt.prev.h5)");
+  rs->excludes(ct);
+  run_cmd->add_flag("--overwrite", run.overwrite, "replace an existing output file");
 
   modmd::app::RunArgs val;
   auto* val_cmd = app.add_subcommand("validate", "check a scene without running it");

@@ -68,38 +68,52 @@ hid_t extendable(hid_t g, const char* name, hid_t type, const std::vector<hsize_
   H5Sclose(s);
   return d;
 }
-void append(hid_t ds, hid_t type, hsize_t index, const std::vector<hsize_t>& rec, const void* data) {
+herr_t append(hid_t ds, hid_t type, hsize_t index, const std::vector<hsize_t>& rec, const void* data) {
   std::vector<hsize_t> dims{index + 1}, start{index}, count{1};
   for (auto r : rec) {
     dims.push_back(r);
     start.push_back(0);
     count.push_back(r);
   }
-  H5Dset_extent(ds, dims.data());
+  if (H5Dset_extent(ds, dims.data()) < 0) return -1;
   hid_t fs = H5Dget_space(ds);
   H5Sselect_hyperslab(fs, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   hid_t ms = H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr);
-  H5Dwrite(ds, type, ms, fs, H5P_DEFAULT, data);
+  const herr_t r = H5Dwrite(ds, type, ms, fs, H5P_DEFAULT, data);
   H5Sclose(ms);
   H5Sclose(fs);
+  return r;
 }
 }  // namespace
 
 struct H5mdWriter::Series {
   hid_t g = -1, step = -1, time = -1, value = -1, type = -1;
+  bool own_type = false;  // type came from H5Dget_type (a reopened file) and must be closed
   std::vector<hsize_t> rec;
   hsize_t n = 0;
   ~Series() {
+    if (own_type) H5Tclose(type);
     for (hid_t h : {step, time, value})
       if (h >= 0) H5Dclose(h);
     if (g >= 0) H5Gclose(g);
   }
-  void add(std::uint64_t st, double t, const void* v) {
+  void add(std::uint64_t st, double t, const void* v, const std::filesystem::path& file) {
     const std::int64_t s64 = static_cast<std::int64_t>(st);
-    append(step, H5T_NATIVE_INT64, n, {}, &s64);
-    append(time, H5T_NATIVE_DOUBLE, n, {}, &t);
-    append(value, type, n, rec, v);
+    if (append(step, H5T_NATIVE_INT64, n, {}, &s64) < 0 || append(time, H5T_NATIVE_DOUBLE, n, {}, &t) < 0 ||
+        append(value, type, n, rec, v) < 0)
+      throw RunError(fmt::format("{}: writing a time series failed (disk full? file removed?)", file.string()));
     ++n;
+  }
+  void cut(hsize_t rows) {  // back to the first `rows` records
+    for (hid_t ds : {step, time, value}) {
+      hid_t sp = H5Dget_space(ds);
+      std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)));
+      H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
+      H5Sclose(sp);
+      dims[0] = rows;
+      H5Dset_extent(ds, dims.data());
+    }
+    n = rows;
   }
 };
 
@@ -166,6 +180,89 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
   flush();
 }
 
+H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension,
+                       const std::map<std::string, std::uint64_t>& rows)
+    : path_(file), dim_(dimension) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (!std::filesystem::exists(file))
+    throw RunError(fmt::format("{}: the output file to continue does not exist", file.string()));
+  file_ = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (file_ < 0)
+    throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, or not writable)", file.string()));
+  {
+    const int zero = 0;
+    hid_t a = H5Aopen(file_, "complete", H5P_DEFAULT);
+    if (a < 0) throw RunError(fmt::format("{}: not a modmd output file (no 'complete' attribute)", file.string()));
+    check(H5Awrite(a, H5T_NATIVE_INT, &zero), path_, "marking the file incomplete");
+    H5Aclose(a);
+  }
+  // Remove what the checkpoint does not know: series created after it, and the summaries
+  // (mean, error) of a finished run, which the continued run writes again.
+  auto remove_extra = [&](const std::string& parent) {
+    if (H5Lexists(file_, parent.c_str(), H5P_DEFAULT) <= 0) return;
+    hid_t g = H5Gopen2(file_, parent.c_str(), H5P_DEFAULT);
+    H5G_info_t info;
+    H5Gget_info(g, &info);
+    std::vector<std::string> names;
+    for (hsize_t k = 0; k < info.nlinks; ++k) {
+      char name[512];
+      H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+      names.emplace_back(name);
+    }
+    for (const auto& nm : names) {
+      const std::string full = parent + "/" + nm;
+      H5O_info_t oi;
+      H5Oget_info_by_name(g, nm.c_str(), &oi, H5P_DEFAULT);
+      if (oi.type != H5O_TYPE_GROUP) continue;
+      hid_t sub = H5Gopen2(g, nm.c_str(), H5P_DEFAULT);
+      const bool is_series = H5Lexists(sub, "step", H5P_DEFAULT) > 0 && H5Lexists(sub, "value", H5P_DEFAULT) > 0;
+      for (const char* k : {"mean", "error"})
+        if (H5Lexists(sub, k, H5P_DEFAULT) > 0) H5Ldelete(sub, k, H5P_DEFAULT);
+      const bool empty_now = [&] {
+        H5G_info_t si;
+        H5Gget_info(sub, &si);
+        return si.nlinks == 0;
+      }();
+      H5Gclose(sub);
+      if ((is_series && !rows.count(full)) || empty_now) H5Ldelete(g, nm.c_str(), H5P_DEFAULT);
+    }
+    H5Gclose(g);
+  };
+  remove_extra("observables");
+  remove_extra("particles/all");
+  remove_extra("particles/all/box");
+  for (const auto& [path, n] : rows) {
+    if (H5Lexists(file_, path.c_str(), H5P_DEFAULT) <= 0)
+      throw RunError(fmt::format("{}: has no time series '{}', which the checkpoint recorded: it is not the output "
+                                 "that belongs to the checkpoint",
+                                 file.string(), path));
+    auto s = std::make_unique<Series>();
+    s->g = checked(H5Gopen2(file_, path.c_str(), H5P_DEFAULT), path_, "opening a time series");
+    s->step = checked(H5Dopen2(s->g, "step", H5P_DEFAULT), path_, "opening a series' step");
+    s->time = checked(H5Dopen2(s->g, "time", H5P_DEFAULT), path_, "opening a series' time");
+    s->value = checked(H5Dopen2(s->g, "value", H5P_DEFAULT), path_, "opening a series' value");
+    s->type = H5Dget_type(s->value);
+    s->own_type = true;
+    hid_t sp = H5Dget_space(s->value);
+    std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)));
+    H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
+    H5Sclose(sp);
+    if (dims[0] < n)
+      throw RunError(fmt::format("{}: time series '{}' has {} rows, the checkpoint needs {}", file.string(), path,
+                                 dims[0], n));
+    s->rec.assign(dims.begin() + 1, dims.end());
+    s->cut(n);
+    series_.emplace(path, std::move(s));
+  }
+  flush();
+}
+
+std::map<std::string, std::uint64_t> H5mdWriter::rows() const {
+  std::map<std::string, std::uint64_t> out;
+  for (const auto& [path, s] : series_) out[path] = s->n;
+  return out;
+}
+
 H5mdWriter::~H5mdWriter() {
   series_.clear();
   if (file_ >= 0) H5Fclose(file_);
@@ -188,27 +285,27 @@ H5mdWriter::Series& H5mdWriter::series(const std::string& path, int, const std::
 
 void H5mdWriter::write_frame(const Frame& f) {
   const std::uint64_t n = f.n, d = static_cast<std::uint64_t>(dim_);
-  series("particles/all/position", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.position);
-  if (f.velocity) series("particles/all/velocity", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.velocity);
-  if (f.image) series("particles/all/image", 2, {n, d}, H5T_NATIVE_INT32, "").add(f.step, f.time, f.image);
-  if (f.id) series("particles/all/id", 1, {n}, H5T_NATIVE_INT64, "").add(f.step, f.time, f.id);
-  if (f.radius) series("particles/all/radius", 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.radius);
+  series("particles/all/position", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.position, path_);
+  if (f.velocity) series("particles/all/velocity", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.velocity, path_);
+  if (f.image) series("particles/all/image", 2, {n, d}, H5T_NATIVE_INT32, "").add(f.step, f.time, f.image, path_);
+  if (f.id) series("particles/all/id", 1, {n}, H5T_NATIVE_INT64, "").add(f.step, f.time, f.id, path_);
+  if (f.radius) series("particles/all/radius", 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.radius, path_);
   if (f.box_edges) {
     const auto m = edge_matrix(std::vector<double>(f.box_edges, f.box_edges + d));
-    series("particles/all/box/edges", 2, {d, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, m.data());
+    series("particles/all/box/edges", 2, {d, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, m.data(), path_);
   }
 }
 
 void H5mdWriter::scalar(const std::string& name, std::uint64_t step, double time, double value,
                         const std::string& unit) {
-  series("observables/" + name, 0, {}, H5T_NATIVE_DOUBLE, unit).add(step, time, &value);
+  series("observables/" + name, 0, {}, H5T_NATIVE_DOUBLE, unit).add(step, time, &value, path_);
 }
 void H5mdWriter::vector(const std::string& name, std::uint64_t step, double time, std::span<const double> v,
                         const std::string& unit) {
   auto& s = series("observables/" + name, 1, {v.size()}, H5T_NATIVE_DOUBLE, unit);
   if (s.rec.size() != 1 || s.rec[0] != v.size())
     throw RunError(fmt::format("observable '{}' changed its length to {}", name, v.size()));
-  s.add(step, time, v.data());
+  s.add(step, time, v.data(), path_);
 }
 
 void H5mdWriter::summary(const std::string& name, double mean, double error, std::uint64_t block,

@@ -38,6 +38,13 @@ std::vector<const ComponentSpec*> Scene::all(Kind k) const {
   return out;
 }
 
+std::string checkpoint_name(const std::string& output_file) {
+  fs::path p(output_file);
+  std::string stem = p.filename().string();
+  if (p.extension() == ".h5") stem = p.stem().string();
+  return (p.parent_path() / (stem + ".ckpt.h5")).string();
+}
+
 const std::vector<CoreSection>& core_sections() {
   static const std::vector<CoreSection> s = [] {
     std::vector<CoreSection> v;
@@ -61,7 +68,19 @@ const std::vector<CoreSection>& core_sections() {
                       "file", std::nullopt, "output file (default: the scene's name with .h5, in the working directory)")),
                   param_int("trajectory_every", 0, "write a trajectory frame every N steps (0: none)", 0),
                   param_bool("velocities", true, "write velocities with each trajectory frame"),
-                  param_string("author", "modmd user", "recorded in /h5md/author")}});
+                  param_string("author", "modmd user", "recorded in /h5md/author"),
+                  param_int("checkpoint_every", 0,
+                            "write a checkpoint every N steps (0: none; see docs/reliability.md)", 0),
+                  [] {
+                    auto p = param_float("checkpoint_seconds", 0.0, "s",
+                                         "also write a checkpoint when this much wall time passed since the last (0: "
+                                         "off)");
+                    p.min = 0.0;
+                    return p;
+                  }(),
+                  optional_param(param_string("checkpoint", std::nullopt,
+                                              "checkpoint file (default: the output file's name with .ckpt.h5; "
+                                              "the previous one is kept as .ckpt.prev.h5)"))}});
     v.push_back({"run", "the length of the run",
                  {param_int("steps", std::nullopt,
                             "number of steps; 0 evaluates and samples the initial state only", 0)}});
@@ -102,6 +121,14 @@ namespace {
 
 const std::set<std::string> kArraySections = {"init", "force", "analyzer"};
 const std::set<std::string> kComponentTables = {"neighbours", "integrator", "thermostat"};
+// Sections that may be one table or an array of tables ([thermostat] or [[thermostat]]: several
+// velocity modifiers, e.g. a thermostat and drift removal, applied in scene order).
+const std::set<std::string> kTableOrArray = {"thermostat"};
+bool array_section(const std::string& name, const toml::table& root) {
+  if (kArraySections.count(name)) return true;
+  const toml::node* n = root.get(name);
+  return kTableOrArray.count(name) && n && n->is_array();
+}
 
 Kind kind_of_section(const std::string& s) {
   if (s == "init") return Kind::Initializer;
@@ -347,7 +374,7 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
   toml::table* tbl = nullptr;
   const std::string& section = parts[0];
   toml::node* sec = root.get(section);
-  if (kArraySections.count(section)) {
+  if (array_section(section, root)) {
     toml::array* arr = sec ? sec->as_array() : nullptr;
     if (!arr || arr->empty()) {
       val.error(label, fmt::format("the scene has no [[{}]] entry to override", section));
@@ -438,7 +465,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
                                                   fmt::join(known_sections, ", ")));
       continue;
     }
-    if (kArraySections.count(name)) {
+    if (kArraySections.count(name) || (kTableOrArray.count(name) && v.is_array())) {
       const toml::array* arr = v.as_array();
       bool ok = arr != nullptr;
       if (arr)
@@ -498,6 +525,11 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
     S.trajectory_every = static_cast<std::uint64_t>(std::get<std::int64_t>(out["trajectory_every"]));
   if (out.count("velocities")) S.write_velocities = std::get<bool>(out["velocities"]);
   if (out.count("author")) S.author = std::get<std::string>(out["author"]);
+  if (out.count("checkpoint_every"))
+    S.checkpoint_every = static_cast<std::uint64_t>(std::get<std::int64_t>(out["checkpoint_every"]));
+  if (out.count("checkpoint_seconds")) S.checkpoint_seconds = std::get<double>(out["checkpoint_seconds"]);
+  if (out.count("checkpoint")) S.checkpoint_file = std::get<std::string>(out["checkpoint"]);
+  else if (!S.output_file.empty()) S.checkpoint_file = checkpoint_name(S.output_file);
 
   auto run = val.validate(section("run"), core_keys("run"), {}, "[run]", dim, nullptr);
   if (run.count("steps")) S.steps = static_cast<std::uint64_t>(std::get<std::int64_t>(run["steps"]));
@@ -584,7 +616,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
   for (const std::string sec : {"init", "neighbours", "force", "integrator", "thermostat", "analyzer"}) {
     toml::node* n = root.get(sec);
     if (!n) continue;
-    if (kArraySections.count(sec)) {
+    if (array_section(sec, root)) {
       if (!n->is_array()) continue;
       std::size_t i = 0;
       for (auto& e : *n->as_array()) {

@@ -12,6 +12,7 @@
 #include <numeric>
 #include <set>
 
+#include "modmd/checkpoint.hpp"
 #include "modmd/error.hpp"
 #include "modmd/h5md.hpp"
 
@@ -93,7 +94,7 @@ struct Simulation<D>::State {
   std::vector<Force<D>*> pair_forces, history_forces;
   std::vector<const Force<D>*> const_forces;
   std::optional<Entry<Integrator<D>>> integrator;
-  std::optional<Entry<Thermostat<D>>> thermostat;
+  std::vector<Entry<Thermostat<D>>> thermostats;  // applied in scene order
   std::vector<Entry<Analyzer<D>>> analyzers;
 
   // step state
@@ -115,7 +116,84 @@ struct Simulation<D>::State {
   std::vector<Vec<D>> good_x, good_v;  // state at the start of the current step
   std::vector<IVec<D>> good_image;
 
+  std::optional<CheckpointData> restored;  // set by restore(): run() goes on from there
+  std::filesystem::path restored_from;
+  std::uint64_t checkpoints = 0;
+  std::string last_checkpoint;
+
   explicit State(const Scene& sc) : scene(sc) {}
+  void allocate_fields();
+  void setup_components();
+
+  // ---- checkpoints ----
+  template <class E>
+  void save_component(CheckpointData& c, const E& e) const {
+    auto& comp = c.components[base_label(*e.spec)];
+    comp.plugin = e.spec->plugin->name;
+    comp.rng = e.rng.state();
+    e.obj->save_state(comp.state);
+  }
+  CheckpointData snapshot() const {
+    CheckpointData c;
+    c.dimension = D;
+    c.step = step;
+    c.time = time;
+    c.scene = scene.resolved_toml;
+    c.n = p.size();
+    c.x.resize(c.n * D);
+    c.v.resize(c.n * D);
+    c.f.resize(c.n * D);
+    for (std::size_t i = 0; i < c.n; ++i)
+      for (int k = 0; k < D; ++k) {
+        c.x[i * D + k] = p.x[i][k];
+        c.v[i * D + k] = p.v[i][k];
+        c.f[i * D + k] = p.f[i][k];
+      }
+    c.inv_mass = p.inv_mass;
+    c.id = p.id;
+    if (p.has_image()) {
+      c.image.resize(c.n * D);
+      for (std::size_t i = 0; i < c.n; ++i)
+        for (int k = 0; k < D; ++k) c.image[i * D + k] = p.image[i][k];
+    }
+    for (const auto& name : p.field_names()) c.fields[name] = {p.field_components(name), p.field(name)};
+    c.next_id = p.next_id();
+    c.generation = p.generation();
+    for (int k = 0; k < D; ++k) {
+      c.box_lengths.push_back(box.length(k));
+      c.box_periodic.push_back(box.periodic(k) ? 1 : 0);
+    }
+    c.evaluations = evaluations;
+    c.builds = builds;
+    c.final_step = final_step;
+    c.potential_energy = potential.energy;
+    c.virial = potential.virial;
+    c.series = series;
+    if (out) {
+      c.output_file = out->path().string();
+      c.output_lengths = out->rows();
+    }
+    if (finder) save_component(c, *finder);
+    for (const auto& e : forces) save_component(c, e);
+    if (integrator) save_component(c, *integrator);
+    for (const auto& e : thermostats) save_component(c, e);
+    for (const auto& e : analyzers) save_component(c, e);
+    return c;
+  }
+  bool checkpointing() const { return !scene.settings.checkpoint_file.empty(); }
+  void write_checkpoint_now() {
+    if (!checkpointing()) return;
+    if (out) out->flush();  // the output rows the checkpoint records are on disk first
+    CheckpointData c;
+    try {
+      c = snapshot();
+    } catch (const std::exception& e) {
+      throw RunError(fmt::format("step {}: saving the state for a checkpoint failed: {}", step, e.what()));
+    }
+    write_checkpoint(scene.settings.checkpoint_file, c);
+    ++checkpoints;
+    last_checkpoint = scene.settings.checkpoint_file;
+  }
 
   template <class T>
   Entry<T> make(const ComponentSpec& spec) {
@@ -216,8 +294,8 @@ struct Simulation<D>::State {
       r.energy |= req.energy;
       r.virial |= req.virial;
       r.per_particle_energy |= req.per_particle_energy;
-      if (thermostat) {  // its conserved quantity is sampled beside the analyzers
-        const auto tr = thermostat->obj->requirements();
+      for (const auto& t : thermostats) {  // their conserved quantities are sampled beside the analyzers
+        const auto tr = t.obj->requirements();
         r.energy |= tr.energy;
         r.virial |= tr.virial;
       }
@@ -263,9 +341,9 @@ struct Simulation<D>::State {
       }
       wrote = true;
     }
-    if (thermostat && wrote) {  // its conserved quantities beside the analyzers' samples
+    if (wrote) {  // the thermostats' conserved quantities beside the analyzers' samples
       SampleContext<D> ctx{p, box, s, time, potential, const_forces};
-      thermostat->obj->sample_state(ctx, sink);
+      for (auto& t : thermostats) t.obj->sample_state(ctx, sink);
     }
     if (trajectory_due(s)) {
       write_frame(s, time);
@@ -366,7 +444,7 @@ struct Simulation<D>::State {
         if (!std::isfinite(p.x[i][k]) || !std::isfinite(p.v[i][k])) {
           what = fmt::format("non-finite {} of particle id {} after {}{}", std::isfinite(p.x[i][k]) ? "velocity" : "position",
                              p.id[i], integrator ? integrator->spec->label : std::string("the integrator"),
-                             thermostat ? " and " + thermostat->spec->label : std::string());
+                             thermostats.empty() ? std::string() : " and " + thermostats.back().spec->label);
           break;
         }
       }
@@ -402,7 +480,7 @@ Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene
       case Kind::NeighbourFinder: st.finder = st.template make<NeighbourFinder<D>>(spec); break;
       case Kind::Force: st.forces.push_back(st.template make<Force<D>>(spec)); break;
       case Kind::Integrator: st.integrator = st.template make<Integrator<D>>(spec); break;
-      case Kind::Thermostat: st.thermostat = st.template make<Thermostat<D>>(spec); break;
+      case Kind::Thermostat: st.thermostats.push_back(st.template make<Thermostat<D>>(spec)); break;
       case Kind::Analyzer: st.analyzers.push_back(st.template make<Analyzer<D>>(spec)); break;
     }
   }
@@ -411,6 +489,93 @@ Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene
 
 template <int D>
 Simulation<D>::~Simulation() = default;
+
+template <int D>
+void Simulation<D>::State::allocate_fields() {
+  const auto& S = scene.settings;
+  // Fields: allocate what anybody provides or reads, before the initializers fill them.
+  std::set<std::string> provided, needed;
+  bool need_image = S.trajectory_every > 0 && !S.output_file.empty();
+  std::vector<std::pair<const ComponentSpec*, Requirements>> reqs;
+  auto collect = [&](const ComponentSpec* spec, const Component* c) {
+    if (!c) return;
+    auto r = c->requirements();
+    for (const auto& f : r.provides) provided.insert(f);
+    for (const auto& f : r.fields) needed.insert(f);
+    need_image |= r.image;
+    need_energy_field |= r.per_particle_energy;
+    reqs.emplace_back(spec, r);
+  };
+  for (auto& e : inits) collect(e.spec, e.obj.get());
+  if (finder) collect(finder->spec, finder->obj.get());
+  for (auto& e : forces) collect(e.spec, e.obj.get());
+  if (integrator) collect(integrator->spec, integrator->obj.get());
+  for (auto& e : thermostats) collect(e.spec, e.obj.get());
+  for (auto& e : analyzers) collect(e.spec, e.obj.get());
+  for (const auto& [spec, r] : reqs)
+    for (const auto& f : r.fields)
+      if (!provided.count(f) && f != fields::energy)
+        diags.push_back({spec->where, fmt::format("{} needs the per-particle field '{}', which no initializer "
+                                                  "provides",
+                                                  spec->label, f)});
+  for (const auto& f : provided) p.enable_field(f);
+  if (need_energy_field) p.enable_field(fields::energy);
+  if (need_image) p.enable_image();
+  if (!diags.empty()) throw SceneError(diags);
+}
+
+template <int D>
+void Simulation<D>::State::setup_components() {
+  dt = integrator ? integrator->obj->dt() : 0.0;
+  auto setup_ctx = [&](auto& e) { return SetupContext<D>{p, box, e.rng, dt}; };
+  // Forces first: a pair force may know its cutoff only from the particles (radii).
+  for (auto& e : forces) {
+    auto ctx = setup_ctx(e);
+    guard(*e.spec, [&] { e.obj->setup(ctx); });
+  }
+  if (!diags.empty()) throw SceneError(diags);
+  // Pair forces and the neighbour finder.
+  double cutoff = 0;
+  for (auto& e : forces) {
+    const double rc = e.obj->cutoff();
+    if (rc > 0) {
+      cutoff = std::max(cutoff, rc);
+      pair_forces.push_back(e.obj.get());
+      if (!finder)
+        diags.push_back({e.spec->where, fmt::format("{} is a pair force (cutoff {}) and needs a [neighbours] "
+                                                    "section, e.g. plugin = \"cell-list\"",
+                                                    e.spec->label, rc)});
+    }
+    if (e.obj->has_history()) history_forces.push_back(e.obj.get());
+    const_forces.push_back(e.obj.get());
+  }
+  if (!diags.empty()) throw SceneError(diags);
+  if (finder) {
+    auto& e = *finder;
+    auto ctx = setup_ctx(e);
+    guard(*e.spec, [&] { e.obj->setup(ctx, cutoff > 0 ? cutoff : 0.0); });
+    const double need = e.obj->min_box_length();
+    for (int k = 0; k < D; ++k)
+      if (box.periodic(k) && box.length(k) < need)
+        diags.push_back({e.spec->where,
+                         fmt::format("{}: the periodic box is {} long along axis {}, shorter than twice the list "
+                                     "radius ({}); use a larger box or a smaller cutoff/skin",
+                                     e.spec->label, box.length(k), "xyz"[k], need)});
+  }
+  if (integrator) {
+    auto ctx = setup_ctx(*integrator);
+    guard(*integrator->spec, [&] { integrator->obj->setup(ctx); });
+  }
+  for (auto& e : thermostats) {
+    auto ctx = setup_ctx(e);
+    guard(*e.spec, [&] { e.obj->setup(ctx); });
+  }
+  for (auto& e : analyzers) {
+    auto ctx = setup_ctx(e);
+    guard(*e.spec, [&] { e.obj->setup(ctx); });
+  }
+  if (!diags.empty()) throw SceneError(diags);
+}
 
 template <int D>
 void Simulation<D>::initialize() {
@@ -426,37 +591,7 @@ void Simulation<D>::initialize() {
     st.box.set(L, per);
     st.box_set = true;
   }
-
-  // Fields: allocate what anybody provides or reads, before the initializers fill them.
-  std::set<std::string> provided, needed;
-  bool need_image = S.trajectory_every > 0 && !S.output_file.empty();
-  std::vector<std::pair<const ComponentSpec*, Requirements>> reqs;
-  auto collect = [&](const ComponentSpec* spec, const Component* c) {
-    if (!c) return;
-    auto r = c->requirements();
-    for (const auto& f : r.provides) provided.insert(f);
-    for (const auto& f : r.fields) needed.insert(f);
-    need_image |= r.image;
-    st.need_energy_field |= r.per_particle_energy;
-    reqs.emplace_back(spec, r);
-  };
-  for (auto& e : st.inits) collect(e.spec, e.obj.get());
-  if (st.finder) collect(st.finder->spec, st.finder->obj.get());
-  for (auto& e : st.forces) collect(e.spec, e.obj.get());
-  if (st.integrator) collect(st.integrator->spec, st.integrator->obj.get());
-  if (st.thermostat) collect(st.thermostat->spec, st.thermostat->obj.get());
-  for (auto& e : st.analyzers) collect(e.spec, e.obj.get());
-  for (const auto& [spec, r] : reqs)
-    for (const auto& f : r.fields)
-      if (!provided.count(f) && f != fields::energy)
-        st.diags.push_back({spec->where, fmt::format("{} needs the per-particle field '{}', which no initializer "
-                                                     "provides",
-                                                     spec->label, f)});
-  for (const auto& f : provided) st.p.enable_field(f);
-  if (st.need_energy_field) st.p.enable_field(fields::energy);
-  if (need_image) st.p.enable_image();
-  if (!st.diags.empty()) throw SceneError(st.diags);
-
+  st.allocate_fields();
   for (auto& e : st.inits) {
     InitContext<D> ctx{st.p, st.box, st.box_set, e.rng};
     st.guard(*e.spec, [&] { e.obj->apply(ctx); });
@@ -468,54 +603,94 @@ void Simulation<D>::initialize() {
   if (st.p.size() == 0)
     st.diags.push_back({st.scene.source, "the scene has no particles: add an [[init]] that creates them"});
   if (!st.diags.empty()) throw SceneError(st.diags);
+  st.setup_components();
+}
 
-  st.dt = st.integrator ? st.integrator->obj->dt() : 0.0;
-  // Pair forces and the neighbour finder.
-  double cutoff = 0;
-  for (auto& e : st.forces) {
-    const double rc = e.obj->cutoff();
-    if (rc > 0) {
-      cutoff = std::max(cutoff, rc);
-      st.pair_forces.push_back(e.obj.get());
-      if (!st.finder)
-        st.diags.push_back({e.spec->where, fmt::format("{} is a pair force (cutoff {}) and needs a [neighbours] "
-                                                       "section, e.g. plugin = \"cell-list\"",
-                                                       e.spec->label, rc)});
+template <int D>
+void Simulation<D>::restore(const std::filesystem::path& file) {
+  auto& st = *s_;
+  CheckpointData c = read_checkpoint(file);
+  auto bad = [&](const std::string& what) { throw RunError(fmt::format("{}: {}", file.string(), what)); };
+  if (c.dimension != D) bad(fmt::format("is a {}D checkpoint, the scene is {}D", c.dimension, D));
+  // The same components, in the same places, with the same plugins.
+  std::set<std::string> seen;
+  for (const auto& spec : st.scene.components) {
+    if (spec.kind == Kind::Initializer) continue;
+    const std::string lab = base_label(spec);
+    seen.insert(lab);
+    auto it = c.components.find(lab);
+    if (it == c.components.end())
+      bad(fmt::format("has no state for {}: the scene's components differ from the run that wrote the checkpoint",
+                      spec.label));
+    if (it->second.plugin != spec.plugin->name)
+      bad(fmt::format("{} was plugin '{}' in the run that wrote the checkpoint, the scene says '{}'", lab,
+                      it->second.plugin, spec.plugin->name));
+  }
+  for (const auto& [lab, comp] : c.components)
+    if (!seen.count(lab))
+      bad(fmt::format("holds {} ({}), which the scene does not have", lab, comp.plugin));
+
+  Vec<D> L;
+  std::array<bool, D> per;
+  for (int k = 0; k < D; ++k) {
+    L[k] = c.box_lengths[k];
+    per[k] = c.box_periodic[k] != 0;
+  }
+  st.box.set(L, per);
+  st.box_set = true;
+  st.allocate_fields();
+  auto& P = st.p;
+  P.clear();
+  P.resize(c.n);
+  for (std::size_t i = 0; i < c.n; ++i)
+    for (int k = 0; k < D; ++k) {
+      P.x[i][k] = c.x[i * D + k];
+      P.v[i][k] = c.v[i * D + k];
+      P.f[i][k] = c.f[i * D + k];
     }
-    if (e.obj->has_history()) st.history_forces.push_back(e.obj.get());
-    st.const_forces.push_back(e.obj.get());
+  P.inv_mass = c.inv_mass;
+  P.id = c.id;
+  P.set_next_id(c.next_id);
+  if (P.has_image()) {
+    if (c.image.empty()) bad("was written without image counters, which this scene needs");
+    for (std::size_t i = 0; i < c.n; ++i)
+      for (int k = 0; k < D; ++k) P.image[i][k] = c.image[i * D + k];
   }
-  if (!st.diags.empty()) throw SceneError(st.diags);
-  auto setup_ctx = [&](auto& e) { return SetupContext<D>{st.p, st.box, e.rng, st.dt}; };
-  if (st.finder) {
-    auto& e = *st.finder;
-    auto ctx = setup_ctx(e);
-    st.guard(*e.spec, [&] { e.obj->setup(ctx, cutoff > 0 ? cutoff : 0.0); });
-    const double need = e.obj->min_box_length();
-    for (int k = 0; k < D; ++k)
-      if (st.box.periodic(k) && st.box.length(k) < need)
-        st.diags.push_back({e.spec->where,
-                            fmt::format("{}: the periodic box is {} long along axis {}, shorter than twice the list "
-                                        "radius ({}); use a larger box or a smaller cutoff/skin",
-                                        e.spec->label, st.box.length(k), "xyz"[k], need)});
+  for (const auto& name : P.field_names()) {
+    auto it = c.fields.find(name);
+    if (it == c.fields.end() || it->second.first != P.field_components(name) ||
+        it->second.second.size() != P.field(name).size())
+      bad(fmt::format("has no per-particle field '{}' of the right size", name));
+    P.field(name) = it->second.second;
   }
-  for (auto& e : st.forces) {
-    auto ctx = setup_ctx(e);
-    st.guard(*e.spec, [&] { e.obj->setup(ctx); });
-  }
-  if (st.integrator) {
-    auto ctx = setup_ctx(*st.integrator);
-    st.guard(*st.integrator->spec, [&] { st.integrator->obj->setup(ctx); });
-  }
-  if (st.thermostat) {
-    auto ctx = setup_ctx(*st.thermostat);
-    st.guard(*st.thermostat->spec, [&] { st.thermostat->obj->setup(ctx); });
-  }
-  for (auto& e : st.analyzers) {
-    auto ctx = setup_ctx(e);
-    st.guard(*e.spec, [&] { e.obj->setup(ctx); });
-  }
-  if (!st.diags.empty()) throw SceneError(st.diags);
+  st.setup_components();
+  auto load = [&](auto& e) {
+    auto& comp = c.components.at(base_label(*e.spec));
+    e.rng.set_state(comp.rng);
+    try {
+      e.obj->load_state(comp.state);
+    } catch (const std::exception& ex) {
+      bad(fmt::format("restoring {}: {}", e.spec->label, ex.what()));
+    }
+  };
+  if (st.finder) load(*st.finder);
+  for (auto& e : st.forces) load(e);
+  if (st.integrator) load(*st.integrator);
+  for (auto& e : st.thermostats) load(e);
+  for (auto& e : st.analyzers) load(e);
+  P.restore_generation(c.generation);
+  st.step = c.step;
+  st.time = c.time;
+  st.evaluations = c.evaluations;
+  st.builds = c.builds;
+  st.final_step = c.final_step;
+  st.potential.energy = c.potential_energy;
+  st.potential.virial = c.virial;
+  st.series = c.series;
+  for (const auto& [name, ser] : st.series)
+    if (!ser.first.empty()) st.last[name] = ser.first.back();
+  st.restored = std::move(c);
+  st.restored_from = file;
 }
 
 template <int D>
@@ -523,19 +698,38 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   auto& st = *s_;
   const auto& S = st.scene.settings;
   st.on_scalar = opts.on_scalar;
+  const bool resumed = st.restored.has_value();
   if (!S.output_file.empty()) {
-    std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
-    std::vector<bool> periodic(st.box.periodic().begin(), st.box.periodic().end());  // as initialized
-    st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, periodic,
-                                          S.trajectory_every > 0, edges);
+    if (resumed) {
+      if (std::filesystem::path(st.restored->output_file) != std::filesystem::path(S.output_file))
+        throw RunError(fmt::format("{}: the checkpoint belongs to the output file '{}', the scene writes '{}'; set "
+                                   "[output] file to the checkpoint's",
+                                   st.restored_from.string(), st.restored->output_file, S.output_file));
+      st.out = std::make_unique<H5mdWriter>(S.output_file, D, st.restored->output_lengths);
+    } else {
+      if (!opts.overwrite && std::filesystem::exists(S.output_file))
+        throw RunError(fmt::format("{}: the output file exists; pass --overwrite to replace it, --continue {} to go "
+                                   "on with it, or set [output] file",
+                                   S.output_file, S.output_file));
+      std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
+      std::vector<bool> periodic(st.box.periodic().begin(), st.box.periodic().end());  // as initialized
+      st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, periodic,
+                                            S.trajectory_every > 0, edges);
+    }
   }
-  // Step 0: forces (and on request energy/virial) at the initial state, then sampling.
-  st.step = 0;
-  st.time = 0;
-  st.request = st.request_for(0);
-  st.compute_forces(Stage::Final);
-  st.check_finite(0);
-  st.sample(0);
+  std::uint64_t first = 1;
+  if (resumed) {
+    first = st.step + 1;
+    st.restored.reset();  // the particle arrays are in place; free the copy
+  } else {
+    // Step 0: forces (and on request energy/virial) at the initial state, then sampling.
+    st.step = 0;
+    st.time = 0;
+    st.request = st.request_for(0);
+    st.compute_forces(Stage::Final);
+    st.check_finite(0);
+    st.sample(0);
+  }
 
   struct Eval : ForceEvaluator<D> {
     State& st;
@@ -546,9 +740,10 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
 
   const bool tty = opts.progress && isatty(STDERR_FILENO);
   const auto t0 = Clock::now();
-  auto last_print = t0;
+  auto last_print = t0, last_checkpoint = t0;
+  bool interrupted = false;
   std::vector<std::uint32_t> order;
-  for (std::uint64_t s = 1; s <= S.steps; ++s) {
+  for (std::uint64_t s = first; s <= S.steps; ++s) {
     if (st.finder && !st.pair_forces.empty() && st.finder->obj->sort_due()) {  // between steps only
       st.finder->obj->sort_order(st.p, order);
       if (order.size() == st.p.size()) st.p.reorder(order);
@@ -562,9 +757,9 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     StepContext<D> ctx{st.p, st.box, eval, st.time, s};
     st.integrator->obj->step(ctx);
     st.time = static_cast<double>(s) * st.dt;
-    if (st.thermostat) {
+    for (auto& t : st.thermostats) {
       ThermostatContext<D> tc{st.p, st.box, st.time, st.dt, s};
-      st.thermostat->obj->apply(tc);
+      t.obj->apply(tc);
     }
     st.check_finite(s);
     if (sampled) {
@@ -572,11 +767,27 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
       if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
       st.sample(s);
     }
+    // Checkpoints at the end of a step: on schedule, on request (SIGUSR1), and before stopping.
+    if (opts.stop && *opts.stop) {
+      st.write_checkpoint_now();
+      interrupted = s < S.steps;
+      if (interrupted) break;
+    }
+    const auto now = Clock::now();
+    bool due = (S.checkpoint_every > 0 && s % S.checkpoint_every == 0) ||
+               (S.checkpoint_seconds > 0 && std::chrono::duration<double>(now - last_checkpoint).count() >= S.checkpoint_seconds);
+    if (opts.checkpoint && *opts.checkpoint) {
+      *opts.checkpoint = 0;
+      due = true;
+    }
+    if (due && s < S.steps) {  // the last step's checkpoint is written below
+      st.write_checkpoint_now();
+      last_checkpoint = now;
+    }
     if (tty) {
-      const auto now = Clock::now();
       if (now - last_print > std::chrono::milliseconds(500) || s == S.steps) {
         const double el = std::chrono::duration<double>(now - t0).count();
-        const double rate = static_cast<double>(s) / std::max(el, 1e-9);
+        const double rate = static_cast<double>(s - first + 1) / std::max(el, 1e-9);
         std::fprintf(stderr, "\rstep %llu/%llu  %.0f steps/s  ETA %.0f s   ", (unsigned long long)s,
                      (unsigned long long)S.steps, rate, static_cast<double>(S.steps - s) / rate);
         std::fflush(stderr);
@@ -586,21 +797,28 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   if (tty) std::fprintf(stderr, "\n");
-  {
+  RunSummary sum;
+  if (!interrupted) {
+    // The final state, before the analyzers' finish(): a continued run (more steps) starts here.
+    if (S.checkpoint_every > 0 || S.checkpoint_seconds > 0 || (opts.stop && *opts.stop)) st.write_checkpoint_now();
     typename State::Sink sink(st);
     for (auto& a : st.analyzers) a.obj->finish(sink);
-  }
-  RunSummary sum;
-  for (const auto& [name, ser] : st.series) {  // /observables/<name>/{mean,error} (docs/pipeline.md)
-    const BlockEstimate b = block_average(ser.first);
-    sum.averages[name] = b;
-    if (st.out) st.out->summary(name, b.mean, b.error, b.block, ser.second);
+    for (const auto& [name, ser] : st.series) {  // /observables/<name>/{mean,error} (docs/pipeline.md)
+      const BlockEstimate b = block_average(ser.first);
+      sum.averages[name] = b;
+      if (st.out) st.out->summary(name, b.mean, b.error, b.block, ser.second);
+    }
+    if (st.out) st.out->mark_complete();
   }
   if (st.out) {
-    st.out->mark_complete();
+    st.out->flush();
     st.out.reset();
   }
-  sum.steps = S.steps;
+  sum.interrupted = interrupted;
+  sum.first_step = first;
+  sum.checkpoints = st.checkpoints;
+  sum.last_checkpoint = st.last_checkpoint;
+  sum.steps = interrupted ? st.step : S.steps;
   sum.seconds = seconds;
   sum.force_evaluations = st.evaluations;
   sum.neighbour_builds = st.builds;
@@ -641,15 +859,18 @@ const PairList* Simulation<D>::pairs() const {
 template class Simulation<2>;
 template class Simulation<3>;
 
-RunSummary run_scene(const Scene& scene, const RunOptions& opts) {
+RunSummary run_scene(const Scene& scene, const RunOptions& opts, const std::filesystem::path& restart) {
+  auto go = [&](auto& sim) {
+    if (restart.empty()) sim.initialize();
+    else sim.restore(restart);
+    return sim.run(opts);
+  };
   if (scene.settings.dimension == 2) {
     Simulation<2> sim(scene);
-    sim.initialize();
-    return sim.run(opts);
+    return go(sim);
   }
   Simulation<3> sim(scene);
-  sim.initialize();
-  return sim.run(opts);
+  return go(sim);
 }
 
 }  // namespace modmd

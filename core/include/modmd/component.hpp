@@ -139,6 +139,7 @@ template <int D>
 class Force : public Component {
  public:
   // > 0: a pair force over the neighbour list with this cutoff. 0: external/single-particle.
+  // Asked after setup() (a cutoff may depend on the particles, e.g. their largest radius).
   virtual double cutoff() const { return 0; }
   virtual void setup(const SetupContext<D>&) {}
   // Adds forces (and on request energy and virial) at the current positions. Must not change

@@ -35,7 +35,13 @@ class H5mdWriter {
   H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
              const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
              const std::vector<double>& box_edges);
+  // Continues an existing output file (a restart): every time series is cut back to the rows
+  // given (the rows it had at the checkpoint), series and summaries not in `rows` are removed,
+  // and `complete` is set to 0 until the continued run ends.
+  H5mdWriter(const std::filesystem::path& file, int dimension, const std::map<std::string, std::uint64_t>& rows);
   ~H5mdWriter();
+  // The rows of every time series written so far (for checkpoints).
+  std::map<std::string, std::uint64_t> rows() const;
   H5mdWriter(const H5mdWriter&) = delete;
   H5mdWriter& operator=(const H5mdWriter&) = delete;
 

@@ -61,6 +61,7 @@ class Particles {
     next_id_ = 0;
   }
   void set_next_id(std::int64_t next) { next_id_ = next; }
+  std::int64_t next_id() const { return next_id_; }
 
   void enable_image() {
     image_enabled_ = true;
@@ -116,6 +117,8 @@ class Particles {
   // Changes whenever indices may have changed (resize, reorder); caches indexed by particle
   // index compare it to know when to rebuild.
   std::uint64_t generation() const { return generation_; }
+  // Restarts only: the generation a checkpoint recorded, so that caches restored with it match.
+  void restore_generation(std::uint64_t g) { generation_ = g; }
 
  private:
   Field& lookup(const std::string& name) {

@@ -44,9 +44,15 @@ struct SceneSettings {
   std::uint64_t trajectory_every = 0;
   bool write_velocities = true;
   std::string author;
+  std::uint64_t checkpoint_every = 0;  // steps; 0: none
+  double checkpoint_seconds = 0;       // wall time; 0: off
+  std::string checkpoint_file;         // "" when there is no output file and none was named
   std::uint64_t steps = 0;
   std::vector<std::filesystem::path> plugin_path;
 };
+
+// "run.h5" -> "run.ckpt.h5": where checkpoints of that output go unless [output] checkpoint says.
+std::string checkpoint_name(const std::string& output_file);
 
 // A validated scene: every key checked against the core's and each plugin's schema, defaults
 // filled in. `resolved_toml` is the scene as it will run (after --set and defaults).

@@ -1,5 +1,7 @@
 #pragma once
+#include <csignal>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <iosfwd>
 #include <map>
@@ -19,6 +21,13 @@ struct RunOptions {
   // Called for every scalar observable sample (tools and tests that want the time series
   // without reading the output file).
   std::function<void(const std::string& name, std::uint64_t step, double time, double value)> on_scalar;
+  // An existing output file is replaced only when true (the CLI sets it from --overwrite).
+  bool overwrite = true;
+  // Set asynchronously (signal handlers): checked after every step. stop: write a checkpoint,
+  // close the output (not complete) and return with RunSummary::interrupted. checkpoint: write
+  // a checkpoint and go on (then cleared by the pipeline).
+  volatile std::sig_atomic_t* stop = nullptr;
+  volatile std::sig_atomic_t* checkpoint = nullptr;
 };
 
 struct RunSummary {
@@ -31,6 +40,10 @@ struct RunSummary {
   std::size_t particles = 0;
   std::map<std::string, double> last;  // last value of every scalar observable
   std::map<std::string, BlockEstimate> averages;  // block average of every scalar observable
+  bool interrupted = false;        // stopped by RunOptions::stop before the last step
+  std::uint64_t first_step = 1;    // 1, or the checkpoint's step + 1 after restore()
+  std::uint64_t checkpoints = 0;   // checkpoints written
+  std::string last_checkpoint;     // path of the newest one ("" if none)
 };
 
 // A scene bound to its components for one dimension: the pipeline and the step loop.
@@ -46,6 +59,10 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   void initialize();
+  // Instead of initialize(): the state of a checkpoint (docs/reliability.md). The scene must
+  // have the same components (section, position and plugin) as the run that wrote it; run()
+  // then goes on from the checkpoint's step and appends to its output file.
+  void restore(const std::filesystem::path& checkpoint);
   RunSummary run(const RunOptions& opts = {});
 
   // Evaluates every force at the current positions (forces into particles().f) and returns the
@@ -61,7 +78,8 @@ class Simulation {
   std::unique_ptr<State> s_;
 };
 
-// Loads the dimension from the scene and runs it: what `modmd run` does.
-RunSummary run_scene(const Scene& scene, const RunOptions& opts = {});
+// Loads the dimension from the scene and runs it: what `modmd run` does. With a checkpoint
+// path, restores it instead of running the initializers.
+RunSummary run_scene(const Scene& scene, const RunOptions& opts = {}, const std::filesystem::path& restart = {});
 
 }  // namespace modmd

@@ -70,6 +70,18 @@ class Rdf final : public Analyzer<D> {
     ++samples_;
   }
 
+  void save_state(StateArchive& a) const override {
+    a.put("histogram", hist_);
+    a.put_number("density_sum", rho_sum_);
+    a.put_count("samples", samples_);
+  }
+  void load_state(const StateArchive& a) override {
+    if (a.doubles("histogram").size() != bins_) throw std::runtime_error("rdf: the checkpoint has another bin count");
+    hist_ = a.doubles("histogram");
+    rho_sum_ = a.number("density_sum");
+    samples_ = a.count("samples");
+  }
+
   void finish(ObservableSink& out) override {
     if (samples_ == 0) return;
     const double ns = static_cast<double>(samples_), rho = rho_sum_ / ns;

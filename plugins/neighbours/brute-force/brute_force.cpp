@@ -38,6 +38,9 @@ class BruteForce final : public NeighbourFinder<D> {
     ++list_.builds;
   }
   const PairList& pairs() const override { return list_; }
+  // Rebuilt at every evaluation: only the build counter carries over.
+  void save_state(StateArchive& a) const override { a.put_count("builds", list_.builds); }
+  void load_state(const StateArchive& a) override { list_.builds = a.count("builds"); }
 
  private:
   PairList list_;

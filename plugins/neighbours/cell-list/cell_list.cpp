@@ -145,6 +145,46 @@ class CellList final : public NeighbourFinder<D> {
 
   const PairList& pairs() const override { return list_; }
 
+  // Checkpoints: the list itself and the positions it was built at, so that a continued run
+  // uses the very same pairs in the same order (bit-identical forces).
+  void save_state(StateArchive& a) const override {
+    a.put("offset", widen(list_.offset));
+    a.put("image", widen(list_.image));
+    a.put("j", widen(list_.j));
+    a.put("members", widen(members_));
+    a.put("counters", std::vector<std::uint64_t>{list_.builds, list_.candidates, list_.cells, sorted_at_, generation_,
+                                                 built_ ? 1u : 0u});
+    a.put("stencil", std::vector<double>{list_.stencil});
+    std::vector<double> x0(x0_.size() * D), L(D);
+    for (std::size_t i = 0; i < x0_.size(); ++i)
+      for (int k = 0; k < D; ++k) x0[i * D + k] = x0_[i][k];
+    for (int k = 0; k < D; ++k) L[k] = box_lengths_[k];
+    a.put("x0", std::move(x0));
+    a.put("box_lengths", std::move(L));
+  }
+  void load_state(const StateArchive& a) override {
+    list_.offset = narrow(a.u64("offset"));
+    list_.image = narrow(a.u64("image"));
+    list_.j = narrow(a.u64("j"));
+    members_ = narrow(a.u64("members"));
+    const auto& c = a.u64("counters");
+    if (c.size() != 6) throw std::runtime_error("cell-list: malformed counters");
+    list_.builds = c[0];
+    list_.candidates = c[1];
+    list_.cells = static_cast<std::size_t>(c[2]);
+    sorted_at_ = c[3];
+    generation_ = c[4];
+    built_ = c[5] != 0;
+    list_.stencil = a.number("stencil");
+    const auto& x0 = a.doubles("x0");
+    const auto& L = a.doubles("box_lengths");
+    if (x0.size() % D != 0 || L.size() != D) throw std::runtime_error("cell-list: malformed reference positions");
+    x0_.resize(x0.size() / D);
+    for (std::size_t i = 0; i < x0_.size(); ++i)
+      for (int k = 0; k < D; ++k) x0_[i][k] = x0[i * D + k];
+    for (int k = 0; k < D; ++k) box_lengths_[k] = L[k];
+  }
+
   // Re-sorting by cell every `sort_every` builds: the order of the last build's counting sort.
   bool sort_due() const override {
     return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= static_cast<std::uint64_t>(sort_every_) &&
@@ -157,6 +197,12 @@ class CellList final : public NeighbourFinder<D> {
   }
 
  private:
+  static std::vector<std::uint64_t> widen(const std::vector<std::uint32_t>& v) { return {v.begin(), v.end()}; }
+  static std::vector<std::uint32_t> narrow(const std::vector<std::uint64_t>& v) {
+    std::vector<std::uint32_t> out(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) out[i] = static_cast<std::uint32_t>(v[i]);
+    return out;
+  }
   double skin_, cell_size_;
   bool cells_mode_;
   std::int64_t sort_every_ = 0;

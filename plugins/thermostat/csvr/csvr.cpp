@@ -49,6 +49,9 @@ class Csvr final : public Thermostat<D> {
     out.scalar("csvr_conserved", (K + ctx.potential.energy + reservoir_) / n, "energy");
   }
 
+  void save_state(StateArchive& a) const override { a.put_number("reservoir", reservoir_); }
+  void load_state(const StateArchive& a) override { reservoir_ = a.number("reservoir"); }
+
  private:
   double T_, tau_;
   bool remove_com_;

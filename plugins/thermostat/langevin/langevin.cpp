@@ -46,6 +46,9 @@ class Langevin final : public Thermostat<D> {
                "energy");
   }
 
+  void save_state(StateArchive& a) const override { a.put_number("reservoir", reservoir_); }
+  void load_state(const StateArchive& a) override { reservoir_ = a.number("reservoir"); }
+
  private:
   double T_, gamma_, reservoir_ = 0;
   Rng* rng_ = nullptr;

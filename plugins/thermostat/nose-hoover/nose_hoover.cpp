@@ -61,6 +61,17 @@ class NoseHoover final : public Thermostat<D> {
     out.scalar("nose_hoover_xi_velocity", vxi_[0], "1/time");
   }
 
+  void save_state(StateArchive& a) const override {
+    a.put("xi", xi_);
+    a.put("vxi", vxi_);
+  }
+  void load_state(const StateArchive& a) override {
+    if (a.doubles("xi").size() != m_ || a.doubles("vxi").size() != m_)
+      throw std::runtime_error("nose-hoover: the checkpoint has another chain length");
+    xi_ = a.doubles("xi");
+    vxi_ = a.doubles("vxi");
+  }
+
  private:
   double T_, tau_;
   std::size_t m_;

@@ -1,0 +1,57 @@
+#pragma once
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "modmd/state.hpp"
+
+namespace modmd {
+
+// Everything a run needs to go on bit-identically (docs/reliability.md). Written by the
+// pipeline at checkpoint steps, on signals and at the end of a run; read by `--restart`.
+struct CheckpointData {
+  int dimension = 3;
+  std::uint64_t step = 0;
+  double time = 0;
+  std::string scene;  // the resolved scene of the run that wrote it
+
+  // particles, index order as in memory (ids included)
+  std::size_t n = 0;
+  std::vector<double> x, v, f, inv_mass;  // n * D (inv_mass: n)
+  std::vector<std::int64_t> id;
+  std::vector<std::int32_t> image;  // n * D, empty without image counters
+  std::map<std::string, std::pair<int, std::vector<double>>> fields;  // name -> (components, data)
+  std::int64_t next_id = 0;
+  std::uint64_t generation = 0;
+  std::vector<double> box_lengths;
+  std::vector<std::int64_t> box_periodic;
+
+  // pipeline
+  std::uint64_t evaluations = 0, builds = 0, final_step = 0;
+  double potential_energy = 0, virial = 0;
+  std::map<std::string, std::pair<std::vector<double>, std::string>> series;  // scalar series, unit
+  std::string output_file;
+  std::map<std::string, std::uint64_t> output_lengths;  // rows of each time series group at this step
+
+  struct Component {
+    std::string plugin;
+    std::array<std::uint64_t, 4> rng{};
+    StateArchive state;
+  };
+  std::map<std::string, Component> components;  // by scene position: "force[0]", "[integrator]"
+};
+
+// The previous checkpoint of `file`: run.ckpt.h5 -> run.ckpt.prev.h5.
+std::filesystem::path previous_checkpoint(const std::filesystem::path& file);
+
+// Writes atomically: into file + ".tmp", fsync, then the old file becomes previous_checkpoint()
+// and the new one takes its name. On failure (disk full, permissions) throws RunError naming
+// the path; the checkpoints already on disk are untouched.
+void write_checkpoint(const std::filesystem::path& file, const CheckpointData& c);
+// Throws RunError naming the file and what is missing or malformed.
+CheckpointData read_checkpoint(const std::filesystem::path& file);
+
+}  // namespace modmd
