@@ -29,6 +29,7 @@
 #include <limits>
 #include <modmd/plugin.hpp>
 
+#include "../common/radii.hpp"
 #include "../common/species.hpp"
 #include <numeric>
 #include <string>
@@ -541,7 +542,12 @@ class LubachevskyStillinger final : public Initializer<D> {
         max_events_(static_cast<std::uint64_t>(p.integer("max_events"))),
         window_(p.number("window")),
         species_(packing::Species::from(p)),
+        dist_(packing::RadiusDistribution::from(p, 1.0)),
+        volume_masses_(p.string("masses") == "volume"),
         quiet_(p.boolean("quiet")) {
+    if (packing::RadiusDistribution::given(p) && (species_.radii != std::vector<double>{1.0} || p.has("fractions")))
+      throw ParamError("distribution", "give either 'radii'/'fractions' (species) or 'distribution', not both");
+    use_dist_ = packing::RadiusDistribution::given(p);
     if (p.has("packing_fraction")) phi_ = p.number("packing_fraction");
     if (p.has("seed")) seed_ = p.integer("seed"), has_seed_ = true;
     if (p.has("report")) report_ = p.string("report");
@@ -565,7 +571,14 @@ class LubachevskyStillinger final : public Initializer<D> {
     o.window = window_;
     o.max_events = max_events_;
     o.debug = std::getenv("MODMD_LS_DEBUG") != nullptr;
-    Packer<D> pk(count_, species_.particle_radii(count_, 1.0), o, rng);
+    std::vector<double> rel;
+    if (use_dist_) {  // drawn from the same stream, before the positions
+      rel = dist_.draw(count_, rng);
+      packing::RadiusDistribution::normalize(rel, 1.0);
+    } else {
+      rel = species_.particle_radii(count_, 1.0);
+    }
+    Packer<D> pk(count_, rel, o, rng);
     const PackResult res = pk.run();
     // scale lengths so that the number-mean radius is mean_radius
     double mean = 0;
@@ -588,6 +601,10 @@ class LubachevskyStillinger final : public Initializer<D> {
     }
     auto& rad = P.field(fields::radius);
     for (std::size_t i = 0; i < count_; ++i) rad[i] = pk.radius(i) * lam;
+    if (volume_masses_) {
+      const packing::MassRule rule{true, mass_, mean_radius_};
+      for (std::size_t i = 0; i < count_; ++i) P.inv_mass[i] = 1.0 / rule.template mass<D>(rad[i]);
+    }
     const double eps = res.seconds > 0 ? static_cast<double>(res.events) / res.seconds : 0.0;
     const std::string line = fmt::format(
         "lubachevsky-stillinger: N = {}, D = {}, packing fraction {:.6f}, reduced pressure {:.4g}, stop: {}, "
@@ -615,6 +632,9 @@ class LubachevskyStillinger final : public Initializer<D> {
   std::uint64_t max_events_;
   double window_;
   packing::Species species_;
+  packing::RadiusDistribution dist_;
+  bool volume_masses_;
+  bool use_dist_ = false;
   bool quiet_;
   double phi_ = 1.0;
   std::int64_t seed_ = 0;
@@ -626,7 +646,7 @@ class LubachevskyStillinger final : public Initializer<D> {
 MODMD_PLUGIN(modmd::PluginManifest{
     "lubachevsky-stillinger", modmd::Kind::Initializer, "1.0",
     "event-driven hard-sphere/disc packing with linearly growing radii (LS); sets a periodic cube and the radii",
-    {modmd::param_int("count", std::nullopt, "number of particles", 1, 100'000'000),
+    modmd::packing::with_distribution_params({modmd::param_int("count", std::nullopt, "number of particles", 1, 100'000'000),
      modmd::optional_param(modmd::param_float(
          "packing_fraction", std::nullopt, "",
          "stop when this packing fraction is reached (absent: grow until jammed, reduced pressure > max_pressure)", 0.0,
@@ -647,6 +667,8 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::positive(modmd::param_float("mean_radius", 1.0, "length",
                                         "number-mean radius of the final packing (sets the length scale and box)")),
      modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass of the created particles")),
+     modmd::param_string("masses", "unit", "unit: every particle has `mass`; volume: mass * (R / mean_radius)^D",
+                         {"unit", "volume"}),
      modmd::param_int("max_events", 4'000'000'000, "stop (with a warning in the summary) after this many events", 1),
      modmd::positive(modmd::param_float("window", 10.0, "",
                                         "collisions per particle between synchronisations (pressure, rescaling)")),
@@ -654,5 +676,5 @@ MODMD_PLUGIN(modmd::PluginManifest{
                                             "own seed instead of the scene's stream for this initializer", 0)),
      modmd::optional_param(modmd::param_string("report", std::nullopt,
                                                "write the summary as one JSON object to this file")),
-     modmd::param_bool("quiet", false, "do not print the one-line summary on stdout")},
+     modmd::param_bool("quiet", false, "do not print the one-line summary on stdout")}, false),
     modmd::factory2<LubachevskyStillinger>(), modmd::factory3<LubachevskyStillinger>()})

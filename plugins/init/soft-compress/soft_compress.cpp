@@ -13,6 +13,7 @@
 #include <fstream>
 #include <modmd/plugin.hpp>
 
+#include "../common/radii.hpp"
 #include "../common/species.hpp"
 #include <numeric>
 #include <vector>
@@ -35,6 +36,9 @@ class SoftCompress final : public Initializer<D> {
         phi_(p.number("packing_fraction")),
         species_(packing::Species::from(p)),
         mean_radius_(p.number("mean_radius")),
+        dist_(packing::RadiusDistribution::from(p, p.number("mean_radius"))),
+        use_dist_(packing::RadiusDistribution::given(p)),
+        volume_masses_(p.string("masses") == "volume"),
         k_(p.number("stiffness")),
         friction_(p.number("friction")),
         dt_(p.number("dt")),
@@ -45,6 +49,8 @@ class SoftCompress final : public Initializer<D> {
         quiet_(p.boolean("quiet")) {
     if (p.has("seed")) seed_ = p.integer("seed"), has_seed_ = true;
     if (p.has("report")) report_ = p.string("report");
+    if (use_dist_ && (species_.radii != std::vector<double>{1.0} || p.has("fractions")))
+      throw ParamError("distribution", "give either 'radii'/'fractions' (species) or 'distribution', not both");
   }
   Requirements requirements() const override {
     Requirements r;
@@ -59,7 +65,13 @@ class SoftCompress final : public Initializer<D> {
     Rng& rng = has_seed_ ? own : ctx.rng;
     const std::size_t n = count_;
     // final radii: species in order, number mean = mean_radius
-    const std::vector<double> R = species_.particle_radii(n, mean_radius_);
+    std::vector<double> R;
+    if (use_dist_) {  // drawn from the same stream, before the positions; number mean exactly mean_radius
+      R = dist_.draw(n, rng);
+      packing::RadiusDistribution::normalize(R, mean_radius_);
+    } else {
+      R = species_.particle_radii(n, mean_radius_);
+    }
     double vol = 0, rmax = 0;
     for (double r : R) {
       vol += ball_volume<D>(r);
@@ -217,6 +229,10 @@ class SoftCompress final : public Initializer<D> {
     }
     auto& rad = ctx.particles.field(fields::radius);
     for (std::size_t i = 0; i < n; ++i) rad[i] = R[i] * scale;
+    if (volume_masses_) {  // the compression MD itself uses equal masses
+      const packing::MassRule rule{true, mass_, mean_radius_};
+      for (std::size_t i = 0; i < n; ++i) ctx.particles.inv_mass[i] = 1.0 / rule.template mass<D>(rad[i]);
+    }
     double vol_now = 0;
     for (std::size_t i = 0; i < n; ++i) vol_now += ball_volume<D>(rad[i]);
     const double phi_now = vol_now / std::pow(L, D);
@@ -243,7 +259,10 @@ class SoftCompress final : public Initializer<D> {
   std::size_t count_;
   double phi_;
   packing::Species species_;
-  double mean_radius_, k_, friction_, dt_, ke_, step_;
+  double mean_radius_;
+  packing::RadiusDistribution dist_;
+  bool use_dist_, volume_masses_;
+  double k_, friction_, dt_, ke_, step_;
   std::uint64_t max_steps_;
   double mass_;
   bool quiet_;
@@ -256,7 +275,7 @@ class SoftCompress final : public Initializer<D> {
 MODMD_PLUGIN(modmd::PluginManifest{
     "soft-compress", modmd::Kind::Initializer, "1.0",
     "the thesis' packer: soft-core MD with friction, radii grown whenever the kinetic energy is below a threshold",
-    {modmd::param_int("count", std::nullopt, "number of particles", 1, 100'000'000),
+    modmd::packing::with_distribution_params({modmd::param_int("count", std::nullopt, "number of particles", 1, 100'000'000),
      modmd::param_float("packing_fraction", std::nullopt, "", "target packing fraction (sets the box)", 0.0, 1.0),
      modmd::param_floats("radii", std::vector<double>{1.0}, "", "relative radii of the species"),
      modmd::optional_param(modmd::param_floats("fractions", std::nullopt, "", "number fraction of each species")),
@@ -268,7 +287,9 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::param_float("growth_step", 0.005, "", "radius increment per growth, relative to the final radii", 1e-9, 1.0),
      modmd::param_int("max_steps", 2'000'000, "give up after this many MD steps", 1),
      modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass")),
+     modmd::param_string("masses", "unit", "unit: every particle has `mass`; volume: mass * (R / mean_radius)^D",
+                         {"unit", "volume"}),
      modmd::optional_param(modmd::param_int("seed", std::nullopt, "own seed instead of the scene's stream", 0)),
      modmd::optional_param(modmd::param_string("report", std::nullopt, "write the summary as JSON to this file")),
-     modmd::param_bool("quiet", false, "do not print the summary line")},
+     modmd::param_bool("quiet", false, "do not print the summary line")}, false),
     modmd::factory2<SoftCompress>(), modmd::factory3<SoftCompress>()})
