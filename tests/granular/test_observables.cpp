@@ -1,0 +1,562 @@
+// Granular observables (issue 5): granular-temperature, msd, coordination.
+//  - granular-temperature: a constructed velocity field (uniform flow + Gaussian noise + sine
+//    profile) with its analytic expectation, within 5 standard errors;
+//  - msd: free ballistic particles (x = v t exactly: msd = <v^2> t^2, <|dx|> = <|v|> t, and the
+//    least-squares slope of c t^2 over equally spaced points symmetric in [a, b] is c (a + b));
+//    free Langevin particles: D = T / (m gamma) (Einstein), within a stated statistical error;
+//  - coordination: fcc of touching spheres 12 (18 with the second shell), square lattice 4 (8), and
+//    an independent all-pairs count for random polydisperse configurations.
+#include "granular_helpers.hpp"
+
+using namespace modmd;
+using namespace granular_test;
+
+// ------------------------------------------------------------------------------------------------
+// granular-temperature
+// ------------------------------------------------------------------------------------------------
+namespace {
+// mean over the slabs of the variance of A sin(k x), x uniform in each slab (analytic)
+double sine_residual(double A, int bins) {
+  double s = 0;
+  const double w = 2 * kPi / bins;  // in units of k x
+  for (int b = 0; b < bins; ++b) {
+    const double a = b * w, c = a + w;
+    const double m1 = (std::cos(a) - std::cos(c)) / w;
+    const double m2 = 0.5 - (std::sin(2 * c) - std::sin(2 * a)) / (4 * w);
+    s += m2 - m1 * m1;
+  }
+  return A * A * s / bins;
+}
+
+struct GranResult {
+  double local, global;
+};
+// N particles uniform in a 20 x 10 x 10 box; v = (U + s g, s g, A sin(2 pi x / 20) + s g).
+GranResult granular(int bins, const std::string& extra = "", bool masses = false) {
+  Loaded<3> l(fmt::format(R"(
+[system]
+seed = 21
+[box]
+lengths = [20.0, 10.0, 10.0]
+[[init]]
+plugin = "random"
+count = 100000
+[[analyzer]]
+plugin = "granular-temperature"
+every = 1
+bins = {}
+{}
+[run]
+steps = 0
+)",
+                          bins, extra));
+  Rng rng(77);
+  auto& P = l.p();
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    P.v[i] = {1.5 + 0.2 * rng.normal(), 0.2 * rng.normal(), std::sin(2 * kPi * P.x[i][0] / 20.0) + 0.2 * rng.normal()};
+    if (masses) P.inv_mass[i] = 1.0 / (0.5 + 1.5 * rng.uniform());
+  }
+  l.run();
+  return {l.last("granular_temperature"), l.last("granular_temperature_global")};
+}
+}  // namespace
+
+TEST_CASE("granular-temperature: uniform flow + noise + sine profile, N = 100000") {
+  const double n = 100000, s2 = 0.04;
+  // global: the flow U is removed, the sine profile is not: (1/2)(3 s^2 + A^2 / 2)
+  // local (20 slabs): (1/2)(3 s^2 (1 - bins / N) + within-slab variance of the sine)
+  const GranResult r20 = granular(20), r40 = granular(40);
+  const double g_ref = 0.5 * (3 * s2 + 0.5);
+  const double l20 = 0.5 * (3 * s2 * (1 - 20 / n) + sine_residual(1.0, 20));
+  const double l40 = 0.5 * (3 * s2 * (1 - 40 / n) + sine_residual(1.0, 40));
+  // standard errors per particle: global sqrt(1.5 s^4 + A^4 / 32), local sqrt(1.5 s^4)
+  const double se_g = std::sqrt(1.5 * s2 * s2 + 1.0 / 32) / std::sqrt(n), se_l = std::sqrt(1.5 * s2 * s2) / std::sqrt(n);
+  MESSAGE(fmt::format("global {:.6f} (reference {:.6f}), local(20) {:.6f} (reference {:.6f}, of which sine residual "
+                      "{:.6f}), local(40) {:.6f} (reference {:.6f}), 5 se {:.1e} / {:.1e}",
+                      r20.global, g_ref, r20.local, l20, 0.5 * sine_residual(1.0, 20), r40.local, l40, 5 * se_g,
+                      5 * se_l));
+  CHECK(std::abs(r20.global - g_ref) < 5 * se_g);
+  CHECK(r40.global == doctest::Approx(r20.global).epsilon(1e-12));
+  CHECK(std::abs(r20.local - l20) < 5 * se_l);
+  CHECK(std::abs(r40.local - l40) < 5 * se_l);
+  // the same velocities: the difference is the sine residual's (the noise nearly cancels)
+  CHECK((r20.local - r40.local) == doctest::Approx(l20 - l40).epsilon(0.05));
+  // slabs along y do not see the profile (it varies along x): local ~ global
+  const GranResult ry = granular(20, "gradient = \"y\"");
+  CHECK(ry.local == doctest::Approx(ry.global * (1 - 20 / n)).epsilon(0.01));
+}
+
+TEST_CASE("granular-temperature: mass weighting against the one-pass formula") {
+  // (1/(2N)) (sum m v^2 - |sum m v|^2 / M), globally and summed over the slabs
+  Loaded<3> l(R"(
+[system]
+seed = 22
+[box]
+lengths = [20.0, 10.0, 10.0]
+[[init]]
+plugin = "random"
+count = 5000
+[[analyzer]]
+plugin = "granular-temperature"
+every = 1
+bins = 7
+weighting = "mass"
+[run]
+steps = 0
+)");
+  Rng rng(78);
+  auto& P = l.p();
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    P.v[i] = {1.5 + 0.2 * rng.normal(), 0.3 * rng.normal(), std::sin(2 * kPi * P.x[i][0] / 20.0) + 0.2 * rng.normal()};
+    P.inv_mass[i] = 1.0 / (0.5 + 1.5 * rng.uniform());
+  }
+  std::vector<double> M(8, 0.0), K(8, 0.0);
+  std::vector<Vec<3>> p(8, Vec<3>{});
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    const double m = 1.0 / P.inv_mass[i];
+    for (int b : {7, static_cast<int>(P.x[i][0] / 20.0 * 7)}) {  // slot 7: everything
+      M[b] += m;
+      K[b] += m * dot<3>(P.v[i], P.v[i]);
+      for (int k = 0; k < 3; ++k) p[b][k] += m * P.v[i][k];
+    }
+  }
+  double local = 0;
+  for (int b = 0; b < 7; ++b) local += K[b] - dot<3>(p[b], p[b]) / M[b];
+  l.run();
+  CHECK(l.last("granular_temperature_global") ==
+        doctest::Approx(0.5 * (K[7] - dot<3>(p[7], p[7]) / M[7]) / 5000.0).epsilon(1e-10));
+  CHECK(l.last("granular_temperature") == doctest::Approx(0.5 * local / 5000.0).epsilon(1e-10));
+}
+
+TEST_CASE("granular-temperature: 2D, flow along y varying along x") {
+  Loaded<2> l(R"(
+[system]
+dimension = 2
+seed = 23
+[box]
+lengths = [30.0, 10.0]
+[[init]]
+plugin = "random"
+count = 60000
+[[analyzer]]
+plugin = "granular-temperature"
+every = 1
+[run]
+steps = 0
+)");
+  Rng rng(79);
+  auto& P = l.p();
+  for (std::size_t i = 0; i < P.size(); ++i)
+    P.v[i] = {-0.7 + 0.1 * rng.normal(), 2.0 * std::sin(2 * kPi * P.x[i][0] / 30.0) + 0.1 * rng.normal()};
+  l.run();
+  const double n = 60000, s2 = 0.01;
+  const double g_ref = 0.5 * (2 * s2 + 2.0), l_ref = 0.5 * (2 * s2 * (1 - 20 / n) + sine_residual(2.0, 20));
+  const double se_g = std::sqrt(s2 * s2 + 16.0 / 32) / std::sqrt(n), se_l = std::sqrt(s2 * s2) / std::sqrt(n);
+  CHECK(std::abs(l.last("granular_temperature_global") - g_ref) < 5 * se_g);
+  CHECK(std::abs(l.last("granular_temperature") - l_ref) < 5 * se_l + 1e-4 * l_ref);
+}
+
+// ------------------------------------------------------------------------------------------------
+// msd
+// ------------------------------------------------------------------------------------------------
+namespace {
+template <int D>
+std::string ballistic_scene(const std::string& msd_keys) {
+  return fmt::format(R"(
+[system]
+dimension = {}
+seed = 5
+[box]
+lengths = {}
+[[init]]
+plugin = "random"
+count = 300
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.0
+# a pair force that is exactly zero at these distances, so that the brute-force finder rebuilds
+# (and the pipeline wraps the positions, counting images) before every evaluation
+[neighbours]
+plugin = "brute-force"
+[[force]]
+plugin = "lennard-jones"
+epsilon = 1e-300
+cutoff = 1.0
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[[analyzer]]
+plugin = "msd"
+every = 50
+{}
+[run]
+steps = 1000
+)",
+                     D, D == 3 ? "[8.0, 8.0, 8.0]" : "[8.0, 8.0]", msd_keys);
+}
+
+template <int D>
+void check_ballistic(const std::string& keys, double t0) {
+  Loaded<D> l(ballistic_scene<D>(keys));
+  const int flow = D - 1;  // default flow axis: z in 3D, y in 2D
+  double v2 = 0, va = 0, v2t = 0, vat = 0;
+  const auto& V = l.p().v;
+  for (const auto& v : V) {
+    const double a = dot<D>(v, v), f = v[flow] * v[flow];
+    v2 += a, va += std::sqrt(a), v2t += a - f, vat += std::sqrt(a - f);
+  }
+  const double n = double(V.size());
+  v2 /= n, va /= n, v2t /= n, vat /= n;
+  l.run();
+  int maximage = 0;
+  for (const auto& im : l.p().image)
+    for (int k = 0; k < D; ++k) maximage = std::max(maximage, std::abs(im[k]));
+  CHECK(maximage >= 1);  // the particles crossed the box: the unwrapping is exercised
+  const auto& msd = l.series.at("msd");
+  REQUIRE(msd.size() == std::size_t(std::llround((5.0 - t0) / 0.25)) + 1);
+  for (std::size_t k = 0; k < msd.size(); ++k) {
+    const double t = msd[k].first - t0;
+    INFO("t = " << t);
+    CHECK(msd[k].second == doctest::Approx(v2 * t * t).epsilon(1e-9).scale(1e-12));
+    CHECK(l.series.at("mean_abs_displacement")[k].second == doctest::Approx(va * t).epsilon(1e-9).scale(1e-12));
+    CHECK(l.series.at("msd_transverse")[k].second == doctest::Approx(v2t * t * t).epsilon(1e-9).scale(1e-12));
+    CHECK(l.series.at("mean_abs_displacement_transverse")[k].second ==
+          doctest::Approx(vat * t).epsilon(1e-9).scale(1e-12));
+  }
+  // fit window [T/2, T] with T = 5 - t0, sample points symmetric in it: slope of c t^2 = c * 1.5 T
+  const double T = 5.0 - t0, slope = 1.5 * T;
+  const double c3 = 4 / kPi, c2 = kPi / 4, c1 = 1 / kPi;  // c_d of <|dx|>^2 = 4 c_d D t
+  const double cd = D == 3 ? c3 : c2, cdt = D == 3 ? c2 : c1;
+  CHECK(l.last("diffusion_msd") == doctest::Approx(v2 * slope / (2 * D)).epsilon(1e-9));
+  CHECK(l.last("diffusion_abs") == doctest::Approx(va * va * slope / (4 * cd)).epsilon(1e-9));
+  CHECK(l.last("diffusion_msd_transverse") == doctest::Approx(v2t * slope / (2 * (D - 1))).epsilon(1e-9));
+  CHECK(l.last("diffusion_abs_transverse") == doctest::Approx(vat * vat * slope / (4 * cdt)).epsilon(1e-9));
+}
+}  // namespace
+
+TEST_CASE("msd: ballistic free particles, msd = <v^2> t^2 exactly (3D, 2D, start step)") {
+  SUBCASE("3D") { check_ballistic<3>("", 0.0); }
+  SUBCASE("2D") { check_ballistic<2>("", 0.0); }
+  SUBCASE("3D from step 200") { check_ballistic<3>("start = 200", 1.0); }
+}
+
+namespace {
+struct Diffusion {
+  double msd, abs, msd_t, abs_t;
+};
+// Free particles under the langevin thermostat (T = 1, gamma = 1, m = 1): D = T / (m gamma) = 1.
+// Exact msd: 2 d D (t - tau (1 - exp(-t / tau))), tau = 1 / gamma: linear with slope 2 d D on
+// the fit window (t >= 50 tau) up to exp(-50).
+template <int D>
+Diffusion brownian(int n, int steps, std::uint64_t seed) {
+  Loaded<D> l(fmt::format(R"(
+[system]
+dimension = {}
+seed = {}
+[box]
+lengths = {}
+[[init]]
+plugin = "random"
+count = {}
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.0
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.01
+[thermostat]
+plugin = "langevin"
+temperature = 1.0
+friction = 1.0
+[[analyzer]]
+plugin = "msd"
+every = 100
+[run]
+steps = {}
+)",
+                          D, seed, D == 3 ? "[20.0, 20.0, 20.0]" : "[50.0, 50.0]", n, steps));
+  l.run();
+  return {l.last("diffusion_msd"), l.last("diffusion_abs"), l.last("diffusion_msd_transverse"),
+          l.last("diffusion_abs_transverse")};
+}
+
+// Tolerance: 5 statistical standard errors, sigma(D) / D = k / sqrt(d N) for d N independent
+// Brownian components. <dx^2> estimator: k = 2.66 from the Gaussian covariance of W(t)^2,
+// cov(x_j^2, x_k^2) = 2 (2 D min(t_j, t_k))^2, for the least-squares slope over the 51 samples on
+// [T/2, T]; <|dx|> estimator: k = 3.2, measured (the "msd calibrate" case, 20 runs of N = 500:
+// 2.9 - 3.2; 2.55 - 2.95 for the <dx^2> one, consistent with 2.66).
+void check_diffusion(const Diffusion& r, int dim, int n, const char* what) {
+  const double se = 1 / std::sqrt(double(dim * n)), se_t = 1 / std::sqrt(double((dim - 1) * n));
+  const double tol = 5 * 2.66 * se, tol_abs = 5 * 3.2 * se, tol_t = 5 * 2.66 * se_t, tol_abs_t = 5 * 3.2 * se_t;
+  MESSAGE(fmt::format("{}: D from <dx^2> {:.4f}, from <|dx|> {:.4f}, transverse {:.4f} / {:.4f} (reference 1, "
+                      "tolerances {:.3f} {:.3f} {:.3f} {:.3f})",
+                      what, r.msd, r.abs, r.msd_t, r.abs_t, tol, tol_abs, tol_t, tol_abs_t));
+  CHECK(std::abs(r.msd - 1) < tol);
+  CHECK(std::abs(r.abs - 1) < tol_abs);
+  CHECK(std::abs(r.msd_t - 1) < tol_t);
+  CHECK(std::abs(r.abs_t - 1) < tol_abs_t);
+}
+}  // namespace
+
+TEST_CASE("msd: brownian (langevin) free particles, D = T / (m gamma) = 1, 3D and 2D") {
+  check_diffusion(brownian<3>(4000, 10000, 1), 3, 4000, "3D N = 4000, t = 100");
+  check_diffusion(brownian<2>(4000, 10000, 2), 2, 4000, "2D N = 4000, t = 100");
+}
+
+TEST_CASE("msd long: brownian free particles, N = 40000, t = 200") {
+  check_diffusion(brownian<3>(40000, 20000, 3), 3, 40000, "3D N = 40000, t = 200");
+  check_diffusion(brownian<2>(40000, 20000, 4), 2, 40000, "2D N = 40000, t = 200");
+}
+
+// The analyzer object itself, through its manifest: sampling a random walk with a state
+// save/load in the middle and re-sorted particles afterwards gives exactly the observables of
+// the uninterrupted analyzer (sums run in id order, so the re-sort does not even change rounding).
+namespace {
+struct Recorder : ObservableSink {
+  std::vector<std::pair<std::string, double>> v;
+  void scalar(const std::string& name, double value, const std::string&) override { v.push_back({name, value}); }
+  void vector(const std::string&, std::span<const double>, const std::string&) override {}
+};
+}  // namespace
+
+TEST_CASE("msd: state save/load and re-sorting reproduce the uninterrupted analyzer") {
+  const Scene sc = test::scene_from(R"(
+[box]
+lengths = [5.0, 5.0, 5.0]
+[[init]]
+plugin = "random"
+count = 1
+[[analyzer]]
+plugin = "msd"
+every = 1
+fit_from = 0.3
+[run]
+steps = 0
+)");
+  const ComponentSpec* spec = sc.find(Kind::Analyzer);
+  REQUIRE(spec);
+  auto make = [&] {
+    Component* c = spec->plugin->manifest->make3(spec->params);
+    auto* a = dynamic_cast<Analyzer<3>*>(c);
+    REQUIRE(a);
+    return std::unique_ptr<Analyzer<3>>(a);
+  };
+  const std::size_t n = 200;
+  const int steps = 40, cut = 20;
+  Box<3> box({5.0, 5.0, 5.0}, {true, true, true});
+  // displacements by id and step
+  Rng rng(9);
+  std::vector<std::vector<Vec<3>>> disp(steps + 1, std::vector<Vec<3>>(n));
+  for (auto& s : disp)
+    for (auto& d : s) d = {0.4 * rng.normal(), 0.4 * rng.normal(), 0.4 * rng.normal() + 0.1};
+  auto fresh = [&] {
+    Particles<3> P;
+    Rng r0(10);
+    for (std::size_t i = 0; i < n; ++i) P.add({5 * r0.uniform(), 5 * r0.uniform(), 5 * r0.uniform()});
+    P.enable_image();
+    return P;
+  };
+  auto advance = [&](Particles<3>& P, int s) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) P.x[i][k] += disp[s][static_cast<std::size_t>(P.id[i])][k];
+    if (s % 3 == 0)
+      for (std::size_t i = 0; i < n; ++i) box.wrap(P.x[i], P.image[i]);
+  };
+  const ForceResult pot;
+  const std::vector<const Force<3>*> forces;
+  auto sample = [&](Analyzer<3>& a, Particles<3>& P, int s, Recorder& out) {
+    SampleContext<3> ctx{P, box, static_cast<std::uint64_t>(s), 0.1 * s, pot, forces};
+    a.sample(ctx, out);
+  };
+  // uninterrupted
+  Recorder ra;
+  {
+    auto a = make();
+    Particles<3> P = fresh();
+    for (int s = 0; s <= steps; ++s) {
+      if (s > 0) advance(P, s);
+      sample(*a, P, s, ra);
+    }
+    a->finish(ra);
+  }
+  // interrupted at `cut`, restored into a new object, particles re-sorted twice afterwards
+  Recorder rb, rc;
+  StateArchive arch;
+  Particles<3> P = fresh();
+  {
+    auto b = make();
+    for (int s = 0; s <= cut; ++s) {
+      if (s > 0) advance(P, s);
+      sample(*b, P, s, rb);
+    }
+    b->save_state(arch);
+  }
+  auto c = make();
+  c->load_state(arch);
+  sample(*c, P, cut, rc);  // the restart step once more: no new sample
+  CHECK(rc.v.empty());
+  Rng shuffle(11);
+  for (int s = cut + 1; s <= steps; ++s) {
+    if (s == 25 || s == 33) {
+      std::vector<std::uint32_t> order(n);
+      std::iota(order.begin(), order.end(), 0u);
+      for (std::size_t i = n - 1; i > 0; --i) std::swap(order[i], order[static_cast<std::size_t>(shuffle.uniform() * double(i + 1))]);
+      P.reorder(order);
+    }
+    advance(P, s);
+    sample(*c, P, s, rc);
+  }
+  c->finish(rc);
+  // ra = rb + rc, exactly
+  REQUIRE(ra.v.size() == rb.v.size() + rc.v.size());
+  for (std::size_t k = 0; k < rc.v.size(); ++k) {
+    const auto& want = ra.v[rb.v.size() + k];
+    INFO(want.first << " entry " << k);
+    CHECK(rc.v[k].first == want.first);
+    CHECK(rc.v[k].second == want.second);
+  }
+  CHECK(ra.v.back().first == "diffusion_abs_transverse");
+  CHECK(std::isfinite(ra.v.back().second));
+}
+
+// ------------------------------------------------------------------------------------------------
+// coordination
+// ------------------------------------------------------------------------------------------------
+namespace {
+template <int D>
+std::pair<double, double> coordination(const std::string& toml) {
+  Loaded<D> l(toml);
+  l.run();
+  return {l.last("coordination_number"), l.last("rattler_fraction")};
+}
+std::string lattice_scene(const char* lattice, const char* cells, const std::string& analyzer, int dim = 3,
+                          const std::string& extra_init = "") {
+  return fmt::format(R"(
+[system]
+dimension = {}
+[[init]]
+plugin = "lattice"
+lattice = "{}"
+cells = {}
+spacing = 1.0
+{}
+[[analyzer]]
+plugin = "coordination"
+every = 1
+{}
+[run]
+steps = 0
+)",
+                     dim, lattice, cells, extra_init, analyzer);
+}
+
+// all pairs, exact minimum image: mean number of neighbours with r < contact (R_i + R_j)
+template <int D>
+double brute_coordination(const Particles<D>& P, const Box<D>& box, double contact) {
+  const auto& R = P.field("radius");
+  std::size_t c = 0;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    for (std::size_t j = i + 1; j < P.size(); ++j) {
+      const Vec<D> d = box.displacement_exact(P.x[i], P.x[j]);
+      const double s = contact * (R[i] + R[j]);
+      c += dot<D>(d, d) < s * s;
+    }
+  return 2.0 * double(c) / double(P.size());
+}
+}  // namespace
+
+TEST_CASE("coordination: fcc touching spheres 12, square lattice 4, shells and rattlers") {
+  const double rf = 1.0 / (2.0 * std::sqrt(2.0));  // fcc nearest-neighbour distance a / sqrt(2)
+  auto fcc = [&](double radius, const std::string& more = "") {
+    return coordination<3>(lattice_scene("fcc", "[4, 4, 4]", fmt::format("radius = {:.17g}\n{}", radius, more)));
+  };
+  CHECK(fcc(rf) == std::pair<double, double>{12.0, 0.0});
+  CHECK(fcc(rf * 0.999) == std::pair<double, double>{0.0, 1.0});  // not touching: all rattlers
+  CHECK(fcc(rf, "contact = 1.2").first == 12.0);                     // second shell at a = 1 > 1.2 * 2 R
+  CHECK(fcc(rf, "contact = 1.5").first == 18.0);                     // 12 + 6 at distance a
+  // the radius field (radii initializer) instead of the parameter
+  CHECK(coordination<3>(lattice_scene("fcc", "[3, 3, 3]", "", 3,
+                                      fmt::format("[[init]]\nplugin = \"radii\"\nmean_radius = {:.17g}", rf))) ==
+        std::pair<double, double>{12.0, 0.0});
+  auto sq = [&](const std::string& more) {
+    return coordination<2>(lattice_scene("square", "[10, 10]", "radius = 0.5\n" + more, 2));
+  };
+  CHECK(sq("") == std::pair<double, double>{4.0, 0.0});
+  CHECK(sq("contact = 1.5").first == 8.0);  // diagonal neighbours at sqrt(2) < 1.5
+  CHECK(sq("contact = 0.99") == std::pair<double, double>{0.0, 1.0});
+}
+
+TEST_CASE("coordination: random polydisperse configurations against an all-pairs count") {
+  for (const char* periodic : {"true", "[true, false, true]", "false"}) {
+    Loaded<3> l(fmt::format(R"(
+[system]
+seed = 31
+[box]
+lengths = [16.0, 16.0, 16.0]
+periodic = {}
+[[init]]
+plugin = "random"
+count = 3000
+[[init]]
+plugin = "radii"
+distribution = "uniform"
+width = 0.3
+mean_radius = 0.6
+[[analyzer]]
+plugin = "coordination"
+every = 1
+contact = 1.1
+[run]
+steps = 0
+)",
+                            periodic));
+    l.run();
+    const double ref = brute_coordination<3>(l.p(), l.box(), 1.1);
+    INFO("periodic = " << periodic << ", all-pairs " << ref);
+    CHECK(ref > 1.0);
+    CHECK(l.last("coordination_number") == doctest::Approx(ref).epsilon(1e-12));
+  }
+  Loaded<2> l(R"(
+[system]
+dimension = 2
+seed = 32
+[box]
+lengths = [40.0, 40.0]
+[[init]]
+plugin = "random"
+count = 3000
+[[init]]
+plugin = "radii"
+distribution = "bidisperse"
+ratio = 1.4
+mean_radius = 0.5
+[[analyzer]]
+plugin = "coordination"
+every = 1
+[run]
+steps = 0
+)");
+  l.run();
+  const double ref = brute_coordination<2>(l.p(), l.box(), 1.0 + 1e-9);
+  CHECK(ref > 1.0);
+  CHECK(l.last("coordination_number") == doctest::Approx(ref).epsilon(1e-12));
+}
+
+// Calibration of the statistical error of the fitted D (run by hand: --no-skip): the spread of
+// 20 independent runs gives k in sigma(D) / D = k / sqrt(d N).
+TEST_CASE("msd calibrate: spread of the fitted D over independent runs" * doctest::skip()) {
+  const int runs = 20, n = 500;
+  std::vector<double> a3, b3, c3, d3, a2, b2, c2, d2;
+  for (int r = 0; r < runs; ++r) {
+    const Diffusion x = brownian<3>(n, 10000, 100 + r), y = brownian<2>(n, 10000, 200 + r);
+    a3.push_back(x.msd), b3.push_back(x.abs), c3.push_back(x.msd_t), d3.push_back(x.abs_t);
+    a2.push_back(y.msd), b2.push_back(y.abs), c2.push_back(y.msd_t), d2.push_back(y.abs_t);
+  }
+  auto k = [&](const std::vector<double>& v, int d) {
+    const Moments m = moments(v);
+    return fmt::format("mean {:.4f} k {:.3f}", m.mean, std::sqrt(m.var * d * n));
+  };
+  MESSAGE(fmt::format("3D msd {} | abs {} | msd_t {} | abs_t {}", k(a3, 3), k(b3, 3), k(c3, 2), k(d3, 2)));
+  MESSAGE(fmt::format("2D msd {} | abs {} | msd_t {} | abs_t {}", k(a2, 2), k(b2, 2), k(c2, 1), k(d2, 1)));
+}
+
