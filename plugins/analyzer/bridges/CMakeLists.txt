@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME bridges SOURCES bridges.cpp)

@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME capillary-bridge SOURCES capillary_bridge.cpp)

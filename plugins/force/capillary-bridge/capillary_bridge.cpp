@@ -1,0 +1,266 @@
+// Hysteretic capillary bridges between wet grains (digest section 4, thesis eq. 3.6). For two
+// particles of radii R_a, R_b at distance r, xi = r / (R_a + R_b); the radial force (positive =
+// repulsive) of a bridged pair is
+//   F(xi) = f0 [xi^-13 - (xi - 1) / ((xi0 - 1) xi0^13) - 1]
+// up to rupture at xi > rupture ("harmonic": linear attraction); "constant" uses it up to xi0 and
+// F = -f0 from there to rupture. Hysteresis: a bridge forms when the pair touches (xi <= 1) and
+// ruptures beyond the rupture distance; an unbridged pair feels nothing. While bridged the force
+// is conservative with U_b(xi) = -(R_a + R_b) int_1^xi F dxi' (U_b = 0 at contact):
+//   U_b = S f0 [(xi^-12 - 1)/12 + (xi - 1)^2 / (2 c) + (xi - 1)],  c = (xi0 - 1) xi0^13,
+// (constant model beyond xi0: U_b(xi0) + S f0 (xi - xi0)). A rupture, detected at the first
+// accepted step beyond R_c, dissipates the stored energy (see urupture()); a bridge formed at an overlap xi < 1 starts with U_b(xi) > 0, booked as a
+// negative dissipation. So kinetic + bridge + dissipated energy is conserved up to integration
+// error. Bridges change only in accept() (once per accepted step).
+#include <cmath>
+#include <modmd/plugin.hpp>
+
+#include "../common/pair_bonds.hpp"
+
+namespace {
+using namespace modmd;
+
+enum class Model { Harmonic, Constant };
+
+struct Law {
+  double f0, xi0, rupture, c;
+  // force / f0 and potential / (S f0) as functions of xi, for both models
+  template <Model M>
+  double force(double xi) const {
+    if (M == Model::Constant && xi > xi0) return -f0;
+    const double x2 = 1.0 / (xi * xi), x4 = x2 * x2, x12 = x4 * x4 * x4;
+    return f0 * (x12 / xi - (xi - 1.0) / c - 1.0);
+  }
+  template <Model M>
+  double potential(double xi, double S) const {  // U_b, zero at contact
+    auto u = [&](double x) {
+      const double x2 = 1.0 / (x * x), x4 = x2 * x2, x12 = x4 * x4 * x4;
+      return S * f0 * ((x12 - 1.0) / 12.0 + (x - 1.0) * (x - 1.0) / (2.0 * c) + (x - 1.0));
+    };
+    if (M == Model::Constant && xi > xi0) return u(xi0) + S * f0 * (xi - xi0);
+    return u(xi);
+  }
+};
+
+template <int D>
+class CapillaryBridge final : public Force<D> {
+ public:
+  explicit CapillaryBridge(const Params& p)
+      : model_(p.string("model") == "constant" ? Model::Constant : Model::Harmonic),
+        radius_(p.has("radius") ? p.number("radius") : 0.0) {
+    law_.f0 = p.number("f0");
+    law_.xi0 = p.has("xi0") ? p.number("xi0") : (model_ == Model::Constant ? 1.05 : 1.02);
+    law_.rupture = p.number("rupture");
+    if (!(law_.xi0 > 1.0)) throw ParamError("xi0", "must be > 1 (the force is -f0 at xi0, beyond contact)");
+    if (!(law_.rupture > 1.0)) throw ParamError("rupture", "must be > 1 (bridges rupture beyond contact)");
+    if (model_ == Model::Constant && law_.xi0 > law_.rupture)
+      throw ParamError("xi0", "the constant model needs xi0 <= rupture");
+    law_.c = (law_.xi0 - 1.0) * std::pow(law_.xi0, 13);
+  }
+
+  Requirements requirements() const override {
+    Requirements r;
+    if (radius_ <= 0) r.fields.push_back(fields::radius);
+    r.provides = {"bridges", "bridge_energy", "dissipated_energy"};
+    return r;
+  }
+  void setup(const SetupContext<D>& ctx) override {
+    double rmax = radius_;
+    if (radius_ <= 0)
+      for (double r : ctx.particles.field(fields::radius)) {
+        if (!(r > 0)) throw std::runtime_error("every radius must be > 0");
+        rmax = std::max(rmax, r);
+      }
+    cutoff_ = law_.rupture * 2.0 * rmax;
+    dt_ = ctx.dt;
+  }
+  double cutoff() const override { return cutoff_; }
+  bool has_history() const override { return true; }
+
+  void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
+    bonds_.sync(*ctx.pairs, ctx.particles);
+    const bool ev = req.energy || req.virial || req.per_particle_energy;
+    if (model_ == Model::Constant) {
+      if (ev) return pairs<Model::Constant, true>(ctx, req, out);
+      return pairs<Model::Constant, false>(ctx, req, out);
+    }
+    if (ev) return pairs<Model::Harmonic, true>(ctx, req, out);
+    pairs<Model::Harmonic, false>(ctx, req, out);
+  }
+
+  // Forms and ruptures bridges at the accepted positions; books the energies.
+  void accept(const ForceContext<D>& ctx) override {
+    bonds_.sync(*ctx.pairs, ctx.particles);
+    if (model_ == Model::Constant) return commit<Model::Constant>(ctx);
+    commit<Model::Harmonic>(ctx);
+  }
+
+  void bonds(const Particles<D>& P, std::vector<typename Force<D>::Bond>& out) const override {
+    out.clear();
+    if (!list_) return;
+    const auto& on = bonds_.on();
+    const PairList& L = *list_;
+    if (on.size() != L.pairs()) return;
+    for (std::size_t i = 0; i < P.size(); ++i)
+      for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k)
+        if (on[k]) out.push_back({static_cast<std::uint32_t>(i), L.j[k], law_.rupture * (R(P, i) + R(P, L.j[k]))});
+  }
+
+  void save_state(StateArchive& a) const override { bonds_.save(a); }
+  void load_state(const StateArchive& a) override { bonds_.load(a); }
+
+ private:
+  double R(const Particles<D>& P, std::size_t i) const { return radius_ > 0 ? radius_ : P.field(fields::radius)[i]; }
+
+  template <Model M, bool EV>
+  void pairs(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
+    auto& P = ctx.particles;
+    const PairList& L = *ctx.pairs;
+    list_ = &L;
+    const Box<D>& box = ctx.box;
+    const std::uint8_t* on = bonds_.on().data();
+    const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
+    double* pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
+    double* be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
+    if (be) std::fill(be, be + P.size(), 0.0);
+    double energy = 0, virial = 0;
+    const double rc = law_.rupture;
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const std::uint32_t k0 = L.offset[i], k1 = L.offset[i + 1], kimg = L.image[i];
+      const Vec<D> xi_ = P.x[i];
+      const double Ri = rad ? rad[i] : radius_;
+      Vec<D> fi{};
+      for (std::uint32_t k = k0; k < k1; ++k) {
+        if (!on[k]) continue;
+        const std::uint32_t j = L.j[k];
+        Vec<D> d;
+        for (int a = 0; a < D; ++a) d[a] = xi_[a] - P.x[j][a];
+        if (k >= kimg) box.minimum_image(d);
+        const double r = std::sqrt(dot<D>(d, d));
+        const double S = Ri + (rad ? rad[j] : radius_);
+        const double xi = r / S;
+        if (xi > rc) continue;  // ruptures at the next accepted step; no force beyond rupture
+        const double F = law_.template force<M>(xi);
+        const double s = F / r;
+        for (int a = 0; a < D; ++a) {
+          fi[a] += s * d[a];
+          P.f[j][a] -= s * d[a];
+        }
+        if constexpr (EV) {
+          const double u = law_.template potential<M>(xi, S);
+          energy += u;
+          virial += F * r;
+          if (pe) {
+            pe[i] += 0.5 * u;
+            pe[j] += 0.5 * u;
+          }
+          if (be) {
+            be[i] += 0.5 * u;
+            be[j] += 0.5 * u;
+          }
+        }
+      }
+      for (int a = 0; a < D; ++a) P.f[i][a] += fi[a];
+    }
+    if constexpr (EV) {
+      out.energy += energy;
+      out.virial += virial;
+    }
+  }
+
+  // The energy a rupture takes away: the stored U_b at the middle of the step in which the pair
+  // crossed R_c (from its separation speed), the formula continued past R_c. The integrator
+  // applied the bridge force at the start of that step and none at its end, so this is the
+  // energy actually removed from K + U_b, to O(dt^2); U_b(R_c) itself differs by O(dt).
+  template <Model M>
+  double urupture(const Particles<D>& P, std::size_t i, std::size_t j, const Vec<D>& d, double r, double S) const {
+    double rdot = 0;
+    for (int a = 0; a < D; ++a) rdot += (P.v[i][a] - P.v[j][a]) * d[a];
+    rdot /= r;
+    return law_.template potential<M>((r - 0.5 * rdot * dt_) / S, S);
+  }
+  template <Model M>
+  void commit(const ForceContext<D>& ctx) {
+    auto& P = ctx.particles;
+    const PairList& L = *ctx.pairs;
+    list_ = &L;
+    auto& on = bonds_.on();
+    const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
+    double* diss = P.field("dissipated_energy").data();
+    double* count = P.field("bridges").data();
+    const double rc = law_.rupture;
+    auto diff = [&](std::size_t i, std::size_t j, bool img) {
+      Vec<D> d;
+      for (int a = 0; a < D; ++a) d[a] = P.x[i][a] - P.x[j][a];
+      if (img) ctx.box.minimum_image(d);
+      return d;
+    };
+    // Bonds that fell out of a rebuilt list: farther than the list radius, ruptured now.
+    if (!bonds_.lost().empty()) {
+      std::int64_t maxid = 0;
+      for (auto id : P.id) maxid = std::max(maxid, id);
+      std::vector<std::uint32_t> at(static_cast<std::size_t>(maxid) + 1, UINT32_MAX);
+      for (std::size_t i = 0; i < P.size(); ++i) at[static_cast<std::size_t>(P.id[i])] = static_cast<std::uint32_t>(i);
+      for (const auto& l : bonds_.lost()) {
+        const std::uint32_t i = at[static_cast<std::size_t>(l.a)], j = at[static_cast<std::size_t>(l.b)];
+        const double S = (rad ? rad[i] : radius_) + (rad ? rad[j] : radius_);
+        const Vec<D> d = diff(i, j, true);
+        const double u = urupture<M>(P, i, j, d, std::sqrt(dot<D>(d, d)), S);
+        diss[i] += 0.5 * u;
+        diss[j] += 0.5 * u;
+      }
+      bonds_.lost().clear();
+    }
+    std::fill(count, count + P.size(), 0.0);
+    for (std::size_t i = 0; i < P.size(); ++i) {
+      const double Ri = rad ? rad[i] : radius_;
+      for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k) {
+        const std::uint32_t j = L.j[k];
+        const double S = Ri + (rad ? rad[j] : radius_);
+        const Vec<D> d = diff(i, j, k >= L.image[i]);
+        const double r = std::sqrt(dot<D>(d, d));
+        const double xi = r / S;
+        if (on[k]) {
+          if (xi > rc) {  // rupture: the stored energy is lost
+            const double u = urupture<M>(P, i, j, d, r, S);
+            diss[i] += 0.5 * u;
+            diss[j] += 0.5 * u;
+            on[k] = 0;
+            continue;
+          }
+        } else {
+          if (xi > 1.0) continue;
+          on[k] = 1;  // contact: a bridge forms; an overlap's U_b > 0 appears from nothing
+          const double u = law_.template potential<M>(xi, S);
+          diss[i] -= 0.5 * u;
+          diss[j] -= 0.5 * u;
+        }
+        count[i] += 1.0;
+        count[j] += 1.0;
+      }
+    }
+  }
+
+  Model model_;
+  double radius_;
+  Law law_{};
+  double cutoff_ = 0, dt_ = 0;
+  bonds::PairBonds<D> bonds_;
+  const PairList* list_ = nullptr;
+};
+}  // namespace
+
+MODMD_PLUGIN(modmd::PluginManifest{
+    "capillary-bridge", modmd::Kind::Force, "1.0",
+    "hysteretic capillary bridges between wet grains (thesis eq. 3.6): form on contact, rupture beyond R_c",
+    {modmd::param_string("model", "harmonic",
+                         "harmonic: eq. 3.6 up to rupture (linear attraction); constant: eq. 3.6 up to xi0, then "
+                         "-f0 up to rupture",
+                         {"harmonic", "constant"}),
+     modmd::positive(modmd::param_float("f0", 1.0, "force", "bridge force scale F0 (the force at xi0 is -f0)")),
+     modmd::optional_param(modmd::param_float("xi0", std::nullopt, "",
+                                              "xi = r / (R_a + R_b) where F = -f0; default 1.02 (harmonic), 1.05 "
+                                              "(constant)")),
+     modmd::param_float("rupture", 1.1, "", "rupture distance R_c as a multiple of R_a + R_b"),
+     modmd::optional_param(modmd::positive(modmd::param_float(
+         "radius", std::nullopt, "length", "one radius for all particles instead of the radius field")))},
+    modmd::factory2<CapillaryBridge>(), modmd::factory3<CapillaryBridge>()})

@@ -1,0 +1,4 @@
+add_executable(test_wet_granular test_wet_granular.cpp)
+target_link_libraries(test_wet_granular PRIVATE modmd_test_main)
+add_test(NAME wetgranular.physics COMMAND test_wet_granular)
+set_tests_properties(wetgranular.physics PROPERTIES TIMEOUT 900)
