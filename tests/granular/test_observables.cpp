@@ -471,6 +471,9 @@ TEST_CASE("coordination: fcc touching spheres 12, square lattice 4, shells and r
     return coordination<3>(lattice_scene("fcc", "[4, 4, 4]", fmt::format("radius = {:.17g}\n{}", radius, more)));
   };
   CHECK(fcc(rf) == std::pair<double, double>{12.0, 0.0});
+  // 2 x 2 x 2 cells: L = 2, two grid cells per axis (the stencil's -1 and +1 are one cell)
+  CHECK(coordination<3>(lattice_scene("fcc", "[2, 2, 2]", fmt::format("radius = {:.17g}", rf))) ==
+        std::pair<double, double>{12.0, 0.0});
   CHECK(fcc(rf * 0.999) == std::pair<double, double>{0.0, 1.0});  // not touching: all rattlers
   CHECK(fcc(rf, "contact = 1.2").first == 12.0);                     // second shell at a = 1 > 1.2 * 2 R
   CHECK(fcc(rf, "contact = 1.5").first == 18.0);                     // 12 + 6 at distance a
@@ -487,7 +490,9 @@ TEST_CASE("coordination: fcc touching spheres 12, square lattice 4, shells and r
 }
 
 TEST_CASE("coordination: random polydisperse configurations against an all-pairs count") {
-  for (const char* periodic : {"true", "[true, false, true]", "false"}) {
+  // dense (3000) and dilute (60: the grid is coarsened to about 2N cells)
+  for (const auto& [periodic, count] : {std::pair{"true", 3000}, std::pair{"[true, false, true]", 3000},
+                                        std::pair{"false", 3000}, std::pair{"true", 60}, std::pair{"false", 60}}) {
     Loaded<3> l(fmt::format(R"(
 [system]
 seed = 31
@@ -496,7 +501,7 @@ lengths = [16.0, 16.0, 16.0]
 periodic = {}
 [[init]]
 plugin = "random"
-count = 3000
+count = {}
 [[init]]
 plugin = "radii"
 distribution = "uniform"
@@ -509,11 +514,11 @@ contact = 1.1
 [run]
 steps = 0
 )",
-                            periodic));
+                            periodic, count));
     l.run();
     const double ref = brute_coordination<3>(l.p(), l.box(), 1.1);
-    INFO("periodic = " << periodic << ", all-pairs " << ref);
-    CHECK(ref > 1.0);
+    INFO("periodic = " << periodic << ", N = " << count << ", all-pairs " << ref);
+    CHECK(ref > (count > 100 ? 1.0 : 0.0));
     CHECK(l.last("coordination_number") == doctest::Approx(ref).epsilon(1e-12));
   }
   Loaded<2> l(R"(
@@ -560,3 +565,105 @@ TEST_CASE("msd calibrate: spread of the fitted D over independent runs" * doctes
   MESSAGE(fmt::format("2D msd {} | abs {} | msd_t {} | abs_t {}", k(a2, 2), k(b2, 2), k(c2, 1), k(d2, 1)));
 }
 
+
+// Through the pipeline's checkpoints: a run of 2000 steps against 1000 steps, a checkpoint, and a
+// restored run to 2000 (Simulation::restore). Langevin noise, drift removal, and a cell list that
+// re-sorts the particles (so indices change between samples): every msd sample after the restart,
+// the fitted coefficients and the drift-removal observables are bit-identical.
+namespace {
+std::string restart_scene(int steps) {
+  return fmt::format(R"(
+[system]
+seed = 12
+[box]
+lengths = [12.0, 12.0, 12.0]
+[[init]]
+plugin = "random"
+count = 800
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.0
+[neighbours]
+plugin = "cell-list"
+skin = 0.5
+sort_every = 3
+[[force]]
+plugin = "lennard-jones"
+epsilon = 1e-300
+cutoff = 1.0
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.01
+[[thermostat]]
+plugin = "langevin"
+temperature = 1.0
+friction = 0.5
+[[thermostat]]
+plugin = "drift-removal"
+every = 3
+[[analyzer]]
+plugin = "msd"
+every = 50
+fit_from = 0.3
+[output]
+checkpoint = "granular-msd.ckpt.h5"
+checkpoint_every = 1000
+[run]
+steps = {}
+)",
+                     steps);
+}
+}  // namespace
+
+TEST_CASE("msd: state through a checkpoint and Simulation::restore, with re-sorting") {
+  using Rec = std::vector<std::tuple<std::string, std::uint64_t, double>>;
+  auto opts = [](Rec& r) {
+    RunOptions o;
+    o.on_scalar = [&r](const std::string& name, std::uint64_t step, double, double v) { r.emplace_back(name, step, v); };
+    return o;
+  };
+  Rec whole, first, second;
+  {
+    const Scene sc = test::scene_from(restart_scene(2000));
+    Simulation<3> sim(sc);
+    sim.initialize();
+    sim.run(opts(whole));
+  }
+  {
+    const Scene sc = test::scene_from(restart_scene(1000));
+    Simulation<3> sim(sc);
+    sim.initialize();
+    const RunSummary s = sim.run(opts(first));
+    REQUIRE(s.last_checkpoint == "granular-msd.ckpt.h5");
+  }
+  {
+    const Scene sc = test::scene_from(restart_scene(2000));
+    Simulation<3> sim(sc);
+    sim.restore("granular-msd.ckpt.h5");
+    const RunSummary s = sim.run(opts(second));
+    CHECK(s.first_step == 1001);
+  }
+  Rec tail;
+  for (const auto& e : whole)
+    if (std::get<1>(e) > 1000) tail.push_back(e);
+  REQUIRE(!second.empty());
+  REQUIRE(tail.size() == second.size());
+  std::size_t msd_samples = 0;
+  for (std::size_t k = 0; k < tail.size(); ++k) {
+    INFO(std::get<0>(tail[k]) << " at step " << std::get<1>(tail[k]));
+    CHECK(std::get<0>(second[k]) == std::get<0>(tail[k]));
+    CHECK(std::get<1>(second[k]) == std::get<1>(tail[k]));
+    CHECK(std::get<2>(second[k]) == std::get<2>(tail[k]));
+    msd_samples += std::get<0>(tail[k]) == "msd";
+  }
+  CHECK(msd_samples == 20);
+  auto find = [&](const Rec& r, const std::string& name) {
+    for (const auto& e : r)
+      if (std::get<0>(e) == name) return std::get<2>(e);
+    return std::nan("");
+  };
+  CHECK(std::isfinite(find(second, "diffusion_msd")));
+  CHECK(find(second, "diffusion_abs_transverse") == find(whole, "diffusion_abs_transverse"));
+  // the interrupted run's own fit (1000 steps) differs: the restored one really used the whole series
+  CHECK(find(first, "diffusion_msd") != find(second, "diffusion_msd"));
+}
