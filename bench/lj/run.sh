@@ -15,7 +15,7 @@ cd "$work"
 export OMP_NUM_THREADS=1
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}'; }
 modmd_time() {  # the step-loop seconds modmd reports
-  "$modmd" run "$here/lj.toml" -o "$work/lj.h5" "$@" | sed -n 's/.* in \([0-9.]*\) s .*/\1/p'
+  "$modmd" run "$here/lj.toml" --overwrite -o "$work/lj.h5" "$@" | sed -n 's/.* in \([0-9.]*\) s .*/\1/p'
 }
 atom_steps=$((32000 * 500))
 m100=(); m1=(); l=()

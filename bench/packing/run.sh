@@ -19,7 +19,7 @@ field() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]
 times=()
 for r in $(seq "$reps"); do
   t0=$(date +%s.%N)
-  "$modmd" run "$here/ls3d.toml" -q --set system.seed="$r" --set init.quiet=true -o "$work/ls3d.h5" >/dev/null
+  "$modmd" run "$here/ls3d.toml" --overwrite -q --set system.seed="$r" --set init.quiet=true -o "$work/ls3d.h5" >/dev/null
   t1=$(date +%s.%N)
   wall=$(echo "$t1 - $t0" | bc -l)
   s=$(field ls3d.json seconds); cpu=$(field ls3d.json cpu_seconds)
@@ -31,7 +31,7 @@ for r in $(seq "$reps"); do
 done
 med=$(printf '%s\n' "${times[@]}" | sort -g | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}')
 echo "3D N=4000 median packer time: $med s (target: 10 s on one thread); machine load: $(cut -d' ' -f1-3 /proc/loadavg)"
-"$modmd" run "$here/ls3d.toml" -q -o "$work/ls2d.h5" --set system.dimension=2 --set init.quiet=true \
+"$modmd" run "$here/ls3d.toml" --overwrite -q -o "$work/ls2d.h5" --set system.dimension=2 --set init.quiet=true \
   --set 'init.radii=[1.0, 1.4]' --set 'init.fractions=[0.5, 0.5]' --set init.growth_rate=0.03 \
   --set init.final_growth_rate=0.03 --set init.report=ls2d.json >/dev/null
 printf '2D bidisperse 1:1.4 N=4000 (constant growth rate 0.03): phi %.5f  Z %.3g  %.2f s  %.3g events/s\n' \

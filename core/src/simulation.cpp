@@ -755,11 +755,21 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     st.request = sampled ? st.request_for(s) : ForceRequest{};
     st.step = s;
     StepContext<D> ctx{st.p, st.box, eval, st.time, s};
-    st.integrator->obj->step(ctx);
+    try {
+      st.integrator->obj->step(ctx);
+    } catch (const RunError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw RunError(fmt::format("step {}: {} failed: {}", s, st.integrator->spec->label, e.what()));
+    }
     st.time = static_cast<double>(s) * st.dt;
     for (auto& t : st.thermostats) {
       ThermostatContext<D> tc{st.p, st.box, st.time, st.dt, s};
-      t.obj->apply(tc);
+      try {
+        t.obj->apply(tc);
+      } catch (const std::exception& e) {
+        throw RunError(fmt::format("step {}: {} failed: {}", s, t.spec->label, e.what()));
+      }
     }
     st.check_finite(s);
     if (sampled) {

@@ -70,7 +70,7 @@ for name, text in [("s3", SCENE3), ("s2", SCENE2)]:
     for ext in (".h5", ".png", ".gif", ".xyz", ".dump"):
         if os.path.exists(name + ext):
             os.remove(name + ext)
-    r = run("run", name + ".toml", "-q")
+    r = run("run", name + ".toml", "-q", "--overwrite")
     check(r.returncode == 0, f"{name}: run")
 
 # ---- plot ----
@@ -115,7 +115,7 @@ with open("two.xyz", "w") as f:
 with open("two.toml", "w") as f:
     f.write('[system]\ndimension = 2\n[[init]]\nplugin = "from-file"\npath = "two.xyz"\n'
             '[output]\ntrajectory_every = 1\n[run]\nsteps = 0\n')
-check(run("run", "two.toml", "-q").returncode == 0, "two-particle scene runs")
+check(run("run", "two.toml", "-q", "--overwrite").returncode == 0, "two-particle scene runs")
 r = run("render", "two.h5", "--color-by", "id", "-o", "two.png")
 check(r.returncode == 0, "render of the two-particle configuration")
 import matplotlib
