@@ -32,6 +32,7 @@ class GranularTemperature final : public Analyzer<D> {
     const std::size_t n = P.size();
     if (n == 0) return;
     const double L = ctx.box.length(grad_);
+    const bool periodic = ctx.box.periodic(grad_);
     const double B = static_cast<double>(bins_);
     // pass 1: weights and momenta, global and per slab
     w_.assign(bins_, 0.0);
@@ -40,7 +41,8 @@ class GranularTemperature final : public Analyzer<D> {
     double W = 0;
     Vec<D> mom{};
     for (std::size_t i = 0; i < n; ++i) {
-      const double u = P.x[i][grad_] - L * std::floor(P.x[i][grad_] / L);  // unwrapped positions allowed
+      // unwrapped positions are folded into the box on a periodic axis, clamped to the end slabs otherwise
+      const double u = periodic ? P.x[i][grad_] - L * std::floor(P.x[i][grad_] / L) : P.x[i][grad_];
       auto b = static_cast<std::ptrdiff_t>(u / L * B);
       b = std::clamp<std::ptrdiff_t>(b, 0, static_cast<std::ptrdiff_t>(bins_) - 1);
       bin_[i] = static_cast<std::uint32_t>(b);
