@@ -4,7 +4,8 @@
 //  - msd: free ballistic particles (x = v t exactly: msd = <v^2> t^2, <|dx|> = <|v|> t, and the
 //    least-squares slope of c t^2 over equally spaced points symmetric in [a, b] is c (a + b));
 //    free Langevin particles: D = T / (m gamma) (Einstein), within a stated statistical error;
-//  - coordination: fcc of touching spheres 12 (18 with the second shell), square lattice 4 (8), and
+//  - coordination: fcc of touching spheres 12 (18 with the second shell), square lattice 4 (8),
+//    touching discs on the triangular lattice 6, and
 //    an independent all-pairs count for random polydisperse configurations.
 #include "granular_helpers.hpp"
 
@@ -487,6 +488,8 @@ TEST_CASE("coordination: fcc touching spheres 12, square lattice 4, shells and r
   CHECK(sq("") == std::pair<double, double>{4.0, 0.0});
   CHECK(sq("contact = 1.5").first == 8.0);  // diagonal neighbours at sqrt(2) < 1.5
   CHECK(sq("contact = 0.99") == std::pair<double, double>{0.0, 1.0});
+  // triangular (hexagonal) packing of touching discs: 6
+  CHECK(coordination<2>(lattice_scene("hexagonal", "[6, 4]", "radius = 0.5", 2)) == std::pair<double, double>{6.0, 0.0});
 }
 
 TEST_CASE("coordination: random polydisperse configurations against an all-pairs count") {
