@@ -29,11 +29,11 @@ class Coordination final : public Analyzer<D> {
     const auto& box = ctx.box;
     const std::size_t n = P.size();
     if (n == 0) return;
-    const bool field = P.has_field(fields::radius);
+    const double* field = P.has_field(fields::radius) ? P.field(fields::radius).data() : nullptr;
     R_.resize(n);
     double rmax = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      R_[i] = field ? P.field(fields::radius)[i] : radius_;
+      R_[i] = field ? field[i] : radius_;
       rmax = std::max(rmax, R_[i]);
     }
     const double rc = 2.0 * rmax * contact_;
