@@ -2,3 +2,8 @@ add_executable(test_wet_granular test_wet_granular.cpp)
 target_link_libraries(test_wet_granular PRIVATE modmd_test_main)
 add_test(NAME wetgranular.physics COMMAND test_wet_granular)
 set_tests_properties(wetgranular.physics PROPERTIES TIMEOUT 900)
+
+add_executable(test_contact_forces test_contact_forces.cpp)
+target_link_libraries(test_contact_forces PRIVATE modmd_test_main)
+add_test(NAME wetgranular.contact-forces COMMAND test_contact_forces)
+set_tests_properties(wetgranular.contact-forces PROPERTIES TIMEOUT 300)

@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME hertz SOURCES hertz.cpp)
