@@ -1,0 +1,40 @@
+// The readers of the from-file initializer, callable on a file path without the plugin machinery
+// (the fuzz harnesses in tests/fuzz use them directly). Errors are ParamError("path" | "frame" |
+// "format", message naming the file and line).
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace modmd::from_file {
+
+// One frame as read from a file, for `dim` dimensions: per-particle arrays of dim components.
+struct FrameData {
+  std::size_t n = 0;
+  std::vector<double> x, v, radius;      // v, radius empty when the file has none
+  std::vector<std::int64_t> id;          // empty: no ids in the file
+  std::vector<std::int32_t> image;       // empty: no image counters in the file
+  std::optional<std::vector<double>> edges;  // box lengths; none: the file has no box
+  std::vector<bool> periodic;
+};
+
+// The constructor (open_*) peeks at the file (frames, columns, which datasets exist) so that
+// has_radius() is known before the particles are read; read() reads the chosen frame.
+class Reader {
+ public:
+  virtual ~Reader() = default;
+  virtual bool has_radius() const = 0;
+  virtual FrameData read() const = 0;
+};
+
+// `frame`: 0 is the first, negative counts from the end. `dim`: 2 or 3.
+std::unique_ptr<Reader> open_xyz(const std::string& file, int dim, std::int64_t frame);
+std::unique_ptr<Reader> open_h5md(const std::string& file, int dim, std::int64_t frame);
+
+std::string lower(std::string_view s);
+
+}  // namespace modmd::from_file
