@@ -697,9 +697,16 @@ class H5mdReader final : public Reader {
         fail(fmt::format("cannot read the step of {}", e.path));
       if (H5Aexists(e.step.get(), "offset") > 0) {
         const Hid a(H5Aopen(e.step.get(), "offset", H5P_DEFAULT), H5Aclose);
-        H5Aread(a.get(), H5T_NATIVE_INT64, &offset);
+        const Hid asp(H5Aget_space(a.get()), H5Sclose);
+        if (H5Sget_simple_extent_npoints(asp.get()) != 1 || H5Aread(a.get(), H5T_NATIVE_INT64, &offset) < 0)
+          fail(fmt::format("cannot read the offset attribute of the step of {} (expected one integer)", e.path));
       }
-      for (hsize_t i = 0; i < nf; ++i) s.push_back(offset + static_cast<std::int64_t>(i) * every);
+      for (hsize_t i = 0; i < nf; ++i) {
+        std::int64_t st = 0;
+        if (__builtin_mul_overflow(static_cast<std::int64_t>(i), every, &st) || __builtin_add_overflow(st, offset, &st))
+          fail(fmt::format("the steps of {} (offset {} + i * {}) overflow", e.path, offset, every));
+        s.push_back(st);
+      }
     }
     return s;
   }
