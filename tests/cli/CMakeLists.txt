@@ -10,4 +10,7 @@ add_test(NAME cli.plugin-loading
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/plugin_loading.py $<TARGET_FILE:modmd>
           --plugin-root ${MODMD_CLI_PLUGIN_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/work-plugin-loading
           --abi-header ${PROJECT_SOURCE_DIR}/core/include/modmd/abi.hpp)
-set_tests_properties(cli.bad-scenes cli.plugin-loading PROPERTIES TIMEOUT 120)
+add_test(NAME cli.bad-plugins
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bad_plugins.py $<TARGET_FILE:modmd>
+          --plugin-root ${MODMD_CLI_PLUGIN_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/work-bad-plugins)
+set_tests_properties(cli.bad-scenes cli.plugin-loading cli.bad-plugins PROPERTIES TIMEOUT 120)

@@ -27,5 +27,12 @@ set_target_properties(modmd-cli-nosym PROPERTIES OUTPUT_NAME modmd-nosym PREFIX 
 # A force that exists only in 3D (no built-in plugin lacks a dimension).
 modmd_add_plugin(NAME only-3d SOURCES only_3d.cpp OUTPUT_DIRECTORY ${root}/only-3d)
 
+# Deliberately bad plugins (tests/cli/bad_plugins.py): a force and a thermostat that throw,
+# return NaN or read a field they did not declare, from a chosen step on.
+modmd_add_plugin(NAME misbehaving-force SOURCES misbehaving.cpp OUTPUT_DIRECTORY ${root}/misbehaving)
+modmd_add_plugin(NAME misbehaving-thermostat SOURCES misbehaving.cpp OUTPUT_DIRECTORY ${root}/misbehaving)
+target_compile_definitions(modmd-plugin-misbehaving-thermostat PRIVATE MODMD_MISBEHAVING_THERMOSTAT)
+
 add_custom_target(modmd-cli-test-plugins DEPENDS modmd-plugin-abi-mismatch modmd-plugin-dup-force
-  modmd-plugin-dup-force-copy modmd-plugin-renamed modmd-cli-nosym modmd-plugin-only-3d)
+  modmd-plugin-dup-force-copy modmd-plugin-renamed modmd-cli-nosym modmd-plugin-only-3d
+  modmd-plugin-misbehaving-force modmd-plugin-misbehaving-thermostat)
