@@ -78,6 +78,7 @@ Restart resolve_restart(const RunArgs& a) {
       if (b.scene.empty()) {
         std::vector<std::string> ov = b.overrides;
         if (a.continue_.empty() && !d.output_file.empty()) ov.push_back("output.file=" + quote(d.output_file));
+        if (!a.output.empty()) ov.push_back("output.file=" + quote(a.output));  // -o: into a new file
         r.scene = load_scene_text(d.scene, c.string() + ":/scene", ov, d.output_file);
       } else {
         r.scene = load(b);
@@ -124,6 +125,7 @@ int cmd_run(const RunArgs& a) {
     std::signal(SIGINT, on_stop_signal);
     std::signal(SIGTERM, on_stop_signal);
     std::signal(SIGUSR1, on_checkpoint_signal);
+    std::signal(SIGXFSZ, SIG_IGN);  // a file-size limit: writes fail with EFBIG and are reported
     const RunSummary s = run_scene(scene, opts, restart);
     if (s.interrupted) {
       std::fprintf(stderr, "modmd: stopped by a signal after step %llu; %s\n", (unsigned long long)s.steps,

@@ -184,6 +184,7 @@ void write_file(const Ctx& c, const CheckpointData& d) {
   attr<std::int64_t>(c, f, "dimension", d.dimension);
   attr<std::uint64_t>(c, f, "step", d.step);
   attr<double>(c, f, "time", d.time);
+  attr<std::int64_t>(c, f, "exact", d.exact ? 1 : 0);
   put_text(c, f, "scene", {d.scene});
   const std::size_t D = static_cast<std::size_t>(d.dimension);
 
@@ -302,6 +303,7 @@ CheckpointData read_checkpoint(const fs::path& file) {
   d.dimension = static_cast<int>(get_attr<std::int64_t>(c, f, "dimension"));
   d.step = get_attr<std::uint64_t>(c, f, "step");
   d.time = get_attr<double>(c, f, "time");
+  d.exact = get_attr<std::int64_t>(c, f, "exact") != 0;
   d.scene = get_text(c, f, "scene").at(0);
   const std::size_t D = static_cast<std::size_t>(d.dimension);
 

@@ -9,6 +9,66 @@
 namespace modmd {
 
 namespace {
+// No HDF5 clean-up at process exit: after a failed write (disk full) HDF5 1.10 cannot close the
+// file and its exit handler then crashes. Every file modmd writes is closed explicitly; a
+// failed one is left as it is (its `complete` attribute is 0).
+const int kNoHdf5Atexit = (H5dont_atexit(), 0);
+
+// File access with a metadata cache that never evicts: metadata reaches the disk only at an
+// explicit flush, so a process killed between flushes leaves the file as of the last flush.
+hid_t quiet_cache_fapl() {
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5AC_cache_config_t mdc;
+  mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Pget_mdc_config(fapl, &mdc) >= 0) {
+    mdc.evictions_enabled = false;
+    mdc.incr_mode = H5C_incr__off;
+    mdc.flash_incr_mode = H5C_flash_incr__off;
+    mdc.decr_mode = H5C_decr__off;
+    H5Pset_mdc_config(fapl, &mdc);
+  }
+  return fapl;
+}
+
+// A restart rewrites the output before appending to it: every object is copied into a fresh
+// file, which then replaces the old one (rename). Whatever a killed process left half-updated in
+// the old file's bookkeeping does not carry over; a kill during the copy leaves the old file.
+void rewrite_copy(const std::filesystem::path& file) {
+  const std::filesystem::path tmp = file.string() + ".restart.tmp";
+  hid_t src = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (src < 0)
+    throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, e.g. by a full disk, or not "
+                               "writable); go on into a new file with --restart CHECKPOINT -o NEW.h5",
+                               file.string()));
+  hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  bool ok = dst >= 0;
+  if (ok) {
+    H5G_info_t info;
+    H5Gget_info(src, &info);
+    for (hsize_t k = 0; k < info.nlinks && ok; ++k) {
+      char name[512];
+      H5Lget_name_by_idx(src, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+      ok = H5Ocopy(src, name, dst, name, H5P_DEFAULT, H5P_DEFAULT) >= 0;
+    }
+    const int zero = 0;
+    hid_t s = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(dst, "complete", H5T_NATIVE_INT, s, H5P_DEFAULT, H5P_DEFAULT);
+    ok = ok && a >= 0 && H5Awrite(a, H5T_NATIVE_INT, &zero) >= 0;
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(s);
+    ok = H5Fclose(dst) >= 0 && ok;
+  }
+  H5Fclose(src);
+  std::error_code ec;
+  if (ok) std::filesystem::rename(tmp, file, ec);
+  if (!ok || ec) {
+    std::filesystem::remove(tmp, ec);
+    throw RunError(fmt::format("{}: cannot copy the output file to continue it (damaged, e.g. by a killed run or a "
+                               "full disk?); go on into a new file with --restart CHECKPOINT -o NEW.h5",
+                               file.string()));
+  }
+}
+
 void check(herr_t r, const std::filesystem::path& p, const char* what) {
   if (r < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
 }
@@ -122,7 +182,9 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
                        const std::vector<double>& box_edges)
     : path_(file), dim_(dimension) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the path
-  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t fapl = quiet_cache_fapl();
+  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
   if (file_ < 0) throw RunError(fmt::format("{}: cannot create the output file (permissions? directory exists?)", file.string()));
   attr_int(file_, "complete", {0}, true);
 
@@ -186,9 +248,14 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension,
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (!std::filesystem::exists(file))
     throw RunError(fmt::format("{}: the output file to continue does not exist", file.string()));
-  file_ = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  rewrite_copy(file);
+  hid_t fapl = quiet_cache_fapl();
+  file_ = H5Fopen(file.c_str(), H5F_ACC_RDWR, fapl);
+  H5Pclose(fapl);
   if (file_ < 0)
-    throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, or not writable)", file.string()));
+    throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, e.g. by a full disk, or not "
+                               "writable); go on into a new file with --restart CHECKPOINT -o NEW.h5",
+                               file.string()));
   {
     const int zero = 0;
     hid_t a = H5Aopen(file_, "complete", H5P_DEFAULT);

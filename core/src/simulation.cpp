@@ -115,6 +115,7 @@ struct Simulation<D>::State {
   std::function<void(const std::string&, std::uint64_t, double, double)> on_scalar;
   std::vector<Vec<D>> good_x, good_v;  // state at the start of the current step
   std::vector<IVec<D>> good_image;
+  std::vector<Vec<D>> good_f;  // with checkpoints: forces at the start of the step
 
   std::optional<CheckpointData> restored;  // set by restore(): run() goes on from there
   std::filesystem::path restored_from;
@@ -181,6 +182,41 @@ struct Simulation<D>::State {
     return c;
   }
   bool checkpointing() const { return !scene.settings.checkpoint_file.empty(); }
+  // After a failure in step s: the particles as they were before it, with the components' state
+  // as the failure left it (not exact: marked so), in <output>.failed.ckpt.h5, for inspection and
+  // for a restart once the cause is fixed. Returns a note for the error message.
+  std::string write_failure_checkpoint(std::uint64_t s) {
+    if (!checkpointing() || good_x.size() != p.size() || s == 0) return "";
+    std::string file = scene.settings.checkpoint_file;
+    const std::string ext = ".ckpt.h5";
+    if (file.size() > ext.size() && file.compare(file.size() - ext.size(), ext.size(), ext) == 0)
+      file = file.substr(0, file.size() - ext.size()) + ".failed.ckpt.h5";
+    else
+      file += ".failed.h5";
+    try {
+      p.x = good_x;
+      p.v = good_v;
+      if (good_f.size() == p.size()) p.f = good_f;
+      if (p.has_image() && good_image.size() == p.size()) p.image = good_image;
+      step = s - 1;
+      time = static_cast<double>(s - 1) * dt;
+      CheckpointData c = snapshot();
+      c.exact = false;
+      if (out) {
+        try {
+          out->flush();
+        } catch (const std::exception&) {  // the output may be what failed: the checkpoint still can be written
+        }
+        c.output_lengths = out->rows();
+      }
+      write_checkpoint(file, c);
+      std::string note = fmt::format("; the state before step {} is in {}", s, file);
+      if (!last_checkpoint.empty()) note += fmt::format(" and the last checkpoint in {}", last_checkpoint);
+      return note;
+    } catch (const std::exception& e) {
+      return fmt::format("; writing the failure checkpoint {} failed as well: {}", file, e.what());
+    }
+  }
   void write_checkpoint_now() {
     if (!checkpointing()) return;
     if (out) out->flush();  // the output rows the checkpoint records are on disk first
@@ -349,7 +385,10 @@ struct Simulation<D>::State {
       write_frame(s, time);
       wrote = true;
     }
-    if (wrote && out) out->flush();
+    // With checkpoints the output is flushed only with them (and its metadata is never evicted
+    // in between, H5mdWriter): the file on disk then always is the consistent state of the last
+    // checkpoint, whatever happens to the process. Without checkpoints, after every sample.
+    if (wrote && out && !checkpointing()) out->flush();
   }
 
   std::vector<std::uint32_t> id_order() const {
@@ -612,6 +651,12 @@ void Simulation<D>::restore(const std::filesystem::path& file) {
   CheckpointData c = read_checkpoint(file);
   auto bad = [&](const std::string& what) { throw RunError(fmt::format("{}: {}", file.string(), what)); };
   if (c.dimension != D) bad(fmt::format("is a {}D checkpoint, the scene is {}D", c.dimension, D));
+  if (!c.exact)
+    std::fprintf(stderr,
+                 "modmd: warning: %s was written after a failure: the particles are those before the failing step, "
+                 "the components' internal state is the one the failure left; the continued run is not the one "
+                 "the failed run would have made\n",
+                 file.c_str());
   // The same components, in the same places, with the same plugins.
   std::set<std::string> seen;
   for (const auto& spec : st.scene.components) {
@@ -700,13 +745,12 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   st.on_scalar = opts.on_scalar;
   const bool resumed = st.restored.has_value();
   if (!S.output_file.empty()) {
-    if (resumed) {
-      if (std::filesystem::path(st.restored->output_file) != std::filesystem::path(S.output_file))
-        throw RunError(fmt::format("{}: the checkpoint belongs to the output file '{}', the scene writes '{}'; set "
-                                   "[output] file to the checkpoint's",
-                                   st.restored_from.string(), st.restored->output_file, S.output_file));
+    const bool append = resumed && std::filesystem::path(st.restored->output_file) == std::filesystem::path(S.output_file);
+    if (append) {
       st.out = std::make_unique<H5mdWriter>(S.output_file, D, st.restored->output_lengths);
     } else {
+      // A new file (also for a restart into another output, e.g. when the old one was damaged by
+      // a full disk: it then holds the steps after the checkpoint).
       if (!opts.overwrite && std::filesystem::exists(S.output_file))
         throw RunError(fmt::format("{}: the output file exists; pass --overwrite to replace it, --continue {} to go "
                                    "on with it, or set [output] file",
@@ -744,65 +788,70 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   bool interrupted = false;
   std::vector<std::uint32_t> order;
   for (std::uint64_t s = first; s <= S.steps; ++s) {
-    if (st.finder && !st.pair_forces.empty() && st.finder->obj->sort_due()) {  // between steps only
-      st.finder->obj->sort_order(st.p, order);
-      if (order.size() == st.p.size()) st.p.reorder(order);
-    }
-    st.good_x = st.p.x;
-    st.good_v = st.p.v;
-    if (st.p.has_image()) st.good_image = st.p.image;
-    const bool sampled = st.any_sample(s);
-    st.request = sampled ? st.request_for(s) : ForceRequest{};
-    st.step = s;
-    StepContext<D> ctx{st.p, st.box, eval, st.time, s};
     try {
-      st.integrator->obj->step(ctx);
-    } catch (const RunError&) {
-      throw;
-    } catch (const std::exception& e) {
-      throw RunError(fmt::format("step {}: {} failed: {}", s, st.integrator->spec->label, e.what()));
-    }
-    st.time = static_cast<double>(s) * st.dt;
-    for (auto& t : st.thermostats) {
-      ThermostatContext<D> tc{st.p, st.box, st.time, st.dt, s};
+      if (st.finder && !st.pair_forces.empty() && st.finder->obj->sort_due()) {  // between steps only
+        st.finder->obj->sort_order(st.p, order);
+        if (order.size() == st.p.size()) st.p.reorder(order);
+      }
+      st.good_x = st.p.x;
+      st.good_v = st.p.v;
+      if (st.checkpointing()) st.good_f = st.p.f;
+      if (st.p.has_image()) st.good_image = st.p.image;
+      const bool sampled = st.any_sample(s);
+      st.request = sampled ? st.request_for(s) : ForceRequest{};
+      st.step = s;
+      StepContext<D> ctx{st.p, st.box, eval, st.time, s};
       try {
-        t.obj->apply(tc);
+        st.integrator->obj->step(ctx);
+      } catch (const RunError&) {
+        throw;
       } catch (const std::exception& e) {
-        throw RunError(fmt::format("step {}: {} failed: {}", s, t.spec->label, e.what()));
+        throw RunError(fmt::format("step {}: {} failed: {}", s, st.integrator->spec->label, e.what()));
       }
-    }
-    st.check_finite(s);
-    if (sampled) {
-      const ForceRequest r = st.request;
-      if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
-      st.sample(s);
-    }
-    // Checkpoints at the end of a step: on schedule, on request (SIGUSR1), and before stopping.
-    if (opts.stop && *opts.stop) {
-      st.write_checkpoint_now();
-      interrupted = s < S.steps;
-      if (interrupted) break;
-    }
-    const auto now = Clock::now();
-    bool due = (S.checkpoint_every > 0 && s % S.checkpoint_every == 0) ||
-               (S.checkpoint_seconds > 0 && std::chrono::duration<double>(now - last_checkpoint).count() >= S.checkpoint_seconds);
-    if (opts.checkpoint && *opts.checkpoint) {
-      *opts.checkpoint = 0;
-      due = true;
-    }
-    if (due && s < S.steps) {  // the last step's checkpoint is written below
-      st.write_checkpoint_now();
-      last_checkpoint = now;
-    }
-    if (tty) {
-      if (now - last_print > std::chrono::milliseconds(500) || s == S.steps) {
-        const double el = std::chrono::duration<double>(now - t0).count();
-        const double rate = static_cast<double>(s - first + 1) / std::max(el, 1e-9);
-        std::fprintf(stderr, "\rstep %llu/%llu  %.0f steps/s  ETA %.0f s   ", (unsigned long long)s,
-                     (unsigned long long)S.steps, rate, static_cast<double>(S.steps - s) / rate);
-        std::fflush(stderr);
-        last_print = now;
+      st.time = static_cast<double>(s) * st.dt;
+      for (auto& t : st.thermostats) {
+        ThermostatContext<D> tc{st.p, st.box, st.time, st.dt, s};
+        try {
+          t.obj->apply(tc);
+        } catch (const std::exception& e) {
+          throw RunError(fmt::format("step {}: {} failed: {}", s, t.spec->label, e.what()));
+        }
       }
+      st.check_finite(s);
+      if (sampled) {
+        const ForceRequest r = st.request;
+        if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
+        st.sample(s);
+      }
+      // Checkpoints at the end of a step: on schedule, on request (SIGUSR1), and before stopping.
+      if (opts.stop && *opts.stop) {
+        st.write_checkpoint_now();
+        interrupted = s < S.steps;
+        if (interrupted) break;
+      }
+      const auto now = Clock::now();
+      bool due = (S.checkpoint_every > 0 && s % S.checkpoint_every == 0) ||
+                 (S.checkpoint_seconds > 0 && std::chrono::duration<double>(now - last_checkpoint).count() >= S.checkpoint_seconds);
+      if (opts.checkpoint && *opts.checkpoint) {
+        *opts.checkpoint = 0;
+        due = true;
+      }
+      if (due && s < S.steps) {  // the last step's checkpoint is written below
+        st.write_checkpoint_now();
+        last_checkpoint = now;
+      }
+      if (tty) {
+        if (now - last_print > std::chrono::milliseconds(500) || s == S.steps) {
+          const double el = std::chrono::duration<double>(now - t0).count();
+          const double rate = static_cast<double>(s - first + 1) / std::max(el, 1e-9);
+          std::fprintf(stderr, "\rstep %llu/%llu  %.0f steps/s  ETA %.0f s   ", (unsigned long long)s,
+                       (unsigned long long)S.steps, rate, static_cast<double>(S.steps - s) / rate);
+          std::fflush(stderr);
+          last_print = now;
+        }
+      }
+    } catch (const RunError& e) {
+      throw RunError(e.what() + st.write_failure_checkpoint(s));
     }
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -17,6 +17,7 @@ struct CheckpointData {
   std::uint64_t step = 0;
   double time = 0;
   std::string scene;  // the resolved scene of the run that wrote it
+  bool exact = true;  // false: written after a failure (components' state as the failure left it)
 
   // particles, index order as in memory (ids included)
   std::size_t n = 0;

@@ -1,0 +1,4 @@
+add_test(NAME reliability.checkpoint-signals
+         COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_reliability.py --modmd $<TARGET_FILE:modmd>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/work)
+set_tests_properties(reliability.checkpoint-signals PROPERTIES TIMEOUT 900)

@@ -1,0 +1,231 @@
+#!/usr/bin/python3
+"""Reliability of runs (docs/reliability.md): checkpoints, restarts, signals, write failures.
+
+References: an uninterrupted run of the same scene. Every interrupted-and-continued run must
+produce an output file whose datasets are bit-identical to the uninterrupted one's, and the
+same final state (the final checkpoints compared entry by entry).
+
+  kill-9       20 runs killed (SIGKILL) at random times, continued with --continue
+  sigterm      SIGTERM: exit status 75, checkpoint written, output closed and not complete;
+               the continued run is identical
+  sigterm-x2   a second SIGTERM ends the process at once
+  sigusr1      SIGUSR1 writes a checkpoint and the run goes on to complete
+  disk-full    a file-size limit (RLIMIT_FSIZE) makes the output writes fail mid-run: exit 1,
+               message naming the file, output not complete, last checkpoint readable and usable
+  no-overwrite an existing output is not replaced without --overwrite
+"""
+import argparse, os, random, resource, shutil, signal, subprocess, sys, time
+import h5py, numpy as np
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--modmd", required=True)
+ap.add_argument("--work", required=True)
+ap.add_argument("--trials", type=int, default=20)
+args = ap.parse_args()
+work = os.path.abspath(args.work)
+shutil.rmtree(work, ignore_errors=True)
+os.makedirs(work)
+os.chdir(work)
+
+SCENE = """
+[system]
+dimension = 3
+seed = 17
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [4, 4, 4]
+density = 0.8
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.2
+[neighbours]
+plugin = "cell-list"
+skin = 0.3
+sort_every = 4
+[[force]]
+plugin = "lennard-jones"
+cutoff = 2.5
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.004
+[thermostat]
+plugin = "langevin"
+temperature = 1.0
+[[analyzer]]
+plugin = "thermo"
+every = 10
+[[analyzer]]
+plugin = "rdf"
+every = 100
+r_max = 3.0
+[output]
+trajectory_every = 20
+checkpoint_every = 100
+[run]
+steps = 3000
+"""
+open("lj.toml", "w").write(SCENE)
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+    return ok
+
+
+def run(*a, **kw):
+    return subprocess.run([args.modmd, "run", *a], capture_output=True, text=True, **kw)
+
+
+def start(*a, **kw):
+    return subprocess.Popen([args.modmd, "run", *a], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset) and not name.startswith("parameters"):
+                out[name] = obj[()]
+        f.visititems(visit)
+        complete = int(f.attrs["complete"]) if "complete" in f.attrs else None
+    return out, complete
+
+
+def same(path_a, path_b):
+    a, ca = datasets(path_a)
+    b, cb = datasets(path_b)
+    if set(a) != set(b):
+        return False, f"datasets differ: {sorted(set(a) ^ set(b))[:5]}"
+    for k in a:
+        if np.shape(a[k]) != np.shape(b[k]) or not np.array_equal(a[k], b[k]):
+            return False, f"{k} differs"
+    return True, ""
+
+
+# the reference
+t0 = time.time()
+r = run("lj.toml", "-q", "-o", "ref.h5")
+t_ref = time.time() - t0
+check(r.returncode == 0, f"reference run ({t_ref:.2f} s): {r.stderr.strip()}")
+ref_out, ref_complete = datasets("ref.h5")
+check(ref_complete == 1, "reference output complete")
+
+# ---- kill -9 at random times ----
+rng = random.Random(5)
+hits = 0
+for t in range(args.trials):
+    out = f"k{t}.h5"
+    p = start("lj.toml", "-q", "-o", out)
+    time.sleep(rng.uniform(0.05, 0.95) * t_ref)
+    p.kill()
+    p.wait()
+    killed = p.returncode == -signal.SIGKILL
+    hits += killed
+    if os.path.exists(out.replace(".h5", ".ckpt.h5")) or os.path.exists(out.replace(".h5", ".ckpt.prev.h5")):
+        c = run("--continue", out, "-q")
+        how = "continued"
+    else:  # killed before the first checkpoint: nothing to continue, start again
+        c = run("lj.toml", "-q", "-o", out, "--overwrite")
+        how = "restarted from scratch"
+    ok, why = same("ref.h5", out) if c.returncode == 0 else (False, c.stderr.strip())
+    _, complete = datasets(out) if c.returncode == 0 else (None, None)
+    check(ok and complete == 1, f"kill -9 trial {t} ({'killed' if killed else 'had finished'}, {how}): "
+          f"identical to the uninterrupted run {why}")
+check(hits >= args.trials // 2, f"{hits} of {args.trials} trials were really killed mid-run")
+
+# ---- SIGTERM ----
+def wait_for(path, timeout=30):
+    t1 = time.time()
+    while not os.path.exists(path) and time.time() - t1 < timeout:
+        time.sleep(0.01)
+    return os.path.exists(path)
+
+p = start("lj.toml", "-q", "-o", "term.h5")
+wait_for("term.ckpt.h5")
+p.send_signal(signal.SIGTERM)
+_, err = p.communicate()
+check(p.returncode == 75, f"SIGTERM: exit status 75 (got {p.returncode}): {err.strip()}")
+check("checkpoint term.ckpt.h5" in err, "SIGTERM: the message names the checkpoint")
+with h5py.File("term.ckpt.h5", "r") as f:
+    stopped_at = int(f.attrs["step"])
+_, complete = datasets("term.h5")
+check(complete == 0, f"SIGTERM: output readable and not marked complete (stopped after step {stopped_at})")
+c = run("--continue", "term.h5", "-q")
+ok, why = same("ref.h5", "term.h5")
+check(c.returncode == 0 and ok, f"SIGTERM: the continued run is identical {why} {c.stderr.strip()}")
+
+# a second signal ends it at once: the process is stopped, gets SIGTERM and SIGINT (two
+# different signals, so they do not merge into one), and is continued: it must honour the first
+# (stop after the step) and die of the second at once
+p = start("lj.toml", "-q", "-o", "term2.h5", "--set", "run.steps=200000")
+wait_for("term2.ckpt.h5")
+p.send_signal(signal.SIGSTOP)
+p.send_signal(signal.SIGTERM)
+p.send_signal(signal.SIGINT)
+p.send_signal(signal.SIGCONT)
+_, err = p.communicate()
+check(p.returncode in (-signal.SIGTERM, -signal.SIGINT), f"two signals: the process ends at once, killed by the "
+      f"second (status {p.returncode}) {err.strip()}")
+_, complete = datasets("term2.h5")
+check(complete == 0, "two signals: the output is not marked complete")
+
+# ---- SIGUSR1: a checkpoint on request, the run goes on ----
+p = start("lj.toml", "-q", "-o", "usr.h5", "--set", "output.checkpoint_every=0", "--set", "run.steps=20000")
+time.sleep(0.3 * t_ref)
+p.send_signal(signal.SIGUSR1)
+wait_for("usr.ckpt.h5")
+p.communicate()
+_, complete = datasets("usr.h5")
+with h5py.File("usr.ckpt.h5", "r") as f:
+    step = int(f.attrs["step"])
+check(p.returncode == 0 and complete == 1 and 0 < step < 20000,
+      f"SIGUSR1: checkpoint at step {step}, run completed (status {p.returncode})")
+
+# ---- write failure: a file-size limit stops the output mid-run ----
+def limit():
+    resource.setrlimit(resource.RLIMIT_FSIZE, (2_000_000, 2_000_000))
+
+r = subprocess.run([args.modmd, "run", "lj.toml", "-q", "-o", "full.h5", "--set", "output.trajectory_every=2"],
+                   capture_output=True, text=True, preexec_fn=limit)
+check(r.returncode == 1 and "full.h5" in r.stderr, f"disk full: exit 1 naming the file: {r.stderr.strip()[:300]}")
+try:
+    with h5py.File("full.ckpt.h5", "r") as f:
+        ck_step = int(f.attrs["step"])
+    check(ck_step > 0, f"disk full: the last checkpoint (step {ck_step}) is readable")
+except Exception as e:  # noqa: BLE001
+    check(False, f"disk full: the last checkpoint is readable ({e})")
+try:
+    _, complete = datasets("full.h5")
+    check(complete != 1, "disk full: the output is not marked complete")
+except Exception as e:  # noqa: BLE001
+    check(True, f"disk full: the output is not marked complete (unreadable: {type(e).__name__})")
+c = run("--continue", "full.h5", "-q", "--set", "output.trajectory_every=2")
+if c.returncode != 0:  # the full disk damaged the output: go on into a new file
+    check("--restart CHECKPOINT -o NEW.h5" in c.stderr, f"disk full: a damaged output is reported with the way "
+          f"out: {c.stderr.strip()[:300]}")
+    c = run("--restart", "full.ckpt.h5", "-o", "full2.h5", "-q", "--set", "output.trajectory_every=2")
+    cont = "full2.h5"
+else:
+    cont = "full.h5"
+_, complete = datasets(cont) if c.returncode == 0 else (None, None)
+check(c.returncode == 0 and complete == 1, f"disk full: with space again the run goes on from the checkpoint "
+      f"into {cont} {c.stderr.strip()[:200]}")
+# and ends in the state of an uninterrupted run with the same output schedule
+r = run("lj.toml", "-q", "-o", "full_ref.h5", "--set", "output.trajectory_every=2")
+with h5py.File(cont.replace(".h5", ".ckpt.h5"), "r") as a, h5py.File("full_ref.ckpt.h5", "r") as b:
+    ok = all(np.array_equal(a["particles/" + k][()], b["particles/" + k][()]) for k in ("x", "v", "f", "id"))
+    ok = ok and int(a.attrs["step"]) == int(b.attrs["step"]) == 3000
+check(ok, "disk full: the continued run ends in the uninterrupted run's final state (bit-identical)")
+
+# ---- output safety ----
+r = run("lj.toml", "-q", "-o", "ref.h5")
+check(r.returncode == 2 and "--overwrite" in r.stderr, "an existing output is not replaced without --overwrite")
+r = run("lj.toml", "-q", "-o", "/nonexistent-dir/x.h5")
+check(r.returncode != 0 and "/nonexistent-dir/x.h5" in r.stderr, f"unwritable output path named: {r.stderr.strip()}")
+
+print(f"\n{len(failures)} check(s) failed" if failures else "\nall checks passed")
+sys.exit(1 if failures else 0)
