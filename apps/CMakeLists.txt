@@ -4,6 +4,9 @@ target_link_libraries(modmd PRIVATE modmd_core modmd_warnings fmt::fmt CLI11::CL
 # modmd isotherms writes its table as HDF5 too
 target_link_libraries(modmd PRIVATE ${HDF5_C_LIBRARIES})
 target_include_directories(modmd PRIVATE ${HDF5_C_INCLUDE_DIRS})
+# modmd minkowski: the exact union-of-balls geometry shared with the minkowski plugin
+target_sources(modmd PRIVATE modmd/minkowski.cpp)
+target_link_libraries(modmd PRIVATE modmd_minkowski_geometry)
 install(TARGETS modmd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Python tools behind modmd plot/render/export, copied beside the binary: <bin>/../share/modmd/python.

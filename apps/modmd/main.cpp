@@ -9,6 +9,11 @@ CLI::App* add_isotherms_command(CLI::App& app);
 int cmd_isotherms();
 }  // namespace modmd::app
 
+namespace modmd::app {  // minkowski.cpp
+CLI::App* add_minkowski_command(CLI::App& app);
+int cmd_minkowski();
+}  // namespace modmd::app
+
 namespace modmd::app {  // compare_integrators.cpp
 CLI::App* add_compare_command(CLI::App& app);
 int run_compare_command();
@@ -61,6 +66,7 @@ int main(int argc, char** argv) {
   }
 
   auto* iso_cmd = modmd::app::add_isotherms_command(app);
+  auto* mink_cmd = modmd::app::add_minkowski_command(app);
 
   try {
     app.parse(argc, argv);
@@ -73,6 +79,7 @@ int main(int argc, char** argv) {
   if (*plug_cmd) return modmd::app::cmd_plugins(kind);
   if (*desc_cmd) return modmd::app::cmd_describe(name);
   if (*iso_cmd) return modmd::app::cmd_isotherms();
+  if (*mink_cmd) return modmd::app::cmd_minkowski();
   for (auto& [verb, t] : tools)
     if (*t) return modmd::app::cmd_python_tool(verb, t->remaining());
   if (*nb_cmd) return modmd::app::cmd_compare_neighbours();

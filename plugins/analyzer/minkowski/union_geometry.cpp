@@ -641,4 +641,23 @@ double lens_kernel2(int nu, double x) {
   }
 }
 
+double gaussian_ratio(int D, int nu, double rho, double R, const std::vector<double>& g, double dr) {
+  if (!(R > 0)) return 1.0;
+  // Gauss-Legendre (4 points) on each bin piece inside [0, 2R]
+  static const double xg[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563, 0.8611363115940526};
+  static const double wg[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461, 0.3478548451374538};
+  double s = 0;
+  for (std::size_t b = 0; b < g.size(); ++b) {
+    const double r0 = dr * static_cast<double>(b), r1 = std::min(dr * static_cast<double>(b + 1), 2.0 * R);
+    if (r0 >= 2.0 * R) break;
+    const double h = g[b] - 1.0, mid = 0.5 * (r0 + r1), half = 0.5 * (r1 - r0);
+    for (int q = 0; q < 4; ++q) {
+      const double r = mid + half * xg[q];
+      const double k = D == 3 ? lens_kernel3(nu, r / (2 * R)) : lens_kernel2(nu, r / (2 * R));
+      s += wg[q] * half * (D == 3 ? r * r : r) * k * h;
+    }
+  }
+  return 1.0 - (D == 3 ? 2.0 : 1.0) * kPi * rho * s;
+}
+
 }  // namespace modmd::minkowski

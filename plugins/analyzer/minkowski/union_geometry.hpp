@@ -55,5 +55,10 @@ std::array<double, 3> effective2(double rho, double R, double v, double p, doubl
 // Lens kernels k_nu(x) of the Gaussian approximation, x = s / 2R in [0, 1].
 double lens_kernel3(int nu, double x);
 double lens_kernel2(int nu, double x);
+// Gaussian (two-point) approximation of Mbar_nu / M_nu(ball) (digest eq. 4.14) from a tabulated
+// g(r): bins of width dr starting at 0, g[b] the value on [b dr, (b+1) dr); h = g - 1 is taken
+// as 0 beyond the table. 3D: 1 - 2 pi rho int_0^2R s^2 k_nu(s/2R) h(s) ds;
+// 2D: 1 - pi rho int_0^2R s k_nu(s/2R) h(s) ds.
+double gaussian_ratio(int D, int nu, double rho, double R, const std::vector<double>& g, double dr);
 
 }  // namespace modmd::minkowski
