@@ -72,7 +72,7 @@ for ax, D, n in ((axes[0], 3, 2000), (axes[1], 2, 4000)):
         ax.plot(Rf, boolean(D, nu, rho, Rf), "k-", lw=0.8)
     ax.axhline(0, color="0.7", lw=0.5)
     ax.set_xlabel("R")
-    ax.set_title(f"Poisson points {D}D, rho = 1, 8 x {n} points; lines: Boolean model")
+    ax.set_title(f"Poisson points {D}D, rho = 1, 8 x {n}; lines: Boolean model", fontsize=9)
     ax.legend(fontsize=8)
 fig.tight_layout()
 fig.savefig(os.path.join(args.img, "minkowski-boolean.png"), dpi=110)
