@@ -261,3 +261,17 @@ TEST_CASE("periodic: dV/dR = A and dA/dR = perimeter by central differences, V m
     CHECK(std::fabs(da - g[3 * i + 1].perimeter) <= 1e-5 * std::max(1.0, g[3 * i + 1].perimeter));
   }
 }
+
+TEST_CASE("periodic along one axis only: a ball overlapping its image across x") {
+  const double L = 2.0, R = 1.3, h = R - L / 2, rho = std::sqrt(R * R - L * L / 4);
+  const auto f = one3({{0.4, 5.0, -3.0}}, R, {L, 1.0, 1.0}, {true, false, false});
+  close(f.volume, 4 * pi * R * R * R / 3 - 2 * pi * h * h * (3 * R - h) / 3, 1e-11, "V");
+  close(f.area, 4 * pi * R * R - 4 * pi * R * h, 1e-11, "A");
+  close(f.mean_curvature, (4 * pi * R * R - 4 * pi * R * h) / R - pi * rho * 2 * std::asin(L / (2 * R)), 1e-11, "H");
+  CHECK(f.euler == 0.0);  // a solid ring around the periodic direction
+  const auto g = one2({{0.4, 5.0}}, R, {L, 1.0}, {true, false});
+  const double t = std::acos(L / (2 * R));
+  close(g.area, pi * R * R - 2 * (R * R * t - (L / 2) * R * std::sin(t)), 1e-11, "2D area");
+  close(g.perimeter, 2 * pi * R - 4 * R * t, 1e-11, "2D perimeter");
+  CHECK(g.euler == 0.0);  // a band around the cylinder
+}
