@@ -79,9 +79,20 @@ steps = 0
         edges = np.diag(e) if e.ndim == 2 else e
         for nu in range(dim + 1):
             check(f"minkowski_phi{nu}_mean" in obs and f"minkowski_vbar{nu}_gauss" in obs
-                  and f"minkowski_vbar{nu}_average_then_invert" in obs and f"minkowski_boolean_phi{nu}" in obs,
+                  and f"minkowski_vbar{nu}_average_then_invert" in obs and f"minkowski_boolean_phi{nu}" in obs
+                  and f"minkowski_vbar{nu}_gauss_sample" in obs,
                   f"{dim}D: finish observables for nu={nu}")
     check(len(radii) == 21 and radii[-1] == 2.0, f"{dim}D: STOP included in the plugin's radii")
+    with h5py.File(out, "r") as h:
+        obs = h["observables"]
+        # one sample: the per-sample Gaussian approximation is the final one
+        for nu in range(dim + 1):
+            a_ = obs[f"minkowski_vbar{nu}_gauss_sample/value"][0]
+            b_ = obs[f"minkowski_vbar{nu}_gauss/value"][-1]
+            check(np.allclose(a_, b_, rtol=1e-12, atol=1e-14), f"{dim}D: per-sample and final Gaussian agree (nu={nu})")
+            # phi of one sample equals the mean over the one sample
+            check(np.allclose(obs[f"minkowski_phi{nu}/value"][0], obs[f"minkowski_phi{nu}_mean/value"][-1],
+                              rtol=1e-14, equal_nan=True), f"{dim}D: phi mean of one sample")
     p = run(["minkowski", out, "--radii", "0:2:21", "--frame", "0"])
     head, tab = read_csv(p.stdout)
     want = ["radius", "volume", "area", "mean_curvature", "euler", "phi0", "phi1", "phi2", "phi3"] if dim == 3 else \

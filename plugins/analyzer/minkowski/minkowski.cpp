@@ -123,7 +123,15 @@ class Minkowski final : public Analyzer<D> {
     samples_vbar_.push_back(vbar);
     rho_.push_back(rho);
     radii_used_ = radii;
-    accumulate_g(ctx);
+    const std::vector<double> g = accumulate_g(ctx);
+    // the Gaussian approximation from this configuration's own g(r)
+    if (!g.empty()) {
+      const double dr = g_rmax_ / static_cast<double>(bins_);
+      for (int nu = 0; nu < F; ++nu) {
+        for (std::size_t r = 0; r < radii.size(); ++r) col[r] = mk::gaussian_ratio(D, nu, rho, radii[r], g, dr) - 1.0;
+        out.vector("minkowski_vbar" + std::to_string(nu) + "_gauss_sample", col);
+      }
+    }
   }
 
   void finish(ObservableSink& out) override {
@@ -231,11 +239,12 @@ class Minkowski final : public Analyzer<D> {
     return out;
   }
 
-  void accumulate_g(const SampleContext<D>& ctx) {
-    if (!periodic_all_) return;
+  // adds this sample's g(r) to the average and returns it (empty: not periodic, or N < 2)
+  std::vector<double> accumulate_g(const SampleContext<D>& ctx) {
+    if (!periodic_all_) return {};
     const auto& P = ctx.particles;
     const std::size_t n = P.size();
-    if (n < 2) return;
+    if (n < 2) return {};
     const double r2max = g_rmax_ * g_rmax_, inv_dr = static_cast<double>(bins_) / g_rmax_;
     std::vector<double> h(bins_, 0.0);
     for (std::size_t i = 0; i + 1 < n; ++i)
@@ -253,9 +262,11 @@ class Minkowski final : public Analyzer<D> {
     for (std::size_t b = 0; b < bins_; ++b) {
       const double r0 = dr * static_cast<double>(b), r1 = r0 + dr;
       const double vb = D == 3 ? 4.0 / 3.0 * M_PI * (r1 * r1 * r1 - r0 * r0 * r0) : M_PI * (r1 * r1 - r0 * r0);
-      g_sum_[b] += 2.0 * h[b] / (static_cast<double>(n) * rho1 * vb);
+      h[b] = 2.0 * h[b] / (static_cast<double>(n) * rho1 * vb);
+      g_sum_[b] += h[b];
     }
     ++g_samples_;
+    return h;
   }
 
   std::vector<double> radii_, radii_used_;
