@@ -546,6 +546,8 @@ class H5mdReader final : public Reader {
       expect_record(*vel, {n, d});
       out.v.resize(n_ * d);
       read_record(*vel, index_for(*vel), H5T_NATIVE_DOUBLE, out.v.data());
+      for (double v : out.v)
+        if (!std::isfinite(v)) fail(fmt::format("{} holds non-finite velocities", vel->path));
     }
     if (has_radius_) {
       auto rad = element(all.get(), "radius");
@@ -553,6 +555,8 @@ class H5mdReader final : public Reader {
       expect_record(*rad, {n});
       out.radius.resize(n_);
       read_record(*rad, index_for(*rad), H5T_NATIVE_DOUBLE, out.radius.data());
+      for (double r : out.radius)
+        if (!std::isfinite(r) || r < 0) fail(fmt::format("{} holds a radius {} (radii must be finite and >= 0)", rad->path, r));
     }
     if (auto id = element(all.get(), "id")) {
       expect_record(*id, {n});
