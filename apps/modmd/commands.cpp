@@ -108,7 +108,10 @@ int cmd_run(const RunArgs& a) {
     } else {
       scene = load(a);
     }
-    if (restart.empty() && !a.overwrite && !scene.settings.output_file.empty() &&
+    // The built-in demo (no scene file) replaces its own modmd-default.h5; anything else needs
+    // --overwrite to replace an existing output.
+    const bool overwrite = a.overwrite || (a.scene.empty() && restart.empty());
+    if (restart.empty() && !overwrite && !scene.settings.output_file.empty() &&
         std::filesystem::exists(scene.settings.output_file)) {
       std::fprintf(stderr,
                    "modmd: error: %s: the output file exists; pass --overwrite to replace it, --continue %s to go on "
@@ -119,7 +122,7 @@ int cmd_run(const RunArgs& a) {
     output = scene.settings.output_file;
     RunOptions opts;
     opts.progress = !a.quiet;
-    opts.overwrite = a.overwrite;
+    opts.overwrite = overwrite;
     opts.stop = &g_stop;
     opts.checkpoint = &g_checkpoint;
     std::signal(SIGINT, on_stop_signal);

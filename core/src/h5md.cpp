@@ -357,6 +357,8 @@ void H5mdWriter::write_frame(const Frame& f) {
   if (f.image) series("particles/all/image", 2, {n, d}, H5T_NATIVE_INT32, "").add(f.step, f.time, f.image, path_);
   if (f.id) series("particles/all/id", 1, {n}, H5T_NATIVE_INT64, "").add(f.step, f.time, f.id, path_);
   if (f.radius) series("particles/all/radius", 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.radius, path_);
+  for (const auto& [name, data] : f.fields)
+    series("particles/all/" + name, 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, data, path_);
   if (f.box_edges) {
     const auto m = edge_matrix(std::vector<double>(f.box_edges, f.box_edges + d));
     series("particles/all/box/edges", 2, {d, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, m.data(), path_);

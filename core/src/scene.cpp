@@ -38,6 +38,15 @@ std::vector<const ComponentSpec*> Scene::all(Kind k) const {
   return out;
 }
 
+ParamSpec param_strings_fields() {
+  ParamSpec p;
+  p.name = "fields";
+  p.type = ParamType::StringArray;
+  p.default_value = std::vector<std::string>{};
+  p.doc = "per-particle fields written with each trajectory frame besides the radius, e.g. [\"bridges\"]";
+  return p;
+}
+
 std::string checkpoint_name(const std::string& output_file) {
   fs::path p(output_file);
   std::string stem = p.filename().string();
@@ -78,6 +87,7 @@ const std::vector<CoreSection>& core_sections() {
                     p.min = 0.0;
                     return p;
                   }(),
+                  param_strings_fields(),
                   optional_param(param_string("checkpoint", std::nullopt,
                                               "checkpoint file (default: the output file's name with .ckpt.h5; "
                                               "the previous one is kept as .ckpt.prev.h5)"))}});
@@ -525,6 +535,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
     S.trajectory_every = static_cast<std::uint64_t>(std::get<std::int64_t>(out["trajectory_every"]));
   if (out.count("velocities")) S.write_velocities = std::get<bool>(out["velocities"]);
   if (out.count("author")) S.author = std::get<std::string>(out["author"]);
+  if (out.count("fields")) S.frame_fields = std::get<std::vector<std::string>>(out["fields"]);
   if (out.count("checkpoint_every"))
     S.checkpoint_every = static_cast<std::uint64_t>(std::get<std::int64_t>(out["checkpoint_every"]));
   if (out.count("checkpoint_seconds")) S.checkpoint_seconds = std::get<double>(out["checkpoint_seconds"]);

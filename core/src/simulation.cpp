@@ -125,6 +125,7 @@ struct Simulation<D>::State {
   explicit State(const Scene& sc) : scene(sc) {}
   void allocate_fields();
   void setup_components();
+  void check_frame_fields();
 
   // ---- checkpoints ----
   template <class E>
@@ -426,8 +427,16 @@ struct Simulation<D>::State {
       rad.resize(n);
       for (std::size_t r = 0; r < n; ++r) rad[r] = R[order[r]];
     }
+    std::vector<std::vector<double>> extra;
+    for (const auto& name : scene.settings.frame_fields) {
+      const auto& F = p.field(name);
+      const std::size_t c = static_cast<std::size_t>(p.field_components(name));
+      auto& e = extra.emplace_back(n);
+      for (std::size_t r = 0; r < n; ++r) e[r] = F[order[r] * c];
+    }
     std::vector<double> edges(box.lengths().begin(), box.lengths().end());
     H5mdWriter::Frame f{s, t, n, x.data()};
+    for (std::size_t k = 0; k < extra.size(); ++k) f.fields.emplace_back(scene.settings.frame_fields[k], extra[k].data());
     f.velocity = v.empty() ? nullptr : v.data();
     f.image = img.empty() ? nullptr : img.data();
     f.id = ids.data();
@@ -617,6 +626,22 @@ void Simulation<D>::State::setup_components() {
 }
 
 template <int D>
+void Simulation<D>::State::check_frame_fields() {
+  for (const auto& name : scene.settings.frame_fields) {
+    if (name == fields::radius || !p.has_field(name) || p.field_components(name) != 1) {
+      std::string known;
+      for (const auto& f : p.field_names())
+        if (f != fields::radius && p.field_components(f) == 1) known += (known.empty() ? "" : ", ") + f;
+      diags.push_back({scene.source, fmt::format("[output] fields: '{}' is not a per-particle field of this scene{}; "
+                                                 "fields here: {}",
+                                                 name, name == fields::radius ? " to add (the radius is always written)" : "",
+                                                 known.empty() ? "none" : known)});
+    }
+  }
+  if (!diags.empty()) throw SceneError(diags);
+}
+
+template <int D>
 void Simulation<D>::initialize() {
   auto& st = *s_;
   const auto& S = st.scene.settings;
@@ -643,6 +668,7 @@ void Simulation<D>::initialize() {
     st.diags.push_back({st.scene.source, "the scene has no particles: add an [[init]] that creates them"});
   if (!st.diags.empty()) throw SceneError(st.diags);
   st.setup_components();
+  st.check_frame_fields();
 }
 
 template <int D>

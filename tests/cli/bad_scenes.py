@@ -142,7 +142,7 @@ s = edit("steps = 10", "steps = 10\nstep = 3")
 case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
 case("unknown-key-output", s, [at(s, "fiel =", "key") + r"\[output\]: unknown key 'fiel'; accepted keys: file, "
-                               r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, checkpoint$"])
+                               r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, fields, checkpoint$"])
 s = edit("seed = 1", "seed = 1\ndim = 3")
 case("unknown-key-system", s, [at(s, "dim = 3", "key") + r"\[system\]: unknown key 'dim'; accepted keys: dimension, seed$"])
 

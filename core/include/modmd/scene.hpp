@@ -44,6 +44,7 @@ struct SceneSettings {
   std::uint64_t trajectory_every = 0;
   bool write_velocities = true;
   std::string author;
+  std::vector<std::string> frame_fields;  // per-particle fields written with each frame
   std::uint64_t checkpoint_every = 0;  // steps; 0: none
   double checkpoint_seconds = 0;       // wall time; 0: off
   std::string checkpoint_file;         // "" when there is no output file and none was named
