@@ -273,12 +273,15 @@ int cmd_minkowski() {
     if (cfg.dim != 2 && cfg.dim != 3) fail("only 2D and 3D");
     const std::size_t D = static_cast<std::size_t>(cfg.dim), n = cfg.x.size() / D;
     double add = 0;
+    bool unequal = false;
     if (!cfg.radius.empty() && !a.points) {
       add = cfg.radius[0];
       for (double r : cfg.radius)
-        if (std::fabs(r - add) > 1e-12 * std::max(1.0, add))
-          fail("the particles have different radii: balls of radius_i + R (a power diagram changing with R) are not "
-               "implemented; use --points for balls of radius R on the centres");
+        if (std::fabs(r - add) > 1e-12 * std::max(1.0, add)) unequal = true;
+      if (unequal && D == 2)
+        fail("the particles have different radii: discs of radius_i + R (a power diagram changing with R) are "
+             "implemented in 3D only; use --points for discs of radius R on the centres");
+      if (unequal) add = 0;
     }
     std::vector<double> rr = radii;
     for (double& r : rr) r += add;
@@ -290,15 +293,21 @@ int cmd_minkowski() {
     if (D == 3) {
       std::vector<std::array<double, 3>> x(n);
       for (std::size_t i = 0; i < n; ++i) x[i] = {cfg.x[3 * i], cfg.x[3 * i + 1], cfg.x[3 * i + 2]};
-      const auto f = minkowski::union_of_balls(x, {cfg.L[0], cfg.L[1], cfg.L[2]},
-                                               {cfg.periodic[0], cfg.periodic[1], cfg.periodic[2]}, rr);
+      const std::array<double, 3> L3{cfg.L[0], cfg.L[1], cfg.L[2]};
+      const std::array<bool, 3> p3{cfg.periodic[0], cfg.periodic[1], cfg.periodic[2]};
+      const auto f = unequal ? minkowski::union_of_balls_radii(x, cfg.radius, L3, p3, rr)
+                             : minkowski::union_of_balls(x, L3, p3, rr);
       out << "radius,volume,area,mean_curvature,euler,phi0,phi1,phi2,phi3\n";
       for (std::size_t r = 0; r < rr.size(); ++r) {
         const double m[4] = {f[r].volume, f[r].area, f[r].mean_curvature, f[r].euler};
         out << num(radii[r]);
         for (double v : m) out << ',' << num(v);
         for (int nu = 0; nu < 4; ++nu) {
-          const double m1 = minkowski::mnu_ball(nu, rr[r]);
+          double m1 = minkowski::mnu_ball(nu, rr[r]);
+          if (unequal) {  // mean single-grain value
+            m1 = 0;
+            for (double pr : cfg.radius) m1 += minkowski::mnu_ball(nu, pr + rr[r]) / static_cast<double>(n);
+          }
           out << ',' << num(m1 > 0 && n ? m[nu] / (static_cast<double>(n) * m1) : NAN);
         }
         out << '\n';

@@ -133,6 +133,7 @@ steps = 0
         for p_ in x:
             f.write("A " + " ".join(f"{v_:.17g}" for v_ in p_) + " 0.25\n")
     _, a = read_csv(run(["minkowski", xyzr, "--radii", "0.25:1.75:7"]).stdout)
+    _, eq = read_csv(run(["minkowski", xyzr, "--radii", "0.5:2:7"]).stdout)
     _, b = read_csv(run(["minkowski", xyz, "--radii", "0.5:2:7"]).stdout)
     check(np.max(np.abs(a[:, 1:dim + 2] - b[:, 1:dim + 2]) / np.maximum(1, np.abs(b[:, 1:dim + 2]))) < 1e-12,
           f"{dim}D: radius column adds to R")
@@ -144,7 +145,12 @@ steps = 0
     with open(xyzr, "w") as f:
         f.writelines(lines)
     p = run(["minkowski", xyzr, "--radii", "0.5:2:7"], ok=False)
-    check(p.returncode != 0 and "different radii" in p.stderr, f"{dim}D: unequal radii refused: {p.stderr.strip()}")
+    if dim == 2:
+        check(p.returncode != 0 and "different radii" in p.stderr, f"{dim}D: unequal radii refused: {p.stderr.strip()}")
+    else:  # power diagram: one ball slightly larger than in the equal-radius case
+        _, un = read_csv(p.stdout) if p.returncode == 0 else (None, None)
+        check(p.returncode == 0 and np.all(un[:, 1] >= eq[:, 1] - 1e-9) and np.all(un[:, 1] - eq[:, 1] < 4 * np.pi * 2.3 ** 2 * 0.05),
+              f"3D: unequal radii (power diagram) accepted and V slightly above the equal case: {p.stderr.strip()}")
 
 p = run(["minkowski", os.path.join(work, "frame3.xyz"), "--radii", "1:0:3"], ok=False)
 check(p.returncode != 0 and "radii" in p.stderr, "STOP < START refused")

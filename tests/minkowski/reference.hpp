@@ -57,31 +57,42 @@ struct Balls {
 
 // own: indices of the spheres whose exposed parts are summed (all of them in free space; the
 // originals in a periodic box, with `c` holding the originals and their images).
-inline Balls boundary_balls(const std::vector<P3>& c, double R, const std::vector<int>& own, bool volume = true,
-                            double tol = 1e-12) {
+// rad: per-ball radii (empty: all R)
+inline Balls boundary_balls(const std::vector<P3>& c, double R0, const std::vector<int>& own, bool volume = true,
+                            double tol = 1e-12, const std::vector<double>& rad = {}) {
   Balls out;
+  auto Rof = [&](std::size_t j) { return rad.empty() ? R0 : rad[j]; };
   for (int i : own) {
     const P3 ci = c[i];
+    const double R = Rof(static_cast<std::size_t>(i));
     std::vector<P3> d;
+    std::vector<double> kap;  // cap of ball j on sphere i: n . d > kap = (|d|^2 + R^2 - Rj^2) / 2R
     for (std::size_t j = 0; j < c.size(); ++j) {
       if (static_cast<int>(j) == i) continue;
       const P3 dj{c[j][0] - ci[0], c[j][1] - ci[1], c[j][2] - ci[2]};
       const double dd = dj[0] * dj[0] + dj[1] * dj[1] + dj[2] * dj[2];
-      if (dd < 4 * R * R) d.push_back(dj);
+      const double Rj = Rof(j);
+      if (dd < (R + Rj) * (R + Rj)) {
+        d.push_back(dj);
+        kap.push_back((dd + R * R - Rj * Rj) / (2 * R));
+      }
     }
     // breakpoints in theta: extreme latitudes of every cap, crossings of two cap boundaries
     std::vector<double> br{0.0, pi};
     std::vector<P3> dir;
     std::vector<double> cb;
-    for (const P3& dj : d) {
+    for (std::size_t q = 0; q < d.size(); ++q) {
+      const P3& dj = d[q];
       const double dn = std::sqrt(dj[0] * dj[0] + dj[1] * dj[1] + dj[2] * dj[2]);
       if (dn == 0) continue;
       const P3 u{dj[0] / dn, dj[1] / dn, dj[2] / dn};
-      const double beta = std::acos(dn / (2 * R)), thd = std::acos(std::max(-1.0, std::min(1.0, u[2])));
+      const double cbq = kap[q] / dn;
+      if (cbq >= 1 || cbq <= -1) continue;  // no cap boundary on this sphere
+      const double beta = std::acos(cbq), thd = std::acos(std::max(-1.0, std::min(1.0, u[2])));
       br.push_back(std::fabs(thd - beta));  // a cap around a pole covers whole latitude circles
       br.push_back(thd + beta <= pi ? thd + beta : 2 * pi - thd - beta);
       dir.push_back(u);
-      cb.push_back(dn / (2 * R));
+      cb.push_back(cbq);
     }
     for (std::size_t a = 0; a < dir.size(); ++a)
       for (std::size_t b = a + 1; b < dir.size(); ++b) {
@@ -113,10 +124,10 @@ inline Balls boundary_balls(const std::vector<P3>& c, double R, const std::vecto
     auto intervals = [&](double th) {
       const double st = std::sin(th), ct = std::cos(th);
       std::vector<std::pair<double, double>> arcs;
-      for (const P3& dj : d) {
-        const double dd = dj[0] * dj[0] + dj[1] * dj[1] + dj[2] * dj[2];
+      for (std::size_t q = 0; q < d.size(); ++q) {
+        const P3& dj = d[q];
         const double rho = std::hypot(dj[0], dj[1]) * st;
-        const double rhs = dd / (2 * R) - ct * dj[2];
+        const double rhs = kap[q] - ct * dj[2];
         if (rho <= 1e-300) {
           if (rhs < 0) arcs.emplace_back(0.0, pi);
           continue;
@@ -155,10 +166,12 @@ inline Balls boundary_balls(const std::vector<P3>& c, double R, const std::vecto
       const double weight = j_own ? 1.0 : 0.5;
       const P3 dj{c[j][0] - ci[0], c[j][1] - ci[1], c[j][2] - ci[2]};
       const double dn = std::sqrt(dj[0] * dj[0] + dj[1] * dj[1] + dj[2] * dj[2]);
-      if (dn >= 2 * R || dn == 0) continue;
-      const P3 m{ci[0] + dj[0] / 2, ci[1] + dj[1] / 2, ci[2] + dj[2] / 2};
-      const double rho = std::sqrt(R * R - dn * dn / 4);
+      const double Rj = Rof(j);
+      if (dn >= R + Rj || dn == 0 || dn <= std::fabs(R - Rj)) continue;
+      const double aa = (dn * dn + R * R - Rj * Rj) / (2 * dn);
       const P3 n{dj[0] / dn, dj[1] / dn, dj[2] / dn};
+      const P3 m{ci[0] + aa * n[0], ci[1] + aa * n[1], ci[2] + aa * n[2]};
+      const double rho = std::sqrt(R * R - aa * aa);
       P3 t = std::fabs(n[0]) < 0.9 ? P3{1, 0, 0} : P3{0, 1, 0};
       const double tn = t[0] * n[0] + t[1] * n[1] + t[2] * n[2];
       P3 e1{t[0] - tn * n[0], t[1] - tn * n[1], t[2] - tn * n[2]};
@@ -172,7 +185,7 @@ inline Balls boundary_balls(const std::vector<P3>& c, double R, const std::vecto
         const double ww = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
         const double w1 = w[0] * e1[0] + w[1] * e1[1] + w[2] * e1[2], w2 = w[0] * e2[0] + w[1] * e2[1] + w[2] * e2[2];
         const double q = std::hypot(w1, w2);
-        const double rhs = (R * R - ww - rho * rho) / (2 * rho);
+        const double rhs = (Rof(k) * Rof(k) - ww - rho * rho) / (2 * rho);
         if (q <= 1e-300) {
           if (rhs > 0) arcs.emplace_back(0.0, pi);
           continue;
@@ -187,10 +200,10 @@ inline Balls boundary_balls(const std::vector<P3>& c, double R, const std::vecto
       }
       double len = 0;
       for (auto [a, b] : exposed(arcs)) len += rho * (b - a);
-      out.mean_curvature -= weight * 0.5 * 2 * std::asin(dn / (2 * R)) * len;
+      out.mean_curvature -= weight * 0.5 * std::acos(std::max(-1.0, std::min(1.0, (R * R + Rj * Rj - dn * dn) / (2 * R * Rj)))) * len;
     }
+    out.mean_curvature += A / R;
   }
-  out.mean_curvature += out.area / R;
   return out;
 }
 

@@ -275,3 +275,54 @@ TEST_CASE("periodic along one axis only: a ball overlapping its image across x")
   close(g.perimeter, 2 * pi * R - 4 * R * t, 1e-11, "2D perimeter");
   CHECK(g.euler == 0.0);  // a band around the cylinder
 }
+
+TEST_CASE("unequal radii (power diagram): analytic, boundary integration, equal-radius limit") {
+  // two unequal balls: caps of heights h1, h2; one ball inside another
+  const double r1 = 1, r2 = 0.5, d = 1.2;
+  const auto f = union_of_balls_radii({{0, 0, 0}, {d, 0, 0}}, {r1, r2}, {1, 1, 1}, free3, {0.0})[0];
+  const double h1 = (r2 - r1 + d) * (r2 + r1 - d) / (2 * d), h2 = (r1 - r2 + d) * (r1 + r2 - d) / (2 * d);
+  const double aa = (d * d + r1 * r1 - r2 * r2) / (2 * d), rho = std::sqrt(r1 * r1 - aa * aa);
+  const double th = std::acos((r1 * r1 + r2 * r2 - d * d) / (2 * r1 * r2));
+  close(f.volume, 4 * pi / 3 * (r1 * r1 * r1 + r2 * r2 * r2) - pi * h1 * h1 * (3 * r1 - h1) / 3 - pi * h2 * h2 * (3 * r2 - h2) / 3,
+        1e-11, "V");
+  close(f.area, 4 * pi * (r1 * r1 + r2 * r2) - 2 * pi * (r1 * h1 + r2 * h2), 1e-11, "A");
+  close(f.mean_curvature, (4 * pi * r1 * r1 - 2 * pi * r1 * h1) / r1 + (4 * pi * r2 * r2 - 2 * pi * r2 * h2) / r2 - th * pi * rho,
+        1e-11, "H");
+  CHECK(f.euler == 1.0);
+  const auto g = union_of_balls_radii({{0, 0, 0}, {0.3, 0, 0}}, {1.0, 0.5}, {1, 1, 1}, free3, {0.0, 0.2})[1];
+  close(g.volume, 4 * pi / 3 * 1.2 * 1.2 * 1.2, 1e-12, "contained V");
+  close(g.mean_curvature, 4 * pi * 1.2, 1e-12, "contained H");
+  CHECK(g.euler == 1.0);
+  // random polydisperse clusters against boundary integration
+  std::mt19937_64 gen(21);
+  std::uniform_real_distribution<double> u(0, 2), ur(0.05, 0.5);
+  for (int trial = 0; trial < 3; ++trial) {
+    std::vector<std::array<double, 3>> c(7);
+    std::vector<double> r(7);
+    for (auto& p : c) p = {u(gen), u(gen), u(gen)};
+    for (double& v : r) v = ur(gen);
+    const double R = 0.2 + 0.15 * trial;
+    const auto e = union_of_balls_radii(c, r, {1, 1, 1}, free3, {R})[0];
+    std::vector<double> s(7);
+    for (int i = 0; i < 7; ++i) s[i] = r[i] + R;
+    const auto ref = mref::boundary_balls(c, 0, {0, 1, 2, 3, 4, 5, 6}, true, 1e-12, s);
+    close(e.volume, ref.volume, 1e-10, "poly V");
+    close(e.area, ref.area, 1e-10, "poly A");
+    close(e.mean_curvature, ref.mean_curvature, 1e-10, "poly H");
+  }
+  // equal radii: the same as the Delaunay path, periodic, every radius up to filling
+  std::uniform_real_distribution<double> u5(0, 5);
+  std::vector<std::array<double, 3>> c(60);
+  for (auto& p : c) p = {u5(gen), u5(gen), u5(gen)};
+  const std::vector<double> radii{0.1, 0.4, 0.7, 1.0, 1.5, 3.0};
+  std::vector<double> rr;
+  for (double R : radii) rr.push_back(R + 0.25);
+  const auto a = union_of_balls(c, {5, 5, 5}, per3, rr);
+  const auto b = union_of_balls_radii(c, std::vector<double>(c.size(), 0.25), {5, 5, 5}, per3, radii);
+  for (std::size_t i = 0; i < radii.size(); ++i) {
+    close(b[i].volume, a[i].volume, 1e-11, "eq V");
+    close(b[i].area, a[i].area, 1e-10, "eq A");
+    close(b[i].mean_curvature, a[i].mean_curvature, 1e-10, "eq H");
+    CHECK(b[i].euler == a[i].euler);
+  }
+}

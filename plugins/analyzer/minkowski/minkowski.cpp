@@ -69,22 +69,29 @@ class Minkowski final : public Analyzer<D> {
     const std::size_t n = P.size();
     if (n == 0) return;
     std::vector<double> radii = radii_;
+    bool unequal = false;
+    std::vector<double> prad;
     if (add_radius_) {
-      const auto& rad = P.field(fields::radius);
-      const double r0 = rad[0];
-      for (double r : rad)
-        if (std::fabs(r - r0) > 1e-12 * std::max(1.0, std::fabs(r0)))
-          throw RunError("minkowski: add_particle_radius needs equal particle radii (unequal radii, a power "
-                         "diagram that changes with R, are not implemented)");
-      for (double& r : radii) r += r0;
+      prad = P.field(fields::radius);
+      const double r0 = prad[0];
+      for (double r : prad)
+        if (std::fabs(r - r0) > 1e-12 * std::max(1.0, std::fabs(r0))) unequal = true;
+      if (unequal && D == 2)
+        throw RunError("minkowski: add_particle_radius with unequal radii is implemented in 3D only (power diagram)");
+      if (!unequal)
+        for (double& r : radii) r += r0;
     }
+    double mean_rad = 0;  // unequal radii: vbar relative to a ball of radius R + <radius_i>
+    if (unequal)
+      for (double pr : prad) mean_rad += pr / static_cast<double>(n);
     const Vec<D>& L = ctx.box.lengths();
     const double vol_box = ctx.box.volume(), rho = static_cast<double>(n) / vol_box;
     std::vector<std::array<double, F>> raw(radii.size());
     if constexpr (D == 3) {
       std::vector<std::array<double, 3>> x(n);
       for (std::size_t i = 0; i < n; ++i) x[i] = {P.x[i][0], P.x[i][1], P.x[i][2]};
-      const auto f = mk::union_of_balls(x, {L[0], L[1], L[2]}, ctx.box.periodic(), radii);
+      const auto f = unequal ? mk::union_of_balls_radii(x, prad, {L[0], L[1], L[2]}, ctx.box.periodic(), radii)
+                             : mk::union_of_balls(x, {L[0], L[1], L[2]}, ctx.box.periodic(), radii);
       for (std::size_t r = 0; r < radii.size(); ++r) raw[r] = {f[r].volume, f[r].area, f[r].mean_curvature, f[r].euler};
     } else {
       std::vector<std::array<double, 2>> x(n);
@@ -96,11 +103,15 @@ class Minkowski final : public Analyzer<D> {
     std::vector<std::array<double, F>> phi(radii.size()), dens(radii.size()), vbar(radii.size());
     for (std::size_t r = 0; r < radii.size(); ++r) {
       for (int nu = 0; nu < F; ++nu) {
-        const double m1 = D == 3 ? mk::mnu_ball(nu, radii[r]) : mk::mnu_disc(nu, radii[r]);
+        double m1 = D == 3 ? mk::mnu_ball(nu, radii[r]) : mk::mnu_disc(nu, radii[r]);
+        if (unequal) {  // the mean single-grain value over the particles
+          m1 = 0;
+          for (double pr : prad) m1 += mk::mnu_ball(nu, pr + radii[r]) / static_cast<double>(n);
+        }
         phi[r][nu] = m1 > 0 ? raw[r][nu] / (static_cast<double>(n) * m1) : kNaN;
         dens[r][nu] = raw[r][nu] / vol_box;
       }
-      vbar[r] = effective(rho, radii[r], dens[r]);
+      vbar[r] = effective(rho, radii[r] + mean_rad, dens[r]);
     }
     static const char* names3[] = {"volume", "area", "mean_curvature", "euler"};
     static const char* names2[] = {"area", "perimeter", "euler"};
@@ -292,7 +303,8 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::param_float("r_stop", 2.0, "length", "last radius of the range (included)", 0.0),
      modmd::param_int("r_count", 40, "number of radii, equally spaced from r_start to r_stop", 1, 100000),
      modmd::param_bool("add_particle_radius", false,
-                       "use radius_i + R (the particle's own radius plus the dilation; equal radii only)"),
+                       "use radius_i + R (the particle's own radius plus the dilation; unequal radii: 3D only, one power "
+                       "diagram per radius)"),
      modmd::param_int("g_bins", 400, "bins of the g(r) used by the Gaussian approximation (0 .. min(2 R_max, L/2))",
                       1, 1000000),
      modmd::param_int("start", 0, "first step that is sampled (skip the equilibration)", 0)},

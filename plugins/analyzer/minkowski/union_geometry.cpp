@@ -17,6 +17,9 @@
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Regular_triangulation_cell_base_3.h>
+#include <CGAL/Regular_triangulation_vertex_base_3.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 
@@ -46,6 +49,7 @@ template <int D>
 struct Replicated {
   std::vector<std::array<double, D>> p;
   std::vector<int> kind;
+  std::vector<int> src;  // index of the original (-1 for dummies)
 };
 
 template <int D>
@@ -90,6 +94,7 @@ Replicated<D> replicate(const std::vector<std::array<double, D>>& x, const std::
       if (!keep) continue;
       r.p.push_back(q);
       r.kind.push_back(zero ? static_cast<int>(i) : -1);
+      r.src.push_back(static_cast<int>(i));
       for (int k = 0; k < D; ++k) {
         lo[k] = std::min(lo[k], q[k]);
         hi[k] = std::max(hi[k], q[k]);
@@ -124,6 +129,7 @@ Replicated<D> replicate(const std::vector<std::array<double, D>>& x, const std::
       for (int k = 0; k < D; ++k) q[k] = c[k] + s * m[k];
       r.p.push_back(q);
       r.kind.push_back(-2);
+      r.src.push_back(-1);
     }
     int k = 0;
     while (k < D && ++m[k] > 1) {
@@ -443,6 +449,247 @@ std::vector<Functionals3> union_of_balls(const std::vector<std::array<double, 3>
     if (R == 0) o.volume = o.area = o.mean_curvature = 0;
   }
   if (prof) std::fprintf(stderr, "minkowski: %zu radii %.3f s\n", radii.size(), double(std::clock() - t0) / CLOCKS_PER_SEC);
+  return out;
+}
+
+// ---- 3D, unequal radii: power diagram, one regular triangulation per radius ----------------
+// Same decomposition with the power diagram of the balls B(x_i, s_i), s_i = radius_i + R: within
+// its power cell the union is ball i; legs a (signed distance to the power plane), b, c from the
+// power centres; the flag sign is sgn a sgn b sgn c (x_i may lie outside its own cell). Alpha
+// values are powers (<= 0: in the complex).
+namespace {
+Functionals3 weighted_one(const std::vector<std::array<double, 3>>& x, const std::vector<double>& s,
+                          const std::array<double, 3>& L, const std::array<bool, 3>& periodic) {
+  Functionals3 out;
+  double smax = 0;
+  for (double v : s) smax = std::max(smax, v);
+  const Replicated<3> rep = replicate<3>(x, L, periodic, smax);
+  struct WInfo {
+    int kind = -2;
+    std::uint32_t id = 0;
+  };
+  using Vb = CGAL::Triangulation_vertex_base_with_info_3<WInfo, K, CGAL::Regular_triangulation_vertex_base_3<K>>;
+  using Cb = CGAL::Triangulation_cell_base_with_info_3<std::uint32_t, K, CGAL::Regular_triangulation_cell_base_3<K>>;
+  using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
+  using RT = CGAL::Regular_triangulation_3<K, Tds>;
+  std::vector<std::pair<RT::Weighted_point, WInfo>> pts;
+  for (std::size_t i = 0; i < rep.p.size(); ++i) {
+    const double r = rep.src[i] >= 0 ? s[static_cast<std::size_t>(rep.src[i])] : 0.0;
+    pts.emplace_back(RT::Weighted_point(K::Point_3(rep.p[i][0], rep.p[i][1], rep.p[i][2]), r * r), WInfo{rep.kind[i], 0});
+  }
+  RT rt(pts.begin(), pts.end());
+  std::vector<V3> vp;
+  std::vector<double> vw;
+  std::vector<int> vkind;
+  for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
+    v->info().id = static_cast<std::uint32_t>(vp.size());
+    vp.push_back({v->point().x(), v->point().y(), v->point().z()});
+    vw.push_back(v->point().weight());
+    vkind.push_back(v->info().kind);
+  }
+  auto orig = [&](std::uint32_t i) { return vkind[i] >= 0; };
+  constexpr std::uint32_t kNone = 0xffffffffu;
+  for (auto ch = rt.all_cells_begin(); ch != rt.all_cells_end(); ++ch) ch->info() = kNone;
+  std::vector<V3> cell_cc;
+  std::vector<double> cell_pow;
+  long chi12 = 0;
+  // power centre of a triangle relative to p (in its plane): E = alpha e + beta g
+  auto tri_centre = [](const V3& e, const V3& g, double ce, double cg) {
+    const double ee = dot(e, e), eg = dot(e, g), gg = dot(g, g), det = ee * gg - eg * eg;
+    const double al = 0.5 * (ce * gg - cg * eg) / det, be = 0.5 * (cg * ee - ce * eg) / det;
+    return V3{al * e[0] + be * g[0], al * e[1] + be * g[1], al * e[2] + be * g[2]};
+  };
+  for (auto ch = rt.finite_cells_begin(); ch != rt.finite_cells_end(); ++ch) {
+    std::array<std::uint32_t, 4> v;
+    int norig = 0;
+    for (int k = 0; k < 4; ++k) {
+      v[k] = ch->vertex(k)->info().id;
+      norig += orig(v[k]);
+    }
+    if (norig == 0) continue;
+    const V3& p0 = vp[v[0]];
+    const V3 u = sub(vp[v[1]], p0), w = sub(vp[v[2]], p0), z = sub(vp[v[3]], p0);
+    const double det = dot(u, cross(w, z));
+    const V3 wz = cross(w, z), zu = cross(z, u), uw = cross(u, w);
+    const double au = dot(u, u) + vw[v[0]] - vw[v[1]], aw = dot(w, w) + vw[v[0]] - vw[v[2]],
+                 az = dot(z, z) + vw[v[0]] - vw[v[3]];
+    V3 cc;
+    for (int k = 0; k < 3; ++k) cc[k] = (au * wz[k] + aw * zu[k] + az * uw[k]) / (2.0 * det);
+    const V3 ccabs = {p0[0] + cc[0], p0[1] + cc[1], p0[2] + cc[2]};
+    ch->info() = static_cast<std::uint32_t>(cell_cc.size());
+    cell_cc.push_back(ccabs);
+    const double pw = dot(cc, cc) - vw[v[0]];
+    cell_pow.push_back(pw);
+    if (pw <= 1e-12 * vw[v[0]]) chi12 -= 3L * norig;
+    for (int ii = 0; ii < 4; ++ii) {
+      if (!orig(v[ii])) continue;
+      const V3& pi = vp[v[ii]];
+      const double wi = vw[v[ii]], R = std::sqrt(wi);
+      for (int jj = 0; jj < 4; ++jj) {
+        if (jj == ii) continue;
+        for (int kk = 0; kk < 4; ++kk) {
+          if (kk == ii || kk == jj) continue;
+          const int ll = 6 - ii - jj - kk;
+          const V3 e = sub(vp[v[jj]], pi), g = sub(vp[v[kk]], pi), h = sub(vp[v[ll]], pi);
+          const double en = std::sqrt(dot(e, e));
+          const double a = (dot(e, e) + wi - vw[v[jj]]) / (2.0 * en);
+          const V3 F = {e[0] * a / en, e[1] * a / en, e[2] * a / en};
+          const V3 E = tri_centre(e, g, dot(e, e) + wi - vw[v[jj]], dot(g, g) + wi - vw[v[kk]]);
+          const double gn = dot(g, e) / en;
+          V3 m = {g[0] - gn * e[0] / en, g[1] - gn * e[1] / en, g[2] - gn * e[2] / en};
+          const double mn = std::sqrt(dot(m, m));
+          const double b = dot(sub(E, F), m) / mn;
+          const V3 n = cross(e, g);
+          const double nn = std::sqrt(dot(n, n));
+          const double side = dot(n, h) > 0 ? 1.0 : -1.0;
+          const double c = side * dot(sub(sub(ccabs, pi), E), n) / nn;
+          const double sg = (a < 0 ? -1.0 : 1.0) * (b < 0 ? -1.0 : 1.0) * (c < 0 ? -1.0 : 1.0);
+          const Flag3 f = make_flag3(sg, std::fabs(a), std::fabs(b), std::fabs(c));
+          if (R <= f.a) {
+            out.volume += f.s * R * R * R * f.omega / 3.0;
+            out.area += f.s * R * R * f.omega;
+            out.mean_curvature += f.s * R * f.omega;
+          } else if (R >= f.rT) {
+            out.volume += f.s * f.vol_full;
+          } else {
+            const double rho2 = R * R - f.a * f.a, rho = std::sqrt(rho2);
+            double omd, ad, ang;
+            if (rho <= f.b) {
+              omd = f.thv * (1.0 - f.a / R);
+              ad = 0.5 * rho2 * f.thv;
+              ang = f.thv;
+            } else {
+              const double q = std::sqrt(std::max(0.0, rho2 - f.b * f.b));
+              const double th0 = std::atan2(q, f.b);
+              const double dth = std::max(0.0, f.thv - th0);
+              omd = th0 - std::asin(clamp1(f.a * (q / rho) / f.rt)) + dth * (1.0 - f.a / R);
+              ad = 0.5 * f.b * q + 0.5 * rho2 * dth;
+              ang = dth;
+            }
+            const double oms = f.omega - omd;
+            out.volume += f.s * (R * R * R * oms / 3.0 + f.a * ad / 3.0);
+            out.area += f.s * R * R * oms;
+            const double sj = std::sqrt(vw[v[jj]]);
+            const double th = std::acos(clamp1((wi + vw[v[jj]] - dot(e, e)) / (2.0 * R * sj)));
+            // the arc lies in the facet plane: its sign is sgn b sgn c (without sgn a)
+            out.mean_curvature += f.s * R * oms - (a < 0 ? -1.0 : 1.0) * f.s * 0.25 * rho * ang * th;
+          }
+        }
+      }
+    }
+  }
+  // triangles
+  std::unordered_map<std::uint64_t, double> tri_val;
+  auto key3 = [](std::uint64_t a, std::uint64_t b, std::uint64_t c) {
+    if (a > b) std::swap(a, b);
+    if (b > c) std::swap(b, c);
+    if (a > b) std::swap(a, b);
+    return (a << 42) | (b << 21) | c;
+  };
+  for (auto fit = rt.finite_facets_begin(); fit != rt.finite_facets_end(); ++fit) {
+    const RT::Cell_handle c1 = fit->first;
+    const int i1 = fit->second;
+    std::array<std::uint32_t, 3> v;
+    int norig = 0, mm = 0;
+    for (int k = 0; k < 4; ++k)
+      if (k != i1) {
+        v[mm] = c1->vertex(k)->info().id;
+        norig += orig(v[mm]);
+        ++mm;
+      }
+    if (norig == 0) continue;
+    const RT::Cell_handle c2 = c1->neighbor(i1);
+    const int i2 = c2->index(c1);
+    const V3& p0 = vp[v[0]];
+    const V3 e = sub(vp[v[1]], p0), g = sub(vp[v[2]], p0);
+    const V3 E = tri_centre(e, g, dot(e, e) + vw[v[0]] - vw[v[1]], dot(g, g) + vw[v[0]] - vw[v[2]]);
+    const V3 n = cross(e, g);
+    double vmin = std::numeric_limits<double>::infinity();
+    bool gabriel = true;
+    for (const auto& [ch, opp] : {std::pair{c1, i1}, std::pair{c2, i2}}) {
+      if (rt.is_infinite(ch) || ch->info() == kNone) {
+        gabriel = false;
+        continue;
+      }
+      const V3 q = sub(vp[ch->vertex(opp)->info().id], p0);
+      const double side = dot(n, q) > 0 ? 1.0 : -1.0;
+      if (side * dot(n, sub(sub(cell_cc[ch->info()], p0), E)) < 0) gabriel = false;
+      vmin = std::min(vmin, cell_pow[ch->info()]);
+    }
+    const double val = gabriel ? dot(E, E) - vw[v[0]] : vmin;
+    tri_val.emplace(key3(v[0], v[1], v[2]), val);
+    if (val <= 1e-12 * vw[v[0]]) chi12 += 4L * norig;
+  }
+  // edges and vertices
+  std::vector<double> vert_val(vp.size(), std::numeric_limits<double>::infinity());
+  std::vector<char> inside(vp.size(), 1);
+  for (auto eit = rt.finite_edges_begin(); eit != rt.finite_edges_end(); ++eit) {
+    const std::uint32_t i = eit->first->vertex(eit->second)->info().id, j = eit->first->vertex(eit->third)->info().id;
+    const int norig = orig(i) + orig(j);
+    if (norig == 0) continue;
+    const V3 e = sub(vp[j], vp[i]);
+    const double ee = dot(e, e), en = std::sqrt(ee);
+    const double a = (ee + vw[i] - vw[j]) / (2.0 * en), aj = en - a;
+    if (a < 0) inside[i] = 0;
+    if (aj < 0) inside[j] = 0;
+    // the minimum power over the dual facet: at the facet's power centre F if F lies in the
+    // facet (every b > 0), else on its boundary (the smallest triangle value)
+    bool in_facet = true;
+    double vmin = std::numeric_limits<double>::infinity();
+    auto fc = rt.incident_facets(*eit), done = fc;
+    do {
+      if (rt.is_infinite(*fc)) {
+        in_facet = false;
+      } else {
+        const RT::Cell_handle ch = fc->first;
+        const int opp = fc->second;
+        std::uint32_t k = 0;
+        for (int m2 = 0; m2 < 4; ++m2)
+          if (m2 != opp) {
+            const std::uint32_t id = ch->vertex(m2)->info().id;
+            if (id != i && id != j) k = id;
+          }
+        const V3 g = sub(vp[k], vp[i]);
+        const V3 E = tri_centre(e, g, ee + vw[i] - vw[j], dot(g, g) + vw[i] - vw[k]);
+        const V3 F = {e[0] * a / en, e[1] * a / en, e[2] * a / en};
+        const double gn = dot(g, e) / en;
+        const V3 m = {g[0] - gn * e[0] / en, g[1] - gn * e[1] / en, g[2] - gn * e[2] / en};
+        if (dot(sub(E, F), m) < 0) in_facet = false;
+        const auto it = tri_val.find(key3(i, j, k));
+        if (it != tri_val.end()) vmin = std::min(vmin, it->second);
+      }
+      ++fc;
+    } while (fc != done);
+    const double val_edge = in_facet ? a * a - vw[i] : vmin;
+    if (val_edge <= 1e-12 * vw[i]) chi12 -= 6L * norig;
+    vert_val[i] = std::min(vert_val[i], val_edge);
+    vert_val[j] = std::min(vert_val[j], val_edge);
+  }
+  for (std::size_t i = 0; i < vp.size(); ++i) {
+    if (!orig(static_cast<std::uint32_t>(i))) continue;
+    const double val = inside[i] ? -vw[i] : vert_val[i];
+    if (val <= 1e-12 * vw[i]) chi12 += 12;
+  }
+  out.euler = static_cast<double>(chi12) / 12.0;
+  return out;
+}
+}  // namespace
+
+std::vector<Functionals3> union_of_balls_radii(const std::vector<std::array<double, 3>>& x,
+                                               const std::vector<double>& radius, const std::array<double, 3>& L,
+                                               const std::array<bool, 3>& periodic, const std::vector<double>& radii) {
+  check_radii(radii);
+  if (radius.size() != x.size()) throw std::invalid_argument("minkowski: one radius per centre");
+  std::vector<Functionals3> out(radii.size());
+  if (x.empty()) return out;
+  for (std::size_t r = 0; r < radii.size(); ++r) {
+    std::vector<double> s(radius.size());
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (!(radius[i] >= 0)) throw std::invalid_argument("minkowski: particle radii must be >= 0");
+      s[i] = radius[i] + radii[r];
+    }
+    out[r] = weighted_one(x, s, L, periodic);
+  }
   return out;
 }
 

@@ -35,6 +35,11 @@ std::vector<Functionals3> union_of_balls(const std::vector<std::array<double, 3>
                                          const std::array<double, 3>& L,
                                          const std::array<bool, 3>& periodic,
                                          const std::vector<double>& radii);
+// Balls of unequal radii radius_i + R (granular particles): the power diagram changes with R,
+// so this builds one regular triangulation per radius (about one equal-radius pass per radius).
+std::vector<Functionals3> union_of_balls_radii(const std::vector<std::array<double, 3>>& x,
+                                               const std::vector<double>& radius, const std::array<double, 3>& L,
+                                               const std::array<bool, 3>& periodic, const std::vector<double>& radii);
 std::vector<Functionals2> union_of_discs(const std::vector<std::array<double, 2>>& x,
                                          const std::array<double, 2>& L,
                                          const std::array<bool, 2>& periodic,
