@@ -210,32 +210,48 @@ class CapillaryBridge final : public Force<D> {
       }
       bonds_.lost().clear();
     }
-    std::fill(count, count + P.size(), 0.0);
+    // One pass over the list with squared distances only; sqrt, energies and counts only at the
+    // (rare) events. The counts change incrementally (recounted after a rebuild).
+    if (counted_builds_ != L.builds || counted_generation_ != P.generation()) {
+      std::fill(count, count + P.size(), 0.0);
+      for (std::size_t i = 0; i < P.size(); ++i)
+        for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k)
+          if (on[k]) {
+            count[i] += 1.0;
+            count[L.j[k]] += 1.0;
+          }
+      counted_builds_ = L.builds;
+      counted_generation_ = P.generation();
+    }
+    const Vec<D>* x = P.x.data();
     for (std::size_t i = 0; i < P.size(); ++i) {
       const double Ri = rad ? rad[i] : radius_;
+      const std::uint32_t kimg = L.image[i];
       for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k) {
         const std::uint32_t j = L.j[k];
         const double S = Ri + (rad ? rad[j] : radius_);
-        const Vec<D> d = diff(i, j, k >= L.image[i]);
-        const double r = std::sqrt(dot<D>(d, d));
-        const double xi = r / S;
+        Vec<D> d;
+        for (int a = 0; a < D; ++a) d[a] = x[i][a] - x[j][a];
+        if (k >= kimg) ctx.box.minimum_image(d);
+        const double r2 = dot<D>(d, d);
         if (on[k]) {
-          if (xi > rc) {  // rupture: the stored energy is lost
-            const double u = urupture<M>(P, i, j, d, r, S);
-            diss[i] += 0.5 * u;
-            diss[j] += 0.5 * u;
-            on[k] = 0;
-            continue;
-          }
+          if (r2 <= rc * rc * S * S) continue;
+          const double r = std::sqrt(r2);  // rupture: the stored energy is lost
+          const double u = urupture<M>(P, i, j, d, r, S);
+          diss[i] += 0.5 * u;
+          diss[j] += 0.5 * u;
+          on[k] = 0;
+          count[i] -= 1.0;
+          count[j] -= 1.0;
         } else {
-          if (xi > 1.0) continue;
+          if (r2 > S * S) continue;
           on[k] = 1;  // contact: a bridge forms; an overlap's U_b > 0 appears from nothing
-          const double u = law_.template potential<M>(xi, S);
+          const double u = law_.template potential<M>(std::sqrt(r2) / S, S);
           diss[i] -= 0.5 * u;
           diss[j] -= 0.5 * u;
+          count[i] += 1.0;
+          count[j] += 1.0;
         }
-        count[i] += 1.0;
-        count[j] += 1.0;
       }
     }
   }
@@ -244,6 +260,7 @@ class CapillaryBridge final : public Force<D> {
   double radius_;
   Law law_{};
   double cutoff_ = 0, dt_ = 0;
+  std::uint64_t counted_builds_ = ~0ull, counted_generation_ = ~0ull;
   bonds::PairBonds<D> bonds_;
   const PairList* list_ = nullptr;
 };
