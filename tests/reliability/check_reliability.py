@@ -13,6 +13,8 @@ same final state (the final checkpoints compared entry by entry).
   disk-full    a file-size limit (RLIMIT_FSIZE) makes the output writes fail mid-run: exit 1,
                message naming the file, output not complete, last checkpoint readable and usable
   no-overwrite an existing output is not replaced without --overwrite
+  failing      a plugin throws in step 150: the failure checkpoint holds the state before it
+               (step 149, exact = 0), the regular one (step 100) restarts the fixed scene
 """
 import argparse, os, random, resource, shutil, signal, subprocess, sys, time
 import h5py, numpy as np
@@ -21,6 +23,7 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--modmd", required=True)
 ap.add_argument("--work", required=True)
 ap.add_argument("--trials", type=int, default=20)
+ap.add_argument("--plugin-root", help="tests/cli test plugins (misbehaving-force)")
 args = ap.parse_args()
 work = os.path.abspath(args.work)
 shutil.rmtree(work, ignore_errors=True)
@@ -226,6 +229,33 @@ r = run("lj.toml", "-q", "-o", "ref.h5")
 check(r.returncode == 2 and "--overwrite" in r.stderr, "an existing output is not replaced without --overwrite")
 r = run("lj.toml", "-q", "-o", "/nonexistent-dir/x.h5")
 check(r.returncode != 0 and "/nonexistent-dir/x.h5" in r.stderr, f"unwritable output path named: {r.stderr.strip()}")
+
+# ---- a failing plugin: the state before the failing step is checkpointed ----
+if args.plugin_root:
+    env = dict(os.environ, MODMD_PLUGIN_PATH=os.path.join(args.plugin_root, "misbehaving"))
+    bad = SCENE + '\n[[force]]\nplugin = "misbehaving-force"\nmode = "throw"\nat_step = 150\n'
+    open("bad.toml", "w").write(bad)
+    r = run("bad.toml", "-q", "-o", "bad.h5", env=env)
+    check(r.returncode == 1 and "force[1] (misbehaving-force)" in r.stderr and "bad.failed.ckpt.h5" in r.stderr,
+          f"failing plugin: exit 1 naming it and the failure checkpoint: {r.stderr.strip()[:300]}")
+    with h5py.File("bad.failed.ckpt.h5", "r") as f:
+        fstep, exact = int(f.attrs["step"]), int(f.attrs["exact"])
+    with h5py.File("bad.ckpt.h5", "r") as f:
+        cstep = int(f.attrs["step"])
+    check(fstep == 149 and exact == 0 and cstep == 100,
+          f"failing plugin: failure checkpoint at step {fstep} (exact = {exact}), regular one at {cstep}")
+    # the state before the failing step is that of the uninterrupted run at step 149 (trajectory
+    # frames are every 20 steps: compare the failure checkpoint's positions with a run to 149)
+    r = run("lj.toml", "-q", "-o", "to149.h5", "--set", "run.steps=149", "--set", "output.checkpoint_every=149")
+    with h5py.File("bad.failed.ckpt.h5", "r") as a, h5py.File("to149.ckpt.h5", "r") as b:
+        ok = all(np.array_equal(a["particles/" + k][()], b["particles/" + k][()]) for k in ("x", "v", "id"))
+    check(ok, "failing plugin: the failure checkpoint holds the positions and velocities before the failing step")
+    # the cause fixed (the plugin misbehaves only after the last step): go on from the checkpoint
+    open("bad.toml", "w").write(bad.replace("at_step = 150", "at_step = 100000"))
+    r = run("bad.toml", "--continue", "bad.h5", "-q", env=env)
+    _, complete = datasets("bad.h5") if r.returncode == 0 else (None, None)
+    check(r.returncode == 0 and complete == 1, f"failing plugin: the fixed scene goes on from the regular checkpoint "
+          f"{r.stderr.strip()[:200]}")
 
 print(f"\n{len(failures)} check(s) failed" if failures else "\nall checks passed")
 sys.exit(1 if failures else 0)
