@@ -5,7 +5,8 @@
 #   scripts/fuzz.sh scene|xyz|h5md [seconds]   fuzz one harness (default 300 s, one job); new
 #                                              inputs go to build-fuzz/new-corpus/<harness>,
 #                                              crashes to build-fuzz/crashes/<harness>
-#   scripts/fuzz.sh merge scene|xyz|h5md       minimize: merge the new inputs into the corpus
+#   scripts/fuzz.sh merge scene|xyz|h5md       minimize: add the new inputs that cover new edges
+#                                              to the corpus
 # Harnesses: scene (load_scene_text + --set overrides + instantiation), xyz and h5md (the
 # readers of the from-file initializer).
 set -euo pipefail
@@ -19,7 +20,8 @@ configure() {
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_C_FLAGS_RELWITHDEBINFO="" \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="" -DMODMD_FUZZ=ON >/dev/null
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="" -DMODMD_FUZZ=ON >"$build.configure.log" 2>&1 ||
+    { cat "$build.configure.log"; exit 1; }
   cmake --build "$build" -j "$jobs" --target modmd-fuzzers
   # The plugins the scene harness loads; one that does not build is left out (and reported).
   cmake --build "$build" -j "$jobs" --target modmd-fuzz-plugins -- -k 0 >"$build/plugins-build.log" 2>&1 ||
@@ -45,8 +47,16 @@ case "${1:-}" in
     corpus=$root/tests/fuzz/corpus/$h
     tmp=$build/merged-$h
     rm -rf "$tmp"; mkdir -p "$tmp"
-    "$build/bin/fuzz_$h" -merge=1 -timeout=10 -rss_limit_mb=2048 "$tmp" "$corpus" "$build/new-corpus/$h"
-    echo "merged corpus: $(ls "$tmp" | wc -l) files in $tmp (copy them to $corpus)"
+    # -use_counters=0: keep the inputs that add coverage edges (a few hundred files, not thousands)
+    "$build/bin/fuzz_$h" -merge=1 -use_counters=0 -timeout=10 -rss_limit_mb=2048 "$tmp" "$corpus" "$build/new-corpus/$h"
+    # The named files (seeds, regression inputs) stay; the merged ones not among them are added.
+    known=$(for f in "$corpus"/*; do sha1sum <"$f" | cut -c1-40; done)
+    added=0
+    for f in "$tmp"/*; do
+      s=$(sha1sum <"$f" | cut -c1-40)
+      grep -qx "$s" <<<"$known" || { cp "$f" "$corpus/$s"; added=$((added + 1)); }
+    done
+    echo "$h: $added inputs added to $corpus ($(ls "$corpus" | wc -l) files)"
     ;;
-  *) sed -n '2,11p' "$0"; exit 2 ;;
+  *) sed -n '2,12p' "$0"; exit 2 ;;
 esac
