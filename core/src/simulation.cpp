@@ -303,8 +303,8 @@ struct Simulation<D>::State {
     ForceResult r;
     for (auto& f : forces) {
       try {
-        if (req.final_stage && f.obj->has_history()) f.obj->accept(ctx);
-        f.obj->compute(ctx, req, r);
+        if (req.final_stage && f.obj->has_history()) f.obj->accept_and_compute(ctx, req, r);
+        else f.obj->compute(ctx, req, r);
       } catch (const RunError&) {
         throw;
       } catch (const std::exception& e) {

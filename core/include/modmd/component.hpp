@@ -149,6 +149,12 @@ class Force : public Component {
   // once per accepted step, at the accepted positions, right before the final-stage compute().
   virtual bool has_history() const { return false; }
   virtual void accept(const ForceContext<D>&) {}
+  // What the pipeline calls for a force with history at the accepted state: accept() then
+  // compute(). A force may override it to do both in one pass over its pairs.
+  virtual void accept_and_compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
+    accept(ctx);
+    compute(ctx, req, out);
+  }
   // Forces that keep pair bonds (capillary bridges, contacts) list them for analyzers: the
   // particle indices of each bond and its rupture distance. Called on sample steps only.
   struct Bond {

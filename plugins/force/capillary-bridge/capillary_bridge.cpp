@@ -22,13 +22,19 @@ using namespace modmd;
 enum class Model { Harmonic, Constant };
 
 struct Law {
-  double f0, xi0, rupture, c;
+  double f0, xi0, rupture, c, inv_c;
   // force / f0 and potential / (S f0) as functions of xi, for both models
   template <Model M>
   double force(double xi) const {
     if (M == Model::Constant && xi > xi0) return -f0;
     const double x2 = 1.0 / (xi * xi), x4 = x2 * x2, x12 = x4 * x4 * x4;
     return f0 * (x12 / xi - (xi - 1.0) / c - 1.0);
+  }
+  template <Model M>
+  double force_inv(double xi, double xinv) const {  // the same with 1/xi given
+    if (M == Model::Constant && xi > xi0) return -f0;
+    const double x2 = xinv * xinv, x4 = x2 * x2, x12 = x4 * x4 * x4;
+    return f0 * (x12 * xinv - (xi - 1.0) * inv_c - 1.0);
   }
   template <Model M>
   double potential(double xi, double S) const {  // U_b, zero at contact
@@ -55,6 +61,7 @@ class CapillaryBridge final : public Force<D> {
     if (model_ == Model::Constant && law_.xi0 > law_.rupture)
       throw ParamError("xi0", "the constant model needs xi0 <= rupture");
     law_.c = (law_.xi0 - 1.0) * std::pow(law_.xi0, 13);
+    law_.inv_c = 1.0 / law_.c;
   }
 
   Requirements requirements() const override {
@@ -72,26 +79,24 @@ class CapillaryBridge final : public Force<D> {
       }
     cutoff_ = law_.rupture * 2.0 * rmax;
     dt_ = ctx.dt;
+    inv_S_ = radius_ > 0 ? 0.5 / radius_ : 0.0;
   }
   double cutoff() const override { return cutoff_; }
   bool has_history() const override { return true; }
 
   void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
-    bonds_.sync(*ctx.pairs, ctx.particles);
-    const bool ev = req.energy || req.virial || req.per_particle_energy;
-    if (model_ == Model::Constant) {
-      if (ev) return pairs<Model::Constant, true>(ctx, req, out);
-      return pairs<Model::Constant, false>(ctx, req, out);
-    }
-    if (ev) return pairs<Model::Harmonic, true>(ctx, req, out);
-    pairs<Model::Harmonic, false>(ctx, req, out);
+    run<false>(ctx, req, out);
   }
-
-  // Forms and ruptures bridges at the accepted positions; books the energies.
-  void accept(const ForceContext<D>& ctx) override {
-    bonds_.sync(*ctx.pairs, ctx.particles);
-    if (model_ == Model::Constant) return commit<Model::Constant>(ctx);
-    commit<Model::Harmonic>(ctx);
+  // Forms and ruptures bridges at the accepted positions, books the energies, and computes the
+  // forces there, in one pass.
+  void accept_and_compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
+    run<true>(ctx, req, out);
+  }
+  void accept(const ForceContext<D>& ctx) override {  // alone (not used by the pipeline)
+    auto keep = ctx.particles.f;
+    ForceResult r;
+    run<true>(ctx, ForceRequest{}, r);
+    ctx.particles.f = std::move(keep);
   }
 
   void bonds(const Particles<D>& P, std::vector<typename Force<D>::Bond>& out) const override {
@@ -109,41 +114,88 @@ class CapillaryBridge final : public Force<D> {
   void load_state(const StateArchive& a) override { bonds_.load(a); }
 
  private:
+  template <bool Fused>
+  void run(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
+    bonds_.sync(*ctx.pairs, ctx.particles);
+    const bool ev = req.energy || req.virial || req.per_particle_energy;
+    if (model_ == Model::Constant) {
+      if (ev) return pairs<Model::Constant, true, Fused>(ctx, req, out);
+      return pairs<Model::Constant, false, Fused>(ctx, req, out);
+    }
+    if (ev) return pairs<Model::Harmonic, true, Fused>(ctx, req, out);
+    pairs<Model::Harmonic, false, Fused>(ctx, req, out);
+  }
   double R(const Particles<D>& P, std::size_t i) const { return radius_ > 0 ? radius_ : P.field(fields::radius)[i]; }
 
-  template <Model M, bool EV>
+  // The pair loop. Fused = true is the accepted state (accept_and_compute): bridges form and
+  // rupture in the same pass that computes the forces, so each list entry's distance is computed
+  // once per step; false: a trial state, the bridges as they are.
+  template <Model M, bool EV, bool Fused>
   void pairs(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
     auto& P = ctx.particles;
     const PairList& L = *ctx.pairs;
     list_ = &L;
     const Box<D>& box = ctx.box;
-    const std::uint8_t* on = bonds_.on().data();
+    std::uint8_t* on = bonds_.on().data();
     const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
     double* pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
     double* be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
     if (be) std::fill(be, be + P.size(), 0.0);
+    double* diss = Fused ? P.field("dissipated_energy").data() : nullptr;
+    double* count = Fused ? P.field("bridges").data() : nullptr;
+    if constexpr (Fused) begin_commit<M>(ctx);
     double energy = 0, virial = 0;
-    const double rc = law_.rupture;
+    const double rc2 = law_.rupture * law_.rupture;
+    const Vec<D>* x = P.x.data();
+    Vec<D>* f = P.f.data();
     for (std::size_t i = 0; i < P.size(); ++i) {
       const std::uint32_t k0 = L.offset[i], k1 = L.offset[i + 1], kimg = L.image[i];
-      const Vec<D> xi_ = P.x[i];
+      const Vec<D> xi_ = x[i];
       const double Ri = rad ? rad[i] : radius_;
       Vec<D> fi{};
       for (std::uint32_t k = k0; k < k1; ++k) {
-        if (!on[k]) continue;
+        if (!Fused && !on[k]) continue;
         const std::uint32_t j = L.j[k];
         Vec<D> d;
-        for (int a = 0; a < D; ++a) d[a] = xi_[a] - P.x[j][a];
+        for (int a = 0; a < D; ++a) d[a] = xi_[a] - x[j][a];
         if (k >= kimg) box.minimum_image(d);
-        const double r = std::sqrt(dot<D>(d, d));
+        const double r2 = dot<D>(d, d);
         const double S = Ri + (rad ? rad[j] : radius_);
-        const double xi = r / S;
-        if (xi > rc) continue;  // ruptures at the next accepted step; no force beyond rupture
-        const double F = law_.template force<M>(xi);
-        const double s = F / r;
+        const double S2 = S * S;
+        if constexpr (Fused) {
+          if (on[k]) {
+            if (r2 > rc2 * S2) {  // rupture: the stored energy is lost
+              const double u = urupture<M>(P, i, j, d, std::sqrt(r2), S);
+              diss[i] += 0.5 * u;
+              diss[j] += 0.5 * u;
+              on[k] = 0;
+              count[i] -= 1.0;
+              count[j] -= 1.0;
+              continue;
+            }
+          } else {
+            if (r2 > S2) continue;
+            on[k] = 1;  // contact: a bridge forms; an overlap's U_b > 0 appears from nothing
+            const double u = law_.template potential<M>(std::sqrt(r2) / S, S);
+            diss[i] -= 0.5 * u;
+            diss[j] -= 0.5 * u;
+            count[i] += 1.0;
+            count[j] += 1.0;
+          }
+        } else {
+          if (r2 > rc2 * S2) continue;  // ruptures at the next accepted step; no force beyond rupture
+        }
+        // F(xi) with xi = r / S: one square root and one division per pair (1/r), 1/S per pair
+        // only for unequal radii.
+        const double inv_r = 1.0 / std::sqrt(r2);
+        const double r = r2 * inv_r;
+        const double inv_S = rad ? 1.0 / S : inv_S_;
+        const double xi = r * inv_S, xinv = S * inv_r;
+        const double F = law_.template force_inv<M>(xi, xinv);
+        const double sc = F * inv_r;
         for (int a = 0; a < D; ++a) {
-          fi[a] += s * d[a];
-          P.f[j][a] -= s * d[a];
+          fi[a] += sc * d[a];
+          f[j][a] -= sc * d[a];
         }
         if constexpr (EV) {
           const double u = law_.template potential<M>(xi, S);
@@ -159,7 +211,7 @@ class CapillaryBridge final : public Force<D> {
           }
         }
       }
-      for (int a = 0; a < D; ++a) P.f[i][a] += fi[a];
+      for (int a = 0; a < D; ++a) f[i][a] += fi[a];
     }
     if constexpr (EV) {
       out.energy += energy;
@@ -178,23 +230,16 @@ class CapillaryBridge final : public Force<D> {
     rdot /= r;
     return law_.template potential<M>((r - 0.5 * rdot * dt_) / S, S);
   }
+  // Before the fused pass: bonds that fell out of a rebuilt list (farther than the list radius:
+  // ruptured now), and the per-particle counts after a rebuild (they change incrementally).
   template <Model M>
-  void commit(const ForceContext<D>& ctx) {
+  void begin_commit(const ForceContext<D>& ctx) {
     auto& P = ctx.particles;
     const PairList& L = *ctx.pairs;
-    list_ = &L;
-    auto& on = bonds_.on();
+    const auto& on = bonds_.on();
     const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
     double* diss = P.field("dissipated_energy").data();
     double* count = P.field("bridges").data();
-    const double rc = law_.rupture;
-    auto diff = [&](std::size_t i, std::size_t j, bool img) {
-      Vec<D> d;
-      for (int a = 0; a < D; ++a) d[a] = P.x[i][a] - P.x[j][a];
-      if (img) ctx.box.minimum_image(d);
-      return d;
-    };
-    // Bonds that fell out of a rebuilt list: farther than the list radius, ruptured now.
     if (!bonds_.lost().empty()) {
       std::int64_t maxid = 0;
       for (auto id : P.id) maxid = std::max(maxid, id);
@@ -203,15 +248,15 @@ class CapillaryBridge final : public Force<D> {
       for (const auto& l : bonds_.lost()) {
         const std::uint32_t i = at[static_cast<std::size_t>(l.a)], j = at[static_cast<std::size_t>(l.b)];
         const double S = (rad ? rad[i] : radius_) + (rad ? rad[j] : radius_);
-        const Vec<D> d = diff(i, j, true);
+        Vec<D> d;
+        for (int a = 0; a < D; ++a) d[a] = P.x[i][a] - P.x[j][a];
+        ctx.box.minimum_image(d);
         const double u = urupture<M>(P, i, j, d, std::sqrt(dot<D>(d, d)), S);
         diss[i] += 0.5 * u;
         diss[j] += 0.5 * u;
       }
       bonds_.lost().clear();
     }
-    // One pass over the list with squared distances only; sqrt, energies and counts only at the
-    // (rare) events. The counts change incrementally (recounted after a rebuild).
     if (counted_builds_ != L.builds || counted_generation_ != P.generation()) {
       std::fill(count, count + P.size(), 0.0);
       for (std::size_t i = 0; i < P.size(); ++i)
@@ -223,43 +268,12 @@ class CapillaryBridge final : public Force<D> {
       counted_builds_ = L.builds;
       counted_generation_ = P.generation();
     }
-    const Vec<D>* x = P.x.data();
-    for (std::size_t i = 0; i < P.size(); ++i) {
-      const double Ri = rad ? rad[i] : radius_;
-      const std::uint32_t kimg = L.image[i];
-      for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k) {
-        const std::uint32_t j = L.j[k];
-        const double S = Ri + (rad ? rad[j] : radius_);
-        Vec<D> d;
-        for (int a = 0; a < D; ++a) d[a] = x[i][a] - x[j][a];
-        if (k >= kimg) ctx.box.minimum_image(d);
-        const double r2 = dot<D>(d, d);
-        if (on[k]) {
-          if (r2 <= rc * rc * S * S) continue;
-          const double r = std::sqrt(r2);  // rupture: the stored energy is lost
-          const double u = urupture<M>(P, i, j, d, r, S);
-          diss[i] += 0.5 * u;
-          diss[j] += 0.5 * u;
-          on[k] = 0;
-          count[i] -= 1.0;
-          count[j] -= 1.0;
-        } else {
-          if (r2 > S * S) continue;
-          on[k] = 1;  // contact: a bridge forms; an overlap's U_b > 0 appears from nothing
-          const double u = law_.template potential<M>(std::sqrt(r2) / S, S);
-          diss[i] -= 0.5 * u;
-          diss[j] -= 0.5 * u;
-          count[i] += 1.0;
-          count[j] += 1.0;
-        }
-      }
-    }
   }
 
   Model model_;
   double radius_;
   Law law_{};
-  double cutoff_ = 0, dt_ = 0;
+  double cutoff_ = 0, dt_ = 0, inv_S_ = 0;
   std::uint64_t counted_builds_ = ~0ull, counted_generation_ = ~0ull;
   bonds::PairBonds<D> bonds_;
   const PairList* list_ = nullptr;
