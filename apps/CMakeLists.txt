@@ -7,6 +7,10 @@ target_include_directories(modmd PRIVATE ${HDF5_C_INCLUDE_DIRS})
 # modmd minkowski: the exact union-of-balls geometry shared with the minkowski plugin
 target_sources(modmd PRIVATE modmd/minkowski.cpp)
 target_link_libraries(modmd PRIVATE modmd_minkowski_geometry)
+# modmd sweep (forks runs of itself) and modmd fit (GSL nonlinear least squares)
+find_package(GSL REQUIRED)
+target_sources(modmd PRIVATE modmd/sweep.cpp modmd/fit.cpp)
+target_link_libraries(modmd PRIVATE GSL::gsl)
 install(TARGETS modmd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Python tools behind modmd plot/render/export, copied beside the binary: <bin>/../share/modmd/python.

@@ -14,6 +14,13 @@ CLI::App* add_minkowski_command(CLI::App& app);
 int cmd_minkowski();
 }  // namespace modmd::app
 
+namespace modmd::app {  // sweep.cpp, fit.cpp
+CLI::App* add_sweep_command(CLI::App& app);
+int cmd_sweep();
+CLI::App* add_fit_command(CLI::App& app);
+int cmd_fit();
+}  // namespace modmd::app
+
 namespace modmd::app {  // compare_integrators.cpp
 CLI::App* add_compare_command(CLI::App& app);
 int run_compare_command();
@@ -67,6 +74,8 @@ int main(int argc, char** argv) {
 
   auto* iso_cmd = modmd::app::add_isotherms_command(app);
   auto* mink_cmd = modmd::app::add_minkowski_command(app);
+  auto* sweep_cmd = modmd::app::add_sweep_command(app);
+  auto* fit_cmd = modmd::app::add_fit_command(app);
 
   try {
     app.parse(argc, argv);
@@ -80,6 +89,8 @@ int main(int argc, char** argv) {
   if (*desc_cmd) return modmd::app::cmd_describe(name);
   if (*iso_cmd) return modmd::app::cmd_isotherms();
   if (*mink_cmd) return modmd::app::cmd_minkowski();
+  if (*sweep_cmd) return modmd::app::cmd_sweep();
+  if (*fit_cmd) return modmd::app::cmd_fit();
   for (auto& [verb, t] : tools)
     if (*t) return modmd::app::cmd_python_tool(verb, t->remaining());
   if (*nb_cmd) return modmd::app::cmd_compare_neighbours();

@@ -1,0 +1,666 @@
+// `modmd sweep SWEEP.toml`: parameter sweeps over any scene keys (docs/shear-transition.md).
+// A sweep file names a base scene (relative to the sweep file), axes over scene keys (lists or
+// ranges start:stop:count; Cartesian product or zipped; optional sub-sweeps with their own axes),
+// replicas with independent seeds (system.seed), and per-run reductions (mean and block error
+// over a final window of a time series; the last value of end-of-run observables). Each run is a
+// separate process, `modmd run BASE --set ... -o DIR/runs/<id>.h5 -q --overwrite`, forked from this
+// binary; `--workers N` run at once. A run whose output has the root attribute complete = 1 is
+// skipped and its reductions read from the file, so a killed sweep continues where it stopped.
+// `--index I --of N` runs every N-th run from I (Slurm arrays); a run of the whole sweep after
+// all shares collects the table. Results: DIR/<stem>.csv and DIR/<stem>.h5 (group /sweep, one
+// dataset per column), one row per run in run order.
+#include <fmt/format.h>
+#include <hdf5.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <modmd/error.hpp>
+#include <modmd/observables.hpp>
+
+#include <CLI/CLI.hpp>
+#include <toml++/toml.h>
+
+namespace modmd::app {
+
+namespace {
+namespace fs = std::filesystem;
+
+struct SweepArgs {
+  std::string file;
+  std::string setting;
+  std::string outdir;
+  std::vector<std::string> overrides;
+  unsigned workers = 0;
+  long index = -1, of = 0;
+  bool dry_run = false, quiet = false;
+} args;
+
+// One value of a parameter: the TOML text given to --set and the text written to the table.
+struct Value {
+  std::string toml;  // e.g. 0.25, "harmonic"
+  std::string text;  // e.g. 0.25, harmonic
+  bool numeric = true;
+  double number = 0;
+};
+
+struct Axis {
+  std::vector<std::string> keys;
+  std::vector<std::string> names;               // table columns
+  std::vector<std::vector<Value>> points;       // points[i][k]: value of keys[k] at point i
+};
+
+struct Point {  // one parameter combination (before replicas)
+  std::vector<std::pair<std::string, Value>> params;  // column name, value
+  std::vector<std::string> overrides;
+};
+
+struct Run {
+  std::size_t index = 0;
+  std::string id;
+  Point point;
+  long replica = 0;
+  long seed = 0;
+  std::string output;
+  // results
+  bool done = false, resumed = false;
+  int status = 0;
+  double seconds = std::nan("");
+  std::map<std::string, double> values;
+};
+
+Value make_value(const toml::node& n, const std::string& where) {
+  Value v;
+  if (auto d = n.value_exact<double>()) {
+    v.number = *d;
+    v.toml = fmt::format("{}", *d);
+    if (v.toml.find_first_of(".eEn") == std::string::npos) v.toml += ".0";
+    v.text = fmt::format("{}", *d);
+  } else if (auto i = n.value_exact<int64_t>()) {
+    v.number = double(*i);
+    v.toml = v.text = fmt::format("{}", *i);
+  } else if (auto b = n.value_exact<bool>()) {
+    v.number = *b ? 1 : 0;
+    v.toml = v.text = *b ? "true" : "false";
+  } else if (auto s = n.value_exact<std::string>()) {
+    v.numeric = false;
+    v.text = *s;
+    v.toml = "\"" + *s + "\"";
+  } else {
+    throw RunError(fmt::format("{}: a value must be a number, a bool or a string", where));
+  }
+  return v;
+}
+
+std::vector<Value> parse_range(const std::string& r, const std::string& where) {
+  // start:stop:count, both ends included
+  double a, b;
+  long n;
+  char c1, c2;
+  std::istringstream in(r);
+  if (!(in >> a >> c1 >> b >> c2 >> n) || c1 != ':' || c2 != ':' || n < 1)
+    throw RunError(fmt::format("{}: range \"{}\" is not start:stop:count (count >= 1)", where, r));
+  std::vector<Value> out;
+  for (long i = 0; i < n; ++i) {
+    const double x = n == 1 ? a : a + (b - a) * double(i) / double(n - 1);
+    const double xr = std::round(x * 1e12) / 1e12;  // 0.30000000000000004 -> 0.3
+    Value v;
+    v.number = xr;
+    v.text = fmt::format("{}", xr);
+    v.toml = v.text.find_first_of(".eEn") == std::string::npos ? v.text + ".0" : v.text;
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::vector<Axis> parse_axes(const toml::array* arr, const std::string& where) {
+  std::vector<Axis> axes;
+  if (!arr) return axes;
+  for (std::size_t ai = 0; ai < arr->size(); ++ai) {
+    const auto* t = arr->get(ai)->as_table();
+    const std::string w = fmt::format("{}[{}]", where, ai);
+    if (!t) throw RunError(w + ": an axis is a table");
+    Axis ax;
+    if (auto k = (*t)["key"].value<std::string>()) ax.keys.push_back(*k);
+    if (auto ks = (*t)["keys"].as_array())
+      for (auto& k : *ks) ax.keys.push_back(k.value_or(std::string()));
+    if (ax.keys.empty()) throw RunError(w + ": needs key = \"section.N.key\" or keys = [...]");
+    if (auto nm = (*t)["name"].value<std::string>()) ax.names.push_back(*nm);
+    if (auto nms = (*t)["names"].as_array())
+      for (auto& k : *nms) ax.names.push_back(k.value_or(std::string()));
+    if (ax.names.empty()) ax.names = ax.keys;
+    if (ax.names.size() != ax.keys.size()) throw RunError(w + ": names must match keys");
+    if (auto r = (*t)["range"].value<std::string>()) {
+      if (ax.keys.size() != 1) throw RunError(w + ": a range needs a single key");
+      for (auto& v : parse_range(*r, w)) ax.points.push_back({v});
+    } else if (auto vs = (*t)["values"].as_array()) {
+      for (auto& n : *vs) {
+        if (ax.keys.size() == 1) {
+          ax.points.push_back({make_value(n, w)});
+        } else {
+          const auto* tuple = n.as_array();
+          if (!tuple || tuple->size() != ax.keys.size())
+            throw RunError(w + ": with several keys each value is an array of as many values");
+          std::vector<Value> p;
+          for (auto& e : *tuple) p.push_back(make_value(e, w));
+          ax.points.push_back(p);
+        }
+      }
+    } else {
+      throw RunError(w + ": needs values = [...] or range = \"start:stop:count\"");
+    }
+    if (ax.points.empty()) throw RunError(w + ": no values");
+    axes.push_back(std::move(ax));
+  }
+  return axes;
+}
+
+template <typename View>
+std::vector<std::string> string_list(View n) {
+  std::vector<std::string> v;
+  if (auto a = n.as_array())
+    for (auto& e : *a) v.push_back(e.value_or(std::string()));
+  return v;
+}
+
+// The points of a list of axes: Cartesian product (last axis fastest) or zipped.
+std::vector<Point> combine(const std::vector<Axis>& axes, bool zip, const std::string& where) {
+  std::vector<Point> pts;
+  if (axes.empty()) return {Point{}};
+  auto add = [](Point& p, const Axis& ax, std::size_t i) {
+    for (std::size_t k = 0; k < ax.keys.size(); ++k) {
+      p.params.emplace_back(ax.names[k], ax.points[i][k]);
+      p.overrides.push_back(ax.keys[k] + "=" + ax.points[i][k].toml);
+    }
+  };
+  if (zip) {
+    const std::size_t n = axes[0].points.size();
+    for (auto& ax : axes)
+      if (ax.points.size() != n) throw RunError(where + ": zipped axes must have equal lengths");
+    for (std::size_t i = 0; i < n; ++i) {
+      Point p;
+      for (auto& ax : axes) add(p, ax, i);
+      pts.push_back(p);
+    }
+    return pts;
+  }
+  std::vector<std::size_t> idx(axes.size(), 0);
+  while (true) {
+    Point p;
+    for (std::size_t a = 0; a < axes.size(); ++a) add(p, axes[a], idx[a]);
+    pts.push_back(p);
+    std::size_t a = axes.size();
+    while (a > 0) {
+      --a;
+      if (++idx[a] < axes[a].points.size()) break;
+      idx[a] = 0;
+      if (a == 0) return pts;
+    }
+  }
+}
+
+struct Sweep {
+  fs::path scene;
+  fs::path outdir;
+  std::string stem;
+  std::vector<Run> runs;
+  std::vector<std::string> columns;  // parameter columns, in order of appearance
+  std::vector<std::string> mean_obs, last_obs;
+  double window = 0.5;
+};
+
+Sweep load_sweep(const SweepArgs& a) {
+  toml::table doc;
+  try {
+    doc = toml::parse_file(a.file);
+  } catch (const toml::parse_error& e) {
+    throw RunError(fmt::format("{}:{}:{}: {}", a.file, e.source().begin.line, e.source().begin.column, e.description()));
+  }
+  Sweep s;
+  const fs::path dir = fs::absolute(a.file).parent_path();
+  const auto scene = doc["scene"].value<std::string>();
+  if (!scene) throw RunError(a.file + ": needs scene = \"base.toml\" (relative to the sweep file)");
+  s.scene = fs::path(*scene).is_absolute() ? fs::path(*scene) : dir / *scene;
+  if (!fs::exists(s.scene)) throw RunError(fmt::format("{}: the base scene {} does not exist", a.file, s.scene.string()));
+
+  std::vector<std::string> fixed = string_list(doc["set"]);
+  long replicas = doc["replicas"].value_or(int64_t(1));
+  long seed0 = doc["seed"].value_or(int64_t(1));
+  std::string setting = a.setting.empty() ? doc["default_setting"].value_or(std::string()) : a.setting;
+  if (!setting.empty()) {
+    const auto* st = doc["settings"][setting].as_table();
+    if (!st) throw RunError(fmt::format("{}: no [settings.{}]", a.file, setting));
+    for (auto& o : string_list((*st)["set"])) fixed.push_back(o);
+    replicas = (*st)["replicas"].value_or(int64_t(replicas));
+  }
+  for (auto& o : a.overrides) fixed.push_back(o);
+  if (replicas < 1) throw RunError(a.file + ": replicas must be >= 1");
+
+  const bool zip = doc["mode"].value_or(std::string("product")) == "zip";
+  if (auto m = doc["mode"].value<std::string>(); m && *m != "zip" && *m != "product")
+    throw RunError(a.file + ": mode is \"product\" or \"zip\"");
+  const auto axes = parse_axes(doc["axis"].as_array(), "axis");
+  std::vector<Point> points;
+  if (auto subs = doc["subsweep"].as_array()) {
+    for (std::size_t i = 0; i < subs->size(); ++i) {
+      const auto* t = subs->get(i)->as_table();
+      const std::string w = fmt::format("subsweep[{}]", i);
+      if (!t) throw RunError(w + ": a table");
+      auto all = axes;
+      for (auto& ax : parse_axes((*t)["axis"].as_array(), w + ".axis")) all.push_back(ax);
+      const bool z = (*t)["mode"].value_or(std::string(zip ? "zip" : "product")) == "zip";
+      const auto sub_set = string_list((*t)["set"]);
+      for (auto p : combine(all, z, w)) {
+        p.overrides.insert(p.overrides.begin(), sub_set.begin(), sub_set.end());
+        points.push_back(p);
+      }
+    }
+  } else {
+    points = combine(axes, zip, "axis");
+  }
+
+  const auto* red = doc["reduce"].as_table();
+  if (red) {
+    s.window = (*red)["window"].value_or(0.5);
+    s.mean_obs = string_list((*red)["mean"]);
+    s.last_obs = string_list((*red)["last"]);
+  }
+  if (!(s.window > 0 && s.window <= 1)) throw RunError(a.file + ": reduce.window is in (0, 1]");
+
+  s.stem = fs::path(a.file).stem().string() + (setting.empty() ? "" : "-" + setting);
+  if (!a.outdir.empty()) s.outdir = a.outdir;
+  else if (auto o = doc["output"].value<std::string>()) s.outdir = *o + (setting.empty() ? "" : "-" + setting);
+  else s.outdir = s.stem;
+  s.outdir = fs::absolute(s.outdir);
+
+  const std::size_t total = points.size() * std::size_t(replicas);
+  const int width = std::max(4, int(std::to_string(total).size()));
+  std::size_t k = 0;
+  for (const auto& p : points)
+    for (long r = 0; r < replicas; ++r, ++k) {
+      Run run;
+      run.index = k;
+      run.id = fmt::format("r{:0{}}", k, width);
+      run.point = p;
+      run.point.overrides.insert(run.point.overrides.begin(), fixed.begin(), fixed.end());
+      run.replica = r;
+      run.seed = seed0 + r;  // replicas independent; parameter points share seeds (common random numbers)
+      run.output = (s.outdir / "runs" / (run.id + ".h5")).string();
+      for (auto& [c, v] : p.params)
+        if (std::find(s.columns.begin(), s.columns.end(), c) == s.columns.end()) s.columns.push_back(c);
+      s.runs.push_back(std::move(run));
+    }
+  return s;
+}
+
+// ---- reading a run's output -----------------------------------------------------------------
+
+bool output_complete(const std::string& file) {
+  if (!fs::exists(file)) return false;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return false;
+  int complete = 0;
+  if (H5Aexists(f, "complete") > 0) {
+    hid_t at = H5Aopen(f, "complete", H5P_DEFAULT);
+    if (at >= 0) {
+      if (H5Aread(at, H5T_NATIVE_INT, &complete) < 0) complete = 0;
+      H5Aclose(at);
+    }
+  }
+  H5Fclose(f);
+  return complete == 1;
+}
+
+std::vector<double> read_series(hid_t f, const std::string& name) {
+  std::vector<double> v;
+  const std::string path = "/observables/" + name + "/value";
+  if (H5Lexists(f, ("/observables/" + name).c_str(), H5P_DEFAULT) <= 0) return v;
+  if (H5Lexists(f, path.c_str(), H5P_DEFAULT) <= 0) return v;
+  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (d < 0) return v;
+  hid_t sp = H5Dget_space(d);
+  if (H5Sget_simple_extent_ndims(sp) == 1) {
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(sp, &n, nullptr);
+    v.resize(n);
+    if (n && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) v.clear();
+  }
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+void reduce(const Sweep& s, Run& r) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(r.output.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw RunError(r.output + ": cannot open");
+  for (const auto& name : s.mean_obs) {
+    const auto v = read_series(f, name);
+    const std::size_t n = v.size();
+    const std::size_t first = n - std::min(n, std::size_t(std::ceil(s.window * double(n))));
+    if (n == 0 || first >= n) {
+      r.values[name] = r.values[name + "_error"] = std::nan("");
+      continue;
+    }
+    const auto b = block_average(std::span<const double>(v.data() + first, n - first));
+    r.values[name] = b.mean;
+    r.values[name + "_error"] = b.error;
+  }
+  for (const auto& name : s.last_obs) {
+    const auto v = read_series(f, name);
+    r.values[name] = v.empty() ? std::nan("") : v.back();
+  }
+  H5Fclose(f);
+}
+
+// ---- the table ------------------------------------------------------------------------------
+
+std::vector<std::string> value_columns(const Sweep& s) {
+  std::vector<std::string> c;
+  for (auto& m : s.mean_obs) {
+    c.push_back(m);
+    c.push_back(m + "_error");
+  }
+  for (auto& m : s.last_obs) c.push_back(m);
+  return c;
+}
+
+const Value* param(const Run& r, const std::string& col) {
+  for (auto& [c, v] : r.point.params)
+    if (c == col) return &v;
+  return nullptr;
+}
+
+void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs::path& stem) {
+  const auto vcols = value_columns(s);
+  {
+    const std::string tmp = stem.string() + ".csv.tmp";
+    std::ofstream out(tmp);
+    if (!out) throw RunError(tmp + ": cannot create the table");
+    out << "run";
+    for (auto& c : s.columns) out << "," << c;
+    out << ",replica,seed";
+    for (auto& c : vcols) out << "," << c;
+    out << ",status,seconds,output\n";
+    for (const Run* r : rows) {
+      out << r->id;
+      for (auto& c : s.columns) {
+        const Value* v = param(*r, c);
+        out << "," << (v ? v->text : "");
+      }
+      out << "," << r->replica << "," << r->seed;
+      for (auto& c : vcols) {
+        auto it = r->values.find(c);
+        out << "," << (it == r->values.end() ? std::string("nan") : fmt::format("{:.10g}", it->second));
+      }
+      out << "," << r->status << "," << (std::isnan(r->seconds) ? std::string("nan") : fmt::format("{:.3f}", r->seconds))
+          << "," << fs::relative(r->output, s.outdir).string() << "\n";
+    }
+    out.close();
+    fs::rename(tmp, stem.string() + ".csv");
+  }
+  // HDF5: /sweep/<column>, doubles or fixed-length strings
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const std::string h5 = stem.string() + ".h5";
+  hid_t f = H5Fcreate(h5.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw RunError(h5 + ": cannot create the table");
+  hid_t g = H5Gcreate2(f, "sweep", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t n = rows.size();
+  auto numbers = [&](const std::string& name, const std::vector<double>& v) {
+    hid_t sp = H5Screate_simple(1, &n, nullptr);
+    hid_t d = H5Dcreate2(g, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (n) H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Dclose(d);
+    H5Sclose(sp);
+  };
+  auto strings = [&](const std::string& name, const std::vector<std::string>& v) {
+    std::size_t w = 1;
+    for (auto& x : v) w = std::max(w, x.size() + 1);
+    std::vector<char> buf(w * v.size(), '\0');
+    for (std::size_t i = 0; i < v.size(); ++i) std::copy(v[i].begin(), v[i].end(), buf.begin() + long(i * w));
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, w);
+    hid_t sp = H5Screate_simple(1, &n, nullptr);
+    hid_t d = H5Dcreate2(g, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (n) H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
+    H5Dclose(d);
+    H5Sclose(sp);
+    H5Tclose(t);
+  };
+  {
+    std::vector<std::string> ids;
+    for (auto* r : rows) ids.push_back(r->id);
+    strings("run", ids);
+  }
+  for (auto& c : s.columns) {
+    bool numeric = true;
+    for (auto* r : rows)
+      if (auto* v = param(*r, c); v && !v->numeric) numeric = false;
+    if (numeric) {
+      std::vector<double> v;
+      for (auto* r : rows) v.push_back(param(*r, c) ? param(*r, c)->number : std::nan(""));
+      numbers(c, v);
+    } else {
+      std::vector<std::string> v;
+      for (auto* r : rows) v.push_back(param(*r, c) ? param(*r, c)->text : "");
+      strings(c, v);
+    }
+  }
+  std::vector<double> rep, seed, status, secs;
+  std::vector<std::string> outs;
+  for (auto* r : rows) {
+    rep.push_back(double(r->replica));
+    seed.push_back(double(r->seed));
+    status.push_back(r->status);
+    secs.push_back(r->seconds);
+    outs.push_back(fs::relative(r->output, s.outdir).string());
+  }
+  numbers("replica", rep);
+  numbers("seed", seed);
+  for (auto& c : vcols) {
+    std::vector<double> v;
+    for (auto* r : rows) {
+      auto it = r->values.find(c);
+      v.push_back(it == r->values.end() ? std::nan("") : it->second);
+    }
+    numbers(c, v);
+  }
+  numbers("status", status);
+  numbers("seconds", secs);
+  strings("output", outs);
+  H5Gclose(g);
+  H5Fclose(f);
+}
+
+std::string hms(double s) {
+  if (!(s >= 0) || std::isinf(s)) return "?";
+  const long t = long(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t / 60) % 60);
+  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+// wall time of a finished run, kept beside its output (the table of a resumed sweep has it too)
+void save_seconds(const Run& r) { std::ofstream(r.output + ".seconds") << fmt::format("{:.6f}\n", r.seconds); }
+double load_seconds(const Run& r) {
+  std::ifstream in(r.output + ".seconds");
+  double s = std::nan("");
+  if (in) in >> s;
+  return s;
+}
+
+pid_t spawn(const Sweep& s, const Run& r) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  std::vector<std::string> av{exe.string(), "run", s.scene.string()};
+  for (auto& o : r.point.overrides) {
+    av.push_back("--set");
+    av.push_back(o);
+  }
+  av.push_back("--set");
+  av.push_back(fmt::format("system.seed={}", r.seed));
+  av.insert(av.end(), {"-o", r.output, "-q", "--overwrite"});
+  const std::string log = (fs::path(r.output).replace_extension(".log")).string();
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw RunError("fork failed");
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed sweep takes its runs with it
+    if (getppid() != parent) _exit(127);
+    FILE* lf = std::fopen(log.c_str(), "w");
+    if (lf) {
+      dup2(fileno(lf), 1);
+      dup2(fileno(lf), 2);
+    }
+    std::vector<char*> argv;
+    for (auto& x : av) argv.push_back(x.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+}  // namespace
+
+CLI::App* add_sweep_command(CLI::App& app) {
+  SweepArgs& a = args;
+  auto* c = app.add_subcommand("sweep", "run a parameter sweep of a scene in parallel, resumable (docs/shear-transition.md)");
+  c->add_option("sweep", a.file, "sweep file (TOML): scene, [[axis]], replicas, [reduce], [settings.NAME]")->required();
+  c->add_option("--setting", a.setting, "use [settings.NAME] of the sweep file (default: its default_setting)");
+  c->add_option("-o,--output", a.outdir, "output directory (default: the sweep file's `output`, or its stem)");
+  c->add_option("--set", a.overrides, "override a scene key in every run (repeatable)");
+  c->add_option("-j,--workers", a.workers, "runs at once (default: the number of cores)");
+  c->add_option("--index", a.index, "run only the share I of --of N (runs I, I+N, ...)");
+  c->add_option("--of", a.of, "number of shares");
+  c->add_flag("--dry-run", a.dry_run, "list the runs and their overrides, run nothing");
+  c->add_flag("-q,--quiet", a.quiet, "no progress line");
+  return c;
+}
+
+int cmd_sweep() {
+  const SweepArgs& a = args;
+  try {
+    Sweep s = load_sweep(a);
+    if ((a.index >= 0) != (a.of > 0) || (a.of > 0 && (a.index < 0 || a.index >= a.of)))
+      throw RunError("--index I and --of N go together, 0 <= I < N");
+    std::vector<Run*> mine;
+    for (auto& r : s.runs)
+      if (a.of <= 0 || long(r.index % std::size_t(a.of)) == a.index) mine.push_back(&r);
+    if (a.dry_run) {
+      for (auto* r : mine) {
+        std::printf("%s seed=%ld", r->id.c_str(), r->seed);
+        for (auto& o : r->point.overrides) std::printf(" --set %s", o.c_str());
+        std::printf("\n");
+      }
+      std::printf("%zu runs (of %zu), base scene %s, output %s\n", mine.size(), s.runs.size(), s.scene.c_str(),
+                  s.outdir.c_str());
+      return 0;
+    }
+    fs::create_directories(s.outdir / "runs");
+    const fs::path stem = s.outdir / (a.of > 0 ? fmt::format("{}.{}-of-{}", s.stem, a.index, a.of) : s.stem);
+    std::ofstream runlog(s.outdir / "runs.log", std::ios::app);
+    auto logline = [&](const std::string& l) {
+      runlog << l << "\n";
+      runlog.flush();
+    };
+
+    // finished runs: read, do not repeat
+    std::vector<Run*> todo;
+    std::size_t resumed = 0;
+    for (auto* r : mine) {
+      if (output_complete(r->output)) {
+        reduce(s, *r);
+        r->done = r->resumed = true;
+        r->seconds = load_seconds(*r);
+        ++resumed;
+      } else {
+        todo.push_back(r);
+      }
+    }
+    unsigned workers = a.workers ? a.workers : std::max(1u, std::thread::hardware_concurrency());
+    const bool tty = !a.quiet && isatty(2);
+    std::fprintf(stderr, "modmd sweep: %zu runs, %zu finished before, %zu to do, %u workers; output %s\n", mine.size(),
+                 resumed, todo.size(), workers, s.outdir.c_str());
+
+    auto write_mine = [&]() {
+      std::vector<const Run*> rows;
+      for (auto* r : mine)
+        if (r->done) rows.push_back(r);
+      write_tables(s, rows, stem);
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    auto now = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    std::map<pid_t, std::pair<Run*, double>> running;
+    std::size_t next = 0, fresh_done = 0, failed = 0;
+    double fresh_seconds = 0;
+    auto progress = [&]() {
+      const std::size_t done = resumed + fresh_done;
+      const std::size_t left = mine.size() - done;
+      const double eta = fresh_done ? fresh_seconds / double(fresh_done) * double(left) / double(std::min<std::size_t>(workers, std::max<std::size_t>(left, 1))) : std::nan("");
+      const std::string line = fmt::format("modmd sweep: {}/{} done, {} running, {} failed, elapsed {}, ETA {}", done,
+                                           mine.size(), running.size(), failed, hms(now()), fresh_done ? hms(eta) : "?");
+      if (tty) std::fprintf(stderr, "\r%s   ", line.c_str());
+      else if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+    };
+    while (next < todo.size() || !running.empty()) {
+      while (next < todo.size() && running.size() < workers) {
+        Run* r = todo[next++];
+        logline(fmt::format("start {} {}", r->id, r->output));
+        running[spawn(s, *r)] = {r, now()};
+      }
+      if (fresh_done + failed > 0) progress();
+      int st = 0;
+      const pid_t pid = waitpid(-1, &st, 0);
+      if (pid < 0) {
+        if (errno == EINTR) continue;
+        throw RunError("waitpid failed");
+      }
+      auto it = running.find(pid);
+      if (it == running.end()) continue;
+      Run* r = it->second.first;
+      r->seconds = now() - it->second.second;
+      running.erase(it);
+      r->status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      if (r->status == 0 && output_complete(r->output)) {
+        save_seconds(*r);
+        reduce(s, *r);
+        r->done = true;
+        ++fresh_done;
+        fresh_seconds += r->seconds;
+        logline(fmt::format("done {} {:.3f}", r->id, r->seconds));
+      } else {
+        ++failed;
+        logline(fmt::format("failed {} status {}", r->id, r->status));
+        if (tty) std::fprintf(stderr, "\n");
+        std::fprintf(stderr, "modmd sweep: run %s failed (exit status %d): see %s\n", r->id.c_str(), r->status,
+                     fs::path(r->output).replace_extension(".log").c_str());
+        r->done = true;  // in the table with its status, reductions NaN
+      }
+      write_mine();
+    }
+    write_mine();
+    if (tty) std::fprintf(stderr, "\n");
+    std::printf("modmd sweep: %zu runs (%zu run now, %zu resumed, %zu failed) in %.1f s; table %s.csv and %s.h5\n",
+                mine.size(), fresh_done + failed, resumed, failed, now(), stem.c_str(), stem.c_str());
+    return failed ? 1 : 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "modmd sweep: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+}  // namespace modmd::app
