@@ -60,12 +60,16 @@ endforeach()
 add_custom_target(modmd-fuzz-plugins DEPENDS ${modmd_all_plugins})
 # Only the plugins that the scene corpus names (what scripts/sanitize.sh builds, to stay fast).
 file(GLOB scene_corpus ${fuzz_dir}/corpus/scene/*)
+# MODMD_FUZZ_SKIP_PLUGINS: plugins left out of the corpus-plugins target (scripts/sanitize.sh
+# --quick leaves out cell-list, whose CGAL stencil code dominates a sanitizer build); scenes
+# naming them then get the "unknown plugin" diagnostic, which is an accepted outcome.
+set(MODMD_FUZZ_SKIP_PLUGINS "" CACHE STRING "plugins the fuzz corpus target does not build")
 set(corpus_plugins "")
 foreach(f ${scene_corpus})
   file(STRINGS ${f} lines REGEX "plugin *= *\"[a-z0-9-]+\"")
   foreach(l ${lines})
     string(REGEX MATCH "plugin *= *\"([a-z0-9-]+)\"" m "${l}")
-    if(TARGET modmd-plugin-${CMAKE_MATCH_1})
+    if(TARGET modmd-plugin-${CMAKE_MATCH_1} AND NOT CMAKE_MATCH_1 IN_LIST MODMD_FUZZ_SKIP_PLUGINS)
       list(APPEND corpus_plugins modmd-plugin-${CMAKE_MATCH_1})
     endif()
   endforeach()
