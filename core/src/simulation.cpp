@@ -887,7 +887,16 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     // The final state, before the analyzers' finish(): a continued run (more steps) starts here.
     if (S.checkpoint_every > 0 || S.checkpoint_seconds > 0 || (opts.stop && *opts.stop)) st.write_checkpoint_now();
     typename State::Sink sink(st);
-    for (auto& a : st.analyzers) a.obj->finish(sink);
+    for (auto& a : st.analyzers) {
+      try {
+        a.obj->finish(sink);
+      } catch (const RunError&) {
+        throw;
+      } catch (const std::exception& e) {
+        throw RunError(fmt::format("after step {}: {} failed at the end of the run: {}", st.step, a.spec->label,
+                                   e.what()));
+      }
+    }
     for (const auto& [name, ser] : st.series) {  // /observables/<name>/{mean,error} (docs/pipeline.md)
       const BlockEstimate b = block_average(ser.first);
       sum.averages[name] = b;
