@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Reliability of runs (docs/reliability.md): checkpoints, restarts, signals, write failures.
 
-References: an uninterrupted run of the same scene. Every interrupted-and-continued run must
+References: an uninterrupted run of the same scene (LJ with a Langevin thermostat, re-sorting,
+and the rdf and minkowski analyzers, whose end-of-run results need their accumulated samples). Every interrupted-and-continued run must
 produce an output file whose datasets are bit-identical to the uninterrupted one's, and the
 same final state (the final checkpoints compared entry by entry).
 
@@ -62,6 +63,11 @@ every = 10
 plugin = "rdf"
 every = 100
 r_max = 3.0
+[[analyzer]]
+plugin = "minkowski"
+every = 500
+r_count = 6
+r_stop = 1.0
 [output]
 trajectory_every = 20
 checkpoint_every = 100

@@ -145,6 +145,40 @@ class Minkowski final : public Analyzer<D> {
     }
   }
 
+  // Checkpoints: the accumulated g(r) and every sample's functionals (finish() averages them).
+  void save_state(StateArchive& a) const override {
+    a.put("g_sum", g_sum_);
+    a.put_count("g_samples", g_samples_);
+    a.put("radii_used", radii_used_);
+    a.put("rho", rho_);
+    auto flat = [&](const std::vector<std::vector<std::array<double, F>>>& v) {
+      std::vector<double> out;
+      for (const auto& s : v)
+        for (const auto& r : s) out.insert(out.end(), r.begin(), r.end());
+      return out;
+    };
+    a.put("phi", flat(samples_phi_));
+    a.put("dens", flat(samples_dens_));
+    a.put("vbar", flat(samples_vbar_));
+  }
+  void load_state(const StateArchive& a) override {
+    g_sum_ = a.doubles("g_sum");
+    g_samples_ = static_cast<std::size_t>(a.count("g_samples"));
+    radii_used_ = a.doubles("radii_used");
+    rho_ = a.doubles("rho");
+    const std::size_t nr = radii_used_.size(), ns = rho_.size();
+    auto unflat = [&](const std::vector<double>& v, std::vector<std::vector<std::array<double, F>>>& out) {
+      if (v.size() != ns * nr * F) throw std::runtime_error("minkowski: malformed checkpoint samples");
+      out.assign(ns, std::vector<std::array<double, F>>(nr));
+      for (std::size_t i = 0, k = 0; i < ns; ++i)
+        for (std::size_t r = 0; r < nr; ++r)
+          for (int nu = 0; nu < F; ++nu) out[i][r][nu] = v[k++];
+    };
+    unflat(a.doubles("phi"), samples_phi_);
+    unflat(a.doubles("dens"), samples_dens_);
+    unflat(a.doubles("vbar"), samples_vbar_);
+  }
+
   void finish(ObservableSink& out) override {
     const std::size_t ns = samples_phi_.size(), nr = radii_used_.size();
     if (ns == 0) return;
