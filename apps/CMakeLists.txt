@@ -11,6 +11,12 @@ target_link_libraries(modmd PRIVATE modmd_minkowski_geometry)
 find_package(GSL REQUIRED)
 target_sources(modmd PRIVATE modmd/sweep.cpp modmd/fit.cpp)
 target_link_libraries(modmd PRIVATE GSL::gsl)
+# mpirun -n K modmd sweep: only when an MPI development package is installed (libopenmpi-dev)
+find_package(MPI COMPONENTS C QUIET)
+if(MPI_C_FOUND)
+  target_link_libraries(modmd PRIVATE MPI::MPI_C)
+  target_compile_definitions(modmd PRIVATE MODMD_HAVE_MPI)
+endif()
 install(TARGETS modmd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Python tools behind modmd plot/render/export, copied beside the binary: <bin>/../share/modmd/python.

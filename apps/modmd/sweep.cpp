@@ -8,7 +8,10 @@
 // skipped and its reductions read from the file, so a killed sweep continues where it stopped.
 // `--index I --of N` runs every N-th run from I (Slurm arrays); a run of the whole sweep after
 // all shares collects the table. Results: DIR/<stem>.csv and DIR/<stem>.h5 (group /sweep, one
-// dataset per column), one row per run in run order.
+// dataset per column), one row per run in run order. Built with MPI and started by mpirun with
+// more than one rank, rank 0 hands runs to the ranks dynamically (itself included: --workers
+// runs at once on rank 0, default 1; one at a time on the others) and alone reads the outputs
+// (a shared file system) and writes the table.
 #include <fmt/format.h>
 #include <hdf5.h>
 #include <signal.h>
@@ -30,6 +33,12 @@
 
 #include <modmd/error.hpp>
 #include <modmd/observables.hpp>
+
+#ifdef MODMD_HAVE_MPI
+#define OMPI_SKIP_MPICXX 1  // the C API only
+#define MPICH_SKIP_MPICXX 1
+#include <mpi.h>
+#endif
 
 #include <CLI/CLI.hpp>
 #include <toml++/toml.h>
@@ -534,6 +543,62 @@ pid_t spawn(const Sweep& s, const Run& r) {
   }
   return pid;
 }
+
+// MPI: started by mpirun (OpenMPI, MPICH/PMI, PMIx) -> MPI_Init, else no MPI at all.
+struct Mpi {
+  int rank = 0, size = 1;
+  bool on = false;
+  Mpi() {
+#ifdef MODMD_HAVE_MPI
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
+      MPI_Init(nullptr, nullptr);
+      MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+      MPI_Comm_size(MPI_COMM_WORLD, &size);
+      on = true;
+    }
+#else
+    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+      if (const char* n = std::getenv(v); n && std::atoi(n) > 1) without_mpi = true;
+#endif
+  }
+  bool without_mpi = false;  // started by mpirun with several ranks, but built without MPI
+  ~Mpi() {
+#ifdef MODMD_HAVE_MPI
+    if (on) MPI_Finalize();
+#endif
+  }
+  void abort() {
+#ifdef MODMD_HAVE_MPI
+    if (on && size > 1) MPI_Abort(MPI_COMM_WORLD, 2);
+#endif
+  }
+};
+constexpr int kTagRun = 1, kTagStop = 2, kTagDone = 3;
+
+#ifdef MODMD_HAVE_MPI
+int wait_child(pid_t pid) {
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0)
+    if (errno != EINTR) return 127;
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+// ranks > 0: run what rank 0 sends, report {index, status, seconds}
+int mpi_worker(const Sweep& s) {
+  while (true) {
+    long idx = 0;
+    MPI_Status st;
+    MPI_Recv(&idx, 1, MPI_LONG, 0, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+    if (st.MPI_TAG == kTagStop) return 0;
+    const Run& r = s.runs.at(std::size_t(idx));
+    const auto t0 = std::chrono::steady_clock::now();
+    const int status = wait_child(spawn(s, r));
+    double msg[3] = {double(idx), double(status),
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+    MPI_Send(msg, 3, MPI_DOUBLE, 0, kTagDone, MPI_COMM_WORLD);
+  }
+}
+#endif
 }  // namespace
 
 CLI::App* add_sweep_command(CLI::App& app) {
@@ -553,8 +618,18 @@ CLI::App* add_sweep_command(CLI::App& app) {
 
 int cmd_sweep() {
   const SweepArgs& a = args;
+  Mpi mpi;
   try {
+    if (mpi.without_mpi)
+      throw RunError("started by mpirun with several ranks, but this modmd was built without MPI (install an MPI "
+                     "development package, e.g. libopenmpi-dev, and rebuild); use --workers or --index/--of");
     Sweep s = load_sweep(a);
+#ifdef MODMD_HAVE_MPI
+    if (mpi.on && mpi.rank > 0) {
+      if (a.dry_run) return 0;
+      return mpi_worker(s);
+    }
+#endif
     if ((a.index >= 0) != (a.of > 0) || (a.of > 0 && (a.index < 0 || a.index >= a.of)))
       throw RunError("--index I and --of N go together, 0 <= I < N");
     std::vector<Run*> mine;
@@ -591,10 +666,14 @@ int cmd_sweep() {
         todo.push_back(r);
       }
     }
-    unsigned workers = a.workers ? a.workers : std::max(1u, std::thread::hardware_concurrency());
+    unsigned workers = a.workers ? a.workers : mpi.size > 1 ? 1u : std::max(1u, std::thread::hardware_concurrency());
+    std::vector<int> idle_ranks;  // MPI ranks without a run
+    for (int k = 1; k < mpi.size; ++k) idle_ranks.push_back(k);
+    std::map<int, std::pair<Run*, double>> remote;  // rank -> its run
     const bool tty = !a.quiet && isatty(2);
-    std::fprintf(stderr, "modmd sweep: %zu runs, %zu finished before, %zu to do, %u workers; output %s\n", mine.size(),
-                 resumed, todo.size(), workers, s.outdir.c_str());
+    std::fprintf(stderr, "modmd sweep: %zu runs, %zu finished before, %zu to do, %u workers%s; output %s\n",
+                 mine.size(), resumed, todo.size(), workers,
+                 mpi.size > 1 ? fmt::format(" on rank 0 + {} MPI ranks", mpi.size - 1).c_str() : "", s.outdir.c_str());
 
     auto write_mine = [&]() {
       std::vector<const Run*> rows;
@@ -605,36 +684,20 @@ int cmd_sweep() {
     const auto t0 = std::chrono::steady_clock::now();
     auto now = [&]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
     std::map<pid_t, std::pair<Run*, double>> running;
-    std::size_t next = 0, fresh_done = 0, failed = 0;
+    std::size_t next = 0, fresh_done = 0, failed = 0, shown = 0;
     double fresh_seconds = 0;
     auto progress = [&]() {
       const std::size_t done = resumed + fresh_done;
       const std::size_t left = mine.size() - done;
-      const double eta = fresh_done ? fresh_seconds / double(fresh_done) * double(left) / double(std::min<std::size_t>(workers, std::max<std::size_t>(left, 1))) : std::nan("");
+      const double eta = fresh_done ? fresh_seconds / double(fresh_done) * double(left) / double(std::min<std::size_t>(workers + std::size_t(mpi.size - 1), std::max<std::size_t>(left, 1))) : std::nan("");
       const std::string line = fmt::format("modmd sweep: {}/{} done, {} running, {} failed, elapsed {}, ETA {}", done,
-                                           mine.size(), running.size(), failed, hms(now()), fresh_done ? hms(eta) : "?");
+                                           mine.size(), running.size() + remote.size(), failed, hms(now()), fresh_done ? hms(eta) : "?");
       if (tty) std::fprintf(stderr, "\r%s   ", line.c_str());
       else if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
     };
-    while (next < todo.size() || !running.empty()) {
-      while (next < todo.size() && running.size() < workers) {
-        Run* r = todo[next++];
-        logline(fmt::format("start {} {}", r->id, r->output));
-        running[spawn(s, *r)] = {r, now()};
-      }
-      if (fresh_done + failed > 0) progress();
-      int st = 0;
-      const pid_t pid = waitpid(-1, &st, 0);
-      if (pid < 0) {
-        if (errno == EINTR) continue;
-        throw RunError("waitpid failed");
-      }
-      auto it = running.find(pid);
-      if (it == running.end()) continue;
-      Run* r = it->second.first;
-      r->seconds = now() - it->second.second;
-      running.erase(it);
-      r->status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    auto finish = [&](Run* r, int status, double seconds) {
+      r->seconds = seconds;
+      r->status = status;
       if (r->status == 0 && output_complete(r->output)) {
         save_seconds(*r);
         reduce(s, *r);
@@ -651,7 +714,82 @@ int cmd_sweep() {
         r->done = true;  // in the table with its status, reductions NaN
       }
       write_mine();
+    };
+    while (next < todo.size() || !running.empty() || !remote.empty()) {
+      while (next < todo.size() && running.size() < workers) {
+        Run* r = todo[next++];
+        logline(fmt::format("start {} {}", r->id, r->output));
+        running[spawn(s, *r)] = {r, now()};
+      }
+#ifdef MODMD_HAVE_MPI
+      while (next < todo.size() && !idle_ranks.empty()) {
+        Run* r = todo[next++];
+        const int k = idle_ranks.back();
+        idle_ranks.pop_back();
+        logline(fmt::format("start {} {} rank {}", r->id, r->output, k));
+        long idx = long(r->index);
+        MPI_Send(&idx, 1, MPI_LONG, k, kTagRun, MPI_COMM_WORLD);
+        remote[k] = {r, now()};
+      }
+#endif
+      if (fresh_done + failed > 0 && fresh_done + failed != shown) {
+        progress();
+        shown = fresh_done + failed;
+      }
+      if (mpi.size == 1) {  // block on the children
+        int st = 0;
+        const pid_t pid = waitpid(-1, &st, 0);
+        if (pid < 0) {
+          if (errno == EINTR) continue;
+          throw RunError("waitpid failed");
+        }
+        auto it = running.find(pid);
+        if (it == running.end()) continue;
+        Run* r = it->second.first;
+        const double t = now() - it->second.second;
+        running.erase(it);
+        finish(r, WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st), t);
+        continue;
+      }
+#ifdef MODMD_HAVE_MPI
+      // poll children and ranks
+      bool any = false;
+      int st = 0;
+      const pid_t pid = running.empty() ? 0 : waitpid(-1, &st, WNOHANG);
+      if (pid > 0) {
+        any = true;
+        auto it = running.find(pid);
+        if (it != running.end()) {
+          Run* r = it->second.first;
+          const double t = now() - it->second.second;
+          running.erase(it);
+          finish(r, WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st), t);
+        }
+      }
+      int flag = 0;
+      MPI_Status ms;
+      MPI_Iprobe(MPI_ANY_SOURCE, kTagDone, MPI_COMM_WORLD, &flag, &ms);
+      if (flag) {
+        any = true;
+        double msg[3];
+        MPI_Recv(msg, 3, MPI_DOUBLE, ms.MPI_SOURCE, kTagDone, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        auto it = remote.find(ms.MPI_SOURCE);
+        if (it != remote.end()) {
+          Run* r = it->second.first;
+          remote.erase(it);
+          idle_ranks.push_back(ms.MPI_SOURCE);
+          finish(r, int(msg[1]), msg[2]);
+        }
+      }
+      if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+#endif
     }
+#ifdef MODMD_HAVE_MPI
+    for (int k = 1; k < mpi.size; ++k) {
+      long stop = -1;
+      MPI_Send(&stop, 1, MPI_LONG, k, kTagStop, MPI_COMM_WORLD);
+    }
+#endif
     write_mine();
     if (tty) std::fprintf(stderr, "\n");
     std::printf("modmd sweep: %zu runs (%zu run now, %zu resumed, %zu failed) in %.1f s; table %s.csv and %s.h5\n",
@@ -659,6 +797,7 @@ int cmd_sweep() {
     return failed ? 1 : 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "modmd sweep: error: %s\n", e.what());
+    mpi.abort();
     return 2;
   }
 }

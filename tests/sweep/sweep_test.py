@@ -4,6 +4,7 @@
   sweep_test.py expand  MODMD --scene S --work DIR   axes, ranges, zip, sub-sweeps, replicas, seeds (--dry-run)
   sweep_test.py workers MODMD ...   1 worker, 2 workers and two --index/--of shares give the same table
   sweep_test.py resume  MODMD ...   SIGKILL mid-way, re-run: finished runs not repeated, table complete
+  sweep_test.py mpi     MODMD ... --mpirun M   mpirun -n 2 gives the table of 1 worker, runs on both ranks
   sweep_test.py fit     MODMD ...   threshold-power fit recovers x_c and gamma of synthetic data
 """
 import argparse, csv, math, os, random, shutil, signal, subprocess, sys, time
@@ -13,6 +14,7 @@ ap.add_argument("what")
 ap.add_argument("modmd")
 ap.add_argument("--scene", required=True)
 ap.add_argument("--work", required=True)
+ap.add_argument("--mpirun", default="mpirun")
 a = ap.parse_args()
 shutil.rmtree(a.work, ignore_errors=True)
 os.makedirs(a.work)
@@ -187,6 +189,24 @@ elif a.what == "resume":
     # the same as an uninterrupted sweep
     r = sweep(p, "--workers", "2", "-o", os.path.join(a.work, "clean"))
     same_tables(T, table(os.path.join(a.work, "clean", "resume.csv")), "resumed vs uninterrupted")
+
+elif a.what == "mpi":
+    p = write("small.toml", SMALL)
+    r1 = sweep(p, "--workers", "1", "-o", os.path.join(a.work, "w1"))
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
+    t = time.time()
+    r2 = subprocess.run([a.mpirun, "-n", "2", a.modmd, "sweep", p, "-q", "-o", os.path.join(a.work, "mpi")],
+                        capture_output=True, text=True, env=env, timeout=150)
+    print(r2.stdout, r2.stderr[-2000:])
+    check(r1.returncode == 0 and r2.returncode == 0, f"1-worker sweep and mpirun -n 2 exit 0 ({time.time() - t:.1f} s)")
+    T1, T2 = table(os.path.join(a.work, "w1", "small.csv")), table(os.path.join(a.work, "mpi", "small.csv"))
+    check(len(T2) == 4, f"4 rows from mpirun (got {len(T2)})")
+    same_tables(T1, T2, "1 worker vs mpirun -n 2")
+    log = open(os.path.join(a.work, "mpi", "runs.log")).read().splitlines()
+    on1 = [l for l in log if l.startswith("start") and l.endswith("rank 1")]
+    on0 = [l for l in log if l.startswith("start") and "rank" not in l]
+    check(len(on1) >= 1 and len(on0) >= 1, f"runs on rank 0 ({len(on0)}) and rank 1 ({len(on1)})")
+    check(r2.stdout.count("modmd sweep: 4 runs") == 1, "one summary (rank 0 writes, rank 1 only runs)")
 
 elif a.what == "fit":
     # y = A (x - xc)^g above xc, 0 below, Gaussian noise sigma = 0.02 (given as yerr); 30 realisations
