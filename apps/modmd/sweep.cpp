@@ -5,7 +5,8 @@
 // over a final window of a time series; the last value of end-of-run observables). Each run is a
 // separate process, `modmd run BASE --set ... -o DIR/runs/<id>.h5 -q --overwrite`, forked from this
 // binary; `--workers N` run at once. A run whose output has the root attribute complete = 1 is
-// skipped and its reductions read from the file, so a killed sweep continues where it stopped.
+// skipped and its reductions read from the file, so a killed sweep continues where it stopped
+// (only if it was the same run: base scene, overrides and seed, kept in <id>.h5.args).
 // `--index I --of N` runs every N-th run from I (Slurm arrays); a run of the whole sweep after
 // all shares collects the table. Results: DIR/<stem>.csv and DIR/<stem>.h5 (group /sweep, one
 // dataset per column), one row per run in run order. Built with MPI and started by mpirun with
@@ -512,6 +513,22 @@ double load_seconds(const Run& r) {
   return s;
 }
 
+// What a run is: the base scene and its overrides. Kept beside the output (<id>.h5.args) so that
+// a finished output is reused only for the same run (a changed sweep file re-runs what changed).
+std::string run_signature(const Sweep& s, const Run& r) {
+  std::string sig = s.scene.string() + "\n";
+  for (auto& o : r.point.overrides) sig += o + "\n";
+  sig += fmt::format("system.seed={}\n", r.seed);
+  return sig;
+}
+bool same_run(const Sweep& s, const Run& r) {
+  std::ifstream in(r.output + ".args");
+  if (!in) return false;
+  std::stringstream b;
+  b << in.rdbuf();
+  return b.str() == run_signature(s, r);
+}
+
 pid_t spawn(const Sweep& s, const Run& r) {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -523,6 +540,7 @@ pid_t spawn(const Sweep& s, const Run& r) {
   av.push_back("--set");
   av.push_back(fmt::format("system.seed={}", r.seed));
   av.insert(av.end(), {"-o", r.output, "-q", "--overwrite"});
+  std::ofstream(r.output + ".args") << run_signature(s, r);
   const std::string log = (fs::path(r.output).replace_extension(".log")).string();
   const pid_t parent = getpid();
   const pid_t pid = fork();
@@ -657,7 +675,7 @@ int cmd_sweep() {
     std::vector<Run*> todo;
     std::size_t resumed = 0;
     for (auto* r : mine) {
-      if (output_complete(r->output)) {
+      if (output_complete(r->output) && same_run(s, *r)) {
         reduce(s, *r);
         r->done = r->resumed = true;
         r->seconds = load_seconds(*r);

@@ -189,6 +189,15 @@ elif a.what == "resume":
     # the same as an uninterrupted sweep
     r = sweep(p, "--workers", "2", "-o", os.path.join(a.work, "clean"))
     same_tables(T, table(os.path.join(a.work, "clean", "resume.csv")), "resumed vs uninterrupted")
+    # a changed sweep file: the runs whose parameters changed are run again, the others are not
+    p2 = write("resume.toml", text.replace("values = [0.1, 0.2, 0.3, 0.4, 0.5]", "values = [0.1, 0.2, 0.3, 0.45, 0.5]"))
+    n0 = len(open(log).read().splitlines())
+    r = sweep(p2, "--workers", "2", "-o", out)
+    again = [l.split()[1] for l in open(log).read().splitlines()[n0:] if l.startswith("start")]
+    check(r.returncode == 0 and again == ["r0003"], f"after changing f0 of r0003 only it is run again: {again}")
+    T = table(os.path.join(out, "resume.csv"))
+    check(T[3]["f0"] == "0.45" and T[3]["granular_temperature"] != table(os.path.join(a.work, "clean", "resume.csv"))[3]["granular_temperature"],
+          "its row has the new parameter and new reductions")
 
 elif a.what == "mpi":
     p = write("small.toml", SMALL)
