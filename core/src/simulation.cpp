@@ -182,7 +182,12 @@ struct Simulation<D>::State {
     for (const auto& e : analyzers) save_component(c, e);
     return c;
   }
+  // A checkpoint file exists for every run with an output (for signals and failures);
+  // scheduled checkpoints only with checkpoint_every or checkpoint_seconds.
   bool checkpointing() const { return !scene.settings.checkpoint_file.empty(); }
+  bool checkpoints_scheduled() const {
+    return checkpointing() && (scene.settings.checkpoint_every > 0 || scene.settings.checkpoint_seconds > 0);
+  }
   // After a failure in step s: the particles as they were before it, with the components' state
   // as the failure left it (not exact: marked so), in <output>.failed.ckpt.h5, for inspection and
   // for a restart once the cause is fixed. Returns a note for the error message.
@@ -389,7 +394,7 @@ struct Simulation<D>::State {
     // With checkpoints the output is flushed only with them (and its metadata is never evicted
     // in between, H5mdWriter): the file on disk then always is the consistent state of the last
     // checkpoint, whatever happens to the process. Without checkpoints, after every sample.
-    if (wrote && out && !checkpointing()) out->flush();
+    if (wrote && out && !checkpoints_scheduled()) out->flush();
   }
 
   std::vector<std::uint32_t> id_order() const {

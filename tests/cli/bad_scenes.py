@@ -312,7 +312,8 @@ for name, scene in [("nonfinite-random-lj-huge-dt", RANDOM_LJ),
                     ("nonfinite-random-lj-huge-dt-with-trajectory",
                      RANDOM_LJ + "\n[output]\ntrajectory_every = 10\n")]:
     case(name, scene, [NONFINITE_STEP1,
-                       rf"the last good state \(step 0\) was written to {re.escape(OUT)}$",
+                       rf"the last good state \(step 0\) was written to {re.escape(OUT)}; the state before "
+                       rf"step 1 is in {re.escape(OUT[:-3])}\.failed\.ckpt\.h5$",
                        rf"^modmd: {re.escape(OUT)} is incomplete \(attribute complete = 0\)$"],
          code=1, vcode=0, h5=last_good_state_saved)
 # A trap so stiff that the force overflows at step 0 (no integrator needed for steps = 0).
