@@ -23,15 +23,9 @@ enum class Model { Harmonic, Constant };
 
 struct Law {
   double f0, xi0, rupture, c, inv_c;
-  // force / f0 and potential / (S f0) as functions of xi, for both models
+  // force / f0 (with 1/xi given) and potential / (S f0) as functions of xi, for both models
   template <Model M>
-  double force(double xi) const {
-    if (M == Model::Constant && xi > xi0) return -f0;
-    const double x2 = 1.0 / (xi * xi), x4 = x2 * x2, x12 = x4 * x4 * x4;
-    return f0 * (x12 / xi - (xi - 1.0) / c - 1.0);
-  }
-  template <Model M>
-  double force_inv(double xi, double xinv) const {  // the same with 1/xi given
+  double force_inv(double xi, double xinv) const {
     if (M == Model::Constant && xi > xi0) return -f0;
     const double x2 = xinv * xinv, x4 = x2 * x2, x12 = x4 * x4 * x4;
     return f0 * (x12 * xinv - (xi - 1.0) * inv_c - 1.0);
@@ -138,13 +132,13 @@ class CapillaryBridge final : public Force<D> {
     const Box<D>& box = ctx.box;
     std::uint8_t* on = bonds_.on().data();
     const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
-    double* pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
-    double* be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
-    if (be) std::fill(be, be + P.size(), 0.0);
+    bonds::EnergyTally tally;
+    tally.pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
+    tally.be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
+    if (tally.be) std::fill(tally.be, tally.be + P.size(), 0.0);
     double* diss = Fused ? P.field("dissipated_energy").data() : nullptr;
     double* count = Fused ? P.field("bridges").data() : nullptr;
     if constexpr (Fused) begin_commit<M>(ctx);
-    double energy = 0, virial = 0;
     const double rc2 = law_.rupture * law_.rupture;
     const Vec<D>* x = P.x.data();
     Vec<D>* f = P.f.data();
@@ -199,24 +193,12 @@ class CapillaryBridge final : public Force<D> {
         }
         if constexpr (EV) {
           const double u = law_.template potential<M>(xi, S);
-          energy += u;
-          virial += F * r;
-          if (pe) {
-            pe[i] += 0.5 * u;
-            pe[j] += 0.5 * u;
-          }
-          if (be) {
-            be[i] += 0.5 * u;
-            be[j] += 0.5 * u;
-          }
+          tally.add(i, j, u, F * r);
         }
       }
       for (int a = 0; a < D; ++a) f[i][a] += fi[a];
     }
-    if constexpr (EV) {
-      out.energy += energy;
-      out.virial += virial;
-    }
+    if constexpr (EV) tally.into(out);
   }
 
   // The energy a rupture takes away: the stored U_b at the middle of the step in which the pair
@@ -241,12 +223,8 @@ class CapillaryBridge final : public Force<D> {
     double* diss = P.field("dissipated_energy").data();
     double* count = P.field("bridges").data();
     if (!bonds_.lost().empty()) {
-      std::int64_t maxid = 0;
-      for (auto id : P.id) maxid = std::max(maxid, id);
-      std::vector<std::uint32_t> at(static_cast<std::size_t>(maxid) + 1, UINT32_MAX);
-      for (std::size_t i = 0; i < P.size(); ++i) at[static_cast<std::size_t>(P.id[i])] = static_cast<std::uint32_t>(i);
       for (const auto& l : bonds_.lost()) {
-        const std::uint32_t i = at[static_cast<std::size_t>(l.a)], j = at[static_cast<std::size_t>(l.b)];
+        const std::uint32_t i = l.i, j = l.j;
         const double S = (rad ? rad[i] : radius_) + (rad ? rad[j] : radius_);
         Vec<D> d;
         for (int a = 0; a < D; ++a) d[a] = P.x[i][a] - P.x[j][a];

@@ -4,8 +4,8 @@
 // search per pair). The bonds belong to the pair of particle ids: when the list is rebuilt (or
 // the particles re-sorted, which forces a rebuild) the flags are carried over to the new list
 // by id, once per rebuild. A bonded pair missing from the new list is farther apart than the
-// list radius, beyond any rupture distance: it is handed back as lost (the force decides, at the
-// next accepted step, what its rupture dissipated).
+// list radius, beyond any rupture distance: it is handed back as lost, by its current particle
+// indices (the force decides, at the accepted step, what its rupture dissipated).
 #include <algorithm>
 #include <cstdint>
 #include <modmd/component.hpp>
@@ -18,7 +18,7 @@ template <int D>
 class PairBonds {
  public:
   struct Lost {
-    std::int64_t a, b;  // ids
+    std::uint32_t i, j;  // current particle indices (valid until the next re-sort)
   };
 
   // Aligns the flags with the current list; call at the start of every compute() and accept().
@@ -52,10 +52,10 @@ class PairBonds {
     a.put("bond_entries", std::move(idx));
     a.put("bond_list", std::vector<std::uint64_t>{builds_, generation_, on_.size(), aligned_ ? 1u : 0u});
     a.put("bond_ids", ids_);
-    std::vector<std::int64_t> lost;
+    std::vector<std::uint64_t> lost;
     for (const auto& l : lost_) {
-      lost.push_back(l.a);
-      lost.push_back(l.b);
+      lost.push_back(l.i);
+      lost.push_back(l.j);
     }
     a.put("bond_lost", std::move(lost));
   }
@@ -71,9 +71,10 @@ class PairBonds {
       on_[k] = 1;
     }
     ids_ = a.i64("bond_ids");
-    const auto& lost = a.i64("bond_lost");
+    const auto& lost = a.u64("bond_lost");
     lost_.clear();
-    for (std::size_t k = 0; k + 1 < lost.size(); k += 2) lost_.push_back({lost[k], lost[k + 1]});
+    for (std::size_t k = 0; k + 1 < lost.size(); k += 2)
+      lost_.push_back({static_cast<std::uint32_t>(lost[k]), static_cast<std::uint32_t>(lost[k + 1])});
   }
 
  private:
@@ -93,7 +94,7 @@ class PairBonds {
       const std::uint32_t ia = a <= maxid ? index_[static_cast<std::size_t>(a)] : UINT32_MAX;
       const std::uint32_t ib = b <= maxid ? index_[static_cast<std::size_t>(b)] : UINT32_MAX;
       if (ia == UINT32_MAX || ib == UINT32_MAX) continue;  // particle gone
-      if (!mark(L, ia, ib) && !mark(L, ib, ia)) lost_.push_back({a, b});
+      if (!mark(L, ia, ib) && !mark(L, ib, ia)) lost_.push_back({ia, ib});
     }
   }
   bool mark(const PairList& L, std::uint32_t i, std::uint32_t j) {
@@ -118,6 +119,31 @@ class PairBonds {
   std::vector<Lost> lost_;
   std::uint64_t builds_ = 0, generation_ = 0;
   bool aligned_ = false;
+};
+
+// Energy, virial and the per-particle energy fields of a bonded pair kernel, on the evaluations
+// that ask for them: each pair's energy u goes half to each particle (the "energy" field when
+// per-particle energy is requested, the force's own "bridge_energy" field on energy steps).
+struct EnergyTally {
+  double* pe = nullptr;  // fields::energy, or null
+  double* be = nullptr;  // "bridge_energy", or null
+  double energy = 0, virial = 0;
+  void add(std::size_t i, std::size_t j, double u, double F_times_r) {
+    energy += u;
+    virial += F_times_r;
+    if (pe) {
+      pe[i] += 0.5 * u;
+      pe[j] += 0.5 * u;
+    }
+    if (be) {
+      be[i] += 0.5 * u;
+      be[j] += 0.5 * u;
+    }
+  }
+  void into(ForceResult& out) const {
+    out.energy += energy;
+    out.virial += virial;
+  }
 };
 
 }  // namespace modmd::bonds

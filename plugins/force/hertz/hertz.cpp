@@ -89,14 +89,14 @@ class Hertz final : public Force<D> {
     const PairList& L = *ctx.pairs;
     const Box<D>& box = ctx.box;
     const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
-    double* pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
-    double* be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
-    if (be) std::fill(be, be + P.size(), 0.0);
+    bonds::EnergyTally tally;
+    tally.pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
+    tally.be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
+    if (tally.be) std::fill(tally.be, tally.be + P.size(), 0.0);
     const double kn = 4.0 / 3.0 * E_, gamma = gamma_, R0 = radius_;
     const Vec<D>* x = P.x.data();
     const Vec<D>* v = P.v.data();
     Vec<D>* f = P.f.data();
-    double energy = 0, virial = 0;
     for (std::size_t i = 0; i < P.size(); ++i) {
       const std::uint32_t k0 = L.offset[i], k1 = L.offset[i + 1], kimg = L.image[i];
       const Vec<D> xi = x[i];
@@ -127,24 +127,12 @@ class Hertz final : public Force<D> {
         }
         if constexpr (EV) {
           const double u = 0.4 * k_ * delta * delta * sd;  // (8/15) E* sqrt(R_eff) delta^(5/2)
-          energy += u;
-          virial += F * r;
-          if (pe) {
-            pe[i] += 0.5 * u;
-            pe[j] += 0.5 * u;
-          }
-          if (be) {
-            be[i] += 0.5 * u;
-            be[j] += 0.5 * u;
-          }
+          tally.add(i, j, u, F * r);
         }
       }
       for (int a = 0; a < D; ++a) f[i][a] += fi[a];
     }
-    if constexpr (EV) {
-      out.energy += energy;
-      out.virial += virial;
-    }
+    if constexpr (EV) tally.into(out);
   }
 
   // Contact flags and counts at the accepted state; with damping, the energy it dissipates.

@@ -129,15 +129,15 @@ class WillettBridge final : public Force<D> {
     const Box<D>& box = ctx.box;
     const std::uint8_t* on = bonds_.on().data();
     const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
-    double* pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
-    double* be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
-    if (be) std::fill(be, be + P.size(), 0.0);
+    bonds::EnergyTally tally;
+    tally.pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
+    tally.be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
+    if (tally.be) std::fill(tally.be, tally.be + P.size(), 0.0);
     const Law law = law_;
     const double sc = law.sc, R0 = radius_;
     const typename Law::Pair p0 = law.pair(R0 > 0 ? R0 : 1.0, R0 > 0 ? R0 : 1.0);
     const Vec<D>* x = P.x.data();
     Vec<D>* f = P.f.data();
-    double energy = 0, virial = 0;
     for (std::size_t i = 0; i < P.size(); ++i) {
       const std::uint32_t k0 = L.offset[i], k1 = L.offset[i + 1], kimg = L.image[i];
       const Vec<D> xi = x[i];
@@ -162,24 +162,12 @@ class WillettBridge final : public Force<D> {
         }
         if constexpr (EV) {
           const double u = (b ? law.ubridge(p, s) : 0.0) + Law::ucore(p, s);
-          energy += u;
-          virial += F * r;
-          if (pe) {
-            pe[i] += 0.5 * u;
-            pe[j] += 0.5 * u;
-          }
-          if (be) {
-            be[i] += 0.5 * u;
-            be[j] += 0.5 * u;
-          }
+          tally.add(i, j, u, F * r);
         }
       }
       for (int a = 0; a < D; ++a) f[i][a] += fi[a];
     }
-    if constexpr (EV) {
-      out.energy += energy;
-      out.virial += virial;
-    }
+    if constexpr (EV) tally.into(out);
   }
 
   // The stored capillary energy a rupture removes: U_b at the middle of the step that crossed
@@ -207,12 +195,8 @@ class WillettBridge final : public Force<D> {
       return d;
     };
     if (!bonds_.lost().empty()) {  // fell out of a rebuilt list: beyond the list radius, ruptured
-      std::int64_t maxid = 0;
-      for (auto id : P.id) maxid = std::max(maxid, id);
-      std::vector<std::uint32_t> at(static_cast<std::size_t>(maxid) + 1, UINT32_MAX);
-      for (std::size_t i = 0; i < P.size(); ++i) at[static_cast<std::size_t>(P.id[i])] = static_cast<std::uint32_t>(i);
       for (const auto& l : bonds_.lost()) {
-        const std::uint32_t i = at[static_cast<std::size_t>(l.a)], j = at[static_cast<std::size_t>(l.b)];
+        const std::uint32_t i = l.i, j = l.j;
         const Vec<D> d = diff(i, j, true);
         const double u = urupture(P, i, j, d, std::sqrt(dot<D>(d, d)), Rof(i) + Rof(j), law_.pair(Rof(i), Rof(j)));
         diss[i] += 0.5 * u;
