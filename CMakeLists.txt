@@ -37,6 +37,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)     # threads of the hot loops (libgomp comes with g++)
 
 include(cmake/modmdPlugin.cmake)
 

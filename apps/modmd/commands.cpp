@@ -141,10 +141,11 @@ int cmd_run(const RunArgs& a) {
     }
     if (!a.quiet) {
       std::printf("modmd: %llu steps of %zu particles in %.3f s (%.3g s per particle-step), %llu force evaluations, "
-                  "%llu neighbour-list builds\n",
+                  "%llu neighbour-list builds, %d thread%s\n",
                   (unsigned long long)s.steps, s.particles, s.seconds,
                   s.steps ? s.seconds / (double(s.steps) * double(s.particles)) : 0.0,
-                  (unsigned long long)s.force_evaluations, (unsigned long long)s.neighbour_builds);
+                  (unsigned long long)s.force_evaluations, (unsigned long long)s.neighbour_builds, s.threads,
+                  s.threads == 1 ? "" : "s");
       for (const auto& [k, v] : s.last) std::printf("  %-24s %.10g\n", k.c_str(), v);
       if (!output.empty()) std::printf("  output: %s\n", output.c_str());
     }

@@ -93,7 +93,12 @@ const std::vector<CoreSection>& core_sections() {
                                               "the previous one is kept as .ckpt.prev.h5)"))}});
     v.push_back({"run", "the length of the run",
                  {param_int("steps", std::nullopt,
-                            "number of steps; 0 evaluates and samples the initial state only", 0)}});
+                            "number of steps; 0 evaluates and samples the initial state only", 0),
+                  optional_param(param_int("threads", std::nullopt,
+                                           "threads of the force, neighbour and integration loops (default: "
+                                           "OMP_NUM_THREADS if set, else 1); results are bit-reproducible for a "
+                                           "fixed count",
+                                           1, 1024))}});
     v.push_back({"plugins", "where to look for plugins besides the built-in directory and MODMD_PLUGIN_PATH",
                  {[] {
                     ParamSpec p;
@@ -544,6 +549,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
 
   auto run = val.validate(section("run"), core_keys("run"), {}, "[run]", dim, nullptr);
   if (run.count("steps")) S.steps = static_cast<std::uint64_t>(std::get<std::int64_t>(run["steps"]));
+  if (run.count("threads")) S.threads = static_cast<int>(std::get<std::int64_t>(run["threads"]));
 
   auto plug = val.validate(section("plugins"), core_keys("plugins"), {}, "[plugins]", dim, nullptr);
   const fs::path scene_dir = fs::path(source_name).has_parent_path() ? fs::path(source_name).parent_path() : fs::path(".");

@@ -9,14 +9,53 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <set>
 
 #include "modmd/checkpoint.hpp"
+#include "modmd/parallel.hpp"
 #include "modmd/error.hpp"
 #include "modmd/h5md.hpp"
 
 namespace modmd {
+
+// Per-step array work of the pipeline, split over the run's threads (large arrays only: below
+// that the fork costs more than the loop).
+namespace {
+constexpr std::size_t parallel_min = 8192;
+template <class T>
+void parallel_copy(std::vector<T>& dst, const std::vector<T>& src) {
+  dst.resize(src.size());
+  const std::size_t n = src.size();
+  T* d = dst.data();
+  const T* s = src.data();
+#pragma omp parallel for schedule(static) if (n >= parallel_min)
+  for (std::size_t i = 0; i < n; ++i) d[i] = s[i];
+}
+template <class T>
+void parallel_fill(std::vector<T>& dst, const T& value) {
+  const std::size_t n = dst.size();
+  T* d = dst.data();
+#pragma omp parallel for schedule(static) if (n >= parallel_min)
+  for (std::size_t i = 0; i < n; ++i) d[i] = value;
+}
+}  // namespace
+
+int resolve_threads(int requested) {
+  int n = requested;
+  if (n <= 0) {
+    const char* env = std::getenv("OMP_NUM_THREADS");
+    n = env && *env ? std::atoi(env) : 1;  // "4" or "4,2": the first level
+    if (n <= 0) n = 1;
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(n);
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -108,6 +147,7 @@ struct Simulation<D>::State {
   std::uint64_t builds = 0;
   double neighbour_seconds = 0, force_seconds = 0;  // wall time in the finder and in the forces
   bool need_energy_field = false;
+  int threads = 1;
 
   std::unique_ptr<H5mdWriter> out;
   std::map<std::string, double> last;
@@ -284,11 +324,16 @@ struct Simulation<D>::State {
   }
 
   void wrap_positions() {
+    const std::size_t n = p.size();
     if (p.has_image()) {
-      for (std::size_t i = 0; i < p.size(); ++i) box.wrap(p.x[i], p.image[i]);
+#pragma omp parallel for schedule(static) if (n >= parallel_min)
+      for (std::size_t i = 0; i < n; ++i) box.wrap(p.x[i], p.image[i]);
     } else {
-      IVec<D> dummy{};
-      for (std::size_t i = 0; i < p.size(); ++i) box.wrap(p.x[i], dummy);
+#pragma omp parallel for schedule(static) if (n >= parallel_min)
+      for (std::size_t i = 0; i < n; ++i) {
+        IVec<D> dummy{};
+        box.wrap(p.x[i], dummy);
+      }
     }
   }
 
@@ -297,7 +342,7 @@ struct Simulation<D>::State {
     update_neighbours();
     const auto t1 = Clock::now();
     neighbour_seconds += std::chrono::duration<double>(t1 - t0).count();
-    std::fill(p.f.begin(), p.f.end(), Vec<D>{});
+    parallel_fill(p.f, Vec<D>{});
     ForceRequest req = stage == Stage::Final ? request : ForceRequest{};
     req.final_stage = stage == Stage::Final;
     if (req.per_particle_energy) {
@@ -456,8 +501,11 @@ struct Simulation<D>::State {
   template <class V>
   static bool finite(const std::vector<V>& a) {
     double s = 0;
-    for (const auto& x : a)
-      for (int k = 0; k < D; ++k) s += x[k] * 0.0;  // NaN or inf anywhere makes s NaN
+    const std::size_t n = a.size();
+    const V* v = a.data();
+#pragma omp parallel for schedule(static) reduction(+ : s) if (n >= parallel_min)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) s += v[i][k] * 0.0;  // NaN or inf anywhere makes s NaN
     return s == 0.0;
   }
   std::string culprit_energy() {
@@ -527,6 +575,7 @@ struct Simulation<D>::State {
 template <int D>
 Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene)) {
   auto& st = *s_;
+  st.threads = resolve_threads(st.scene.settings.threads);
   for (const auto& spec : st.scene.components) {  // the copy: specs must outlive the caller's scene
     switch (spec.kind) {
       case Kind::Initializer: st.inits.push_back(st.template make<Initializer<D>>(spec)); break;
@@ -824,10 +873,10 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
         st.finder->obj->sort_order(st.p, order);
         if (order.size() == st.p.size()) st.p.reorder(order);
       }
-      st.good_x = st.p.x;
-      st.good_v = st.p.v;
-      if (st.checkpointing()) st.good_f = st.p.f;
-      if (st.p.has_image()) st.good_image = st.p.image;
+      parallel_copy(st.good_x, st.p.x);
+      parallel_copy(st.good_v, st.p.v);
+      if (st.checkpointing()) parallel_copy(st.good_f, st.p.f);
+      if (st.p.has_image()) parallel_copy(st.good_image, st.p.image);
       const bool sampled = st.any_sample(s);
       st.request = sampled ? st.request_for(s) : ForceRequest{};
       st.step = s;
@@ -924,6 +973,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   sum.neighbour_seconds = st.neighbour_seconds;
   sum.force_seconds = st.force_seconds;
   sum.particles = st.p.size();
+  sum.threads = st.threads;
   sum.last = st.last;
   return sum;
 }

@@ -14,3 +14,12 @@ set_tests_properties(physics.nve-energy PROPERTIES TIMEOUT 600)
 add_executable(test_cell_geometries test_cell_geometries.cpp)
 target_link_libraries(test_cell_geometries PRIVATE modmd_test_main)
 add_test(NAME physics.cell-geometries COMMAND test_cell_geometries)
+
+add_executable(test_threads test_threads.cpp)
+target_link_libraries(test_threads PRIVATE modmd_test_main)
+add_test(NAME physics.threads COMMAND test_threads)
+# the same with the portable (non-AVX-512) kernels
+add_test(NAME physics.threads.portable COMMAND test_threads)
+set_tests_properties(physics.threads.portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
+add_test(NAME physics.lj-forces.portable COMMAND test_lj_forces)
+set_tests_properties(physics.lj-forces.portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)

@@ -49,6 +49,7 @@ struct SceneSettings {
   double checkpoint_seconds = 0;       // wall time; 0: off
   std::string checkpoint_file;         // "" when there is no output file and none was named
   std::uint64_t steps = 0;
+  int threads = 0;  // [run] threads; 0: not given (OMP_NUM_THREADS, else 1: modmd::resolve_threads)
   std::vector<std::filesystem::path> plugin_path;
 };
 

@@ -38,6 +38,7 @@ struct RunSummary {
   double neighbour_seconds = 0;  // wall time spent in neighbour-list checks and builds
   double force_seconds = 0;      // wall time spent in force evaluations (including step 0)
   std::size_t particles = 0;
+  int threads = 1;                 // threads of the run ([run] threads, OMP_NUM_THREADS)
   std::map<std::string, double> last;  // last value of every scalar observable
   std::map<std::string, BlockEstimate> averages;  // block average of every scalar observable
   bool interrupted = false;        // stopped by RunOptions::stop before the last step

@@ -6,7 +6,18 @@
 // truncated potential are optional (not for force-shifted, whose difference from the full
 // potential is not confined to r > r_c).
 #include <cmath>
+#include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define MODMD_LJ_AVX512 1
+// GCC 12 warns about the undefined pass-through operands inside <avx512fintrin.h> itself
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#else
+#define MODMD_LJ_AVX512 0
+#endif
 
 namespace {
 using namespace modmd;
@@ -73,14 +84,79 @@ class LennardJones final : public Force<D> {
     auto& P = ctx.particles;
     const PairList& L = *ctx.pairs;
     const Box<D>& box = ctx.box;
-    const Vec<D>* x = P.x.data();
-    Vec<D>* f = P.f.data();
-    const std::uint32_t* off = L.offset.data();
-    const std::uint32_t* nb = L.j.data();
-    double* pe = PerParticle ? P.field(fields::energy).data() : nullptr;
     const std::size_t n = P.size();
-    const double rc2 = rc2_, sig2 = sig2_, e4 = 4.0 * eps_, e24 = 24.0 * eps_, us = ushift_, fc = fc_, rc = rc_;
-    double energy = 0, virial = 0;
+    Kernel k;
+    k.x = &P.x.data()->front();
+    k.off = L.offset.data();
+    k.img = L.image.data();
+    k.nb = L.j.data();
+    k.rc2 = rc2_, k.sig2 = sig2_, k.e4 = 4.0 * eps_, k.e24 = 24.0 * eps_, k.us = ushift_, k.fc = fc_, k.rc = rc_;
+    for (int a = 0; a < D; ++a) {
+      k.Lp[a] = box.periodic(a) ? box.length(a) : 0.0;
+      k.invL[a] = box.periodic(a) ? 1.0 / box.length(a) : 0.0;
+    }
+    double* pe = PerParticle ? P.field(fields::energy).data() : nullptr;
+    // Threads: fixed ranges of rows with equal pair counts (parallel.hpp); per-particle energies
+    // (sampled steps only) in one thread, so that pe needs no per-thread copies.
+    const int T = PerParticle || n < 2048 ? 1 : thread_count();
+    split_rows(k.off, n, T, bounds_);
+    scratch_.prepare(n, T);
+    part_.assign(2 * static_cast<std::size_t>(T), 0.0);
+    const bool simd = D == 3 && !PerParticle && cpu_has_avx512();
+    Vec<D>* f = P.f.data();
+#pragma omp parallel num_threads(T) if (T > 1)
+    {
+      const int t = T > 1 ? thread_index() : 0;
+      Vec<D>* ft = scratch_.target(t, f);
+      double e = 0, w = 0;
+      const std::size_t lo = bounds_[t], hi = bounds_[t + 1];
+      if constexpr (D == 3) {
+        if (simd) rows_avx512<EV, FS>(k, &ft->front(), lo, hi, e, w);
+        else rows<EV, PerParticle, FS>(k, ft, pe, lo, hi, e, w);
+      } else {
+        rows<EV, PerParticle, FS>(k, ft, pe, lo, hi, e, w);
+      }
+      part_[2 * t] = e;
+      part_[2 * t + 1] = w;
+      if (T > 1) {
+#pragma omp barrier
+        std::size_t a, b;
+        thread_range(n, t, T, a, b);
+        scratch_.reduce(f, a, b);
+      }
+    }
+    if constexpr (EV) {
+      double energy = 0, virial = 0;
+      for (int t = 0; t < T; ++t) {  // in thread order: reproducible for a fixed count
+        energy += part_[2 * t];
+        virial += part_[2 * t + 1];
+      }
+      if (tail_) {
+        const double rho = static_cast<double>(n) / box.volume();
+        energy += static_cast<double>(n) * tail_energy_per_particle(rho);
+        virial += D * box.volume() * tail_pressure(rho);  // p = (2K + W) / (D V)
+        if constexpr (PerParticle)
+          for (std::size_t i = 0; i < n; ++i) pe[i] += tail_energy_per_particle(rho);
+      }
+      out.energy += energy;
+      out.virial += virial;
+    }
+  }
+
+  // What the kernels read: positions as x0 y0 z0 x1 ..., the list, the constants.
+  struct Kernel {
+    const double* x;
+    const std::uint32_t *off, *img, *nb;
+    double rc2, sig2, e4, e24, us, fc, rc;
+    double Lp[3] = {0, 0, 0}, invL[3] = {0, 0, 0};  // box length and 1/L on periodic axes, else 0
+  };
+
+  // Portable kernel: rows [lo, hi), forces into f (this thread's array).
+  template <bool EV, bool PerParticle, bool FS>
+  static void rows(const Kernel& k, Vec<D>* f, double* pe, std::size_t lo, std::size_t hi, double& energy,
+                   double& virial) {
+    const Vec<D>* x = reinterpret_cast<const Vec<D>*>(k.x);
+    const double rc2 = k.rc2, sig2 = k.sig2, e4 = k.e4, e24 = k.e24, us = k.us, fc = k.fc, rc = k.rc;
     // One pair, given the displacement d = x_i - x_j (nearest image).
     auto pair = [&](std::size_t i, std::uint32_t j, const Vec<D>& d, Vec<D>& fi) {
       const double r2 = dot<D>(d, d);
@@ -94,9 +170,9 @@ class LennardJones final : public Force<D> {
         r = std::sqrt(r2);
         fr -= fc / r;
       }
-      for (int k = 0; k < D; ++k) {
-        fi[k] += fr * d[k];
-        f[j][k] -= fr * d[k];
+      for (int a = 0; a < D; ++a) {
+        fi[a] += fr * d[a];
+        f[j][a] -= fr * d[a];
       }
       if constexpr (EV) {
         double u = e4 * s6 * (s6 - 1.0) - us;
@@ -109,38 +185,149 @@ class LennardJones final : public Force<D> {
         }
       }
     };
-    const std::uint32_t* img = L.image.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = lo; i < hi; ++i) {
       const Vec<D> xi = x[i];
       Vec<D> fi{};
-      for (std::uint32_t q = off[i]; q < img[i]; ++q) {  // plain differences
-        const std::uint32_t j = nb[q];
+      for (std::uint32_t q = k.off[i]; q < k.img[i]; ++q) {  // plain differences
+        const std::uint32_t j = k.nb[q];
         Vec<D> d;
-        for (int k = 0; k < D; ++k) d[k] = xi[k] - x[j][k];
+        for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
         pair(i, j, d, fi);
       }
-      for (std::uint32_t q = img[i]; q < off[i + 1]; ++q) {  // across a periodic face
-        const std::uint32_t j = nb[q];
+      for (std::uint32_t q = k.img[i]; q < k.off[i + 1]; ++q) {  // across a periodic face
+        const std::uint32_t j = k.nb[q];
         Vec<D> d;
-        for (int k = 0; k < D; ++k) d[k] = xi[k] - x[j][k];
-        box.minimum_image(d);
+        for (int a = 0; a < D; ++a) {
+          d[a] = xi[a] - x[j][a];
+          d[a] -= k.Lp[a] * (static_cast<double>(static_cast<int>(d[a] * k.invL[a] + 8.5)) - 8.0);  // Box::minimum_image
+        }
         pair(i, j, d, fi);
       }
-      for (int k = 0; k < D; ++k) f[i][k] += fi[k];
-    }
-    if constexpr (EV) {
-      if (tail_) {
-        const double rho = static_cast<double>(n) / box.volume();
-        energy += static_cast<double>(n) * tail_energy_per_particle(rho);
-        virial += D * box.volume() * tail_pressure(rho);  // p = (2K + W) / (D V)
-        if constexpr (PerParticle)
-          for (std::size_t i = 0; i < n; ++i) pe[i] += tail_energy_per_particle(rho);
-      }
-      out.energy += energy;
-      out.virial += virial;
+      for (int a = 0; a < D; ++a) f[i][a] += fi[a];
     }
   }
 
+#if MODMD_LJ_AVX512
+  // AVX-512 kernel (3D): 8 partners at a time. Their positions come with one 256-bit load each
+  // and a transpose (cheaper than three gathers), the forces on them go back the same way (the
+  // 8 indices of a chunk are distinct: one row of a half list). Lanes beyond the cutoff are
+  // masked, so there is no branch per pair. Measured alternatives: gathers + scatters, and
+  // scalar updates of the partners through a stack buffer (docs/performance.md).
+  // (x, y, z) of particles a and b (offsets 3a, 3b) as [xa ya za 0 | xb yb zb 0]; the masked
+  // loads never touch the double after z (the last particle has none).
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d pack(const double* X,
+                                                                                              std::uint32_t a,
+                                                                                              std::uint32_t b) {
+    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_maskz_loadu_pd(0x7, X + a)),
+                              _mm256_maskz_loadu_pd(0x7, X + b), 1);
+  }
+  // f[j] -= g for the partner at offset 3j, if its lane is within the cutoff.
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline void update(double* F,
+                                                                                              std::uint32_t j3,
+                                                                                              __m256d g,
+                                                                                              __mmask8 m) {
+    _mm256_mask_storeu_pd(F + j3, m, _mm256_sub_pd(_mm256_maskz_loadu_pd(0x7, F + j3), g));
+  }
+  static constexpr __mmask8 lane(__mmask8 c, int l) { return static_cast<__mmask8>(((c >> l) & 1) * 0x7); }
+
+  template <bool EV, bool FS>
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) static void rows_avx512(const Kernel& k, double* F,
+                                                                               std::size_t lo, std::size_t hi,
+                                                                               double& energy, double& virial) {
+    const double* X = k.x;
+    const __m512d rc2 = _mm512_set1_pd(k.rc2), sig2 = _mm512_set1_pd(k.sig2), e4 = _mm512_set1_pd(k.e4),
+                  e24 = _mm512_set1_pd(k.e24), us = _mm512_set1_pd(k.us), fc = _mm512_set1_pd(k.fc),
+                  rc = _mm512_set1_pd(k.rc), one = _mm512_set1_pd(1.0), two = _mm512_set1_pd(2.0),
+                  zero = _mm512_setzero_pd();
+    const __m512d Lx = _mm512_set1_pd(k.Lp[0]), Ly = _mm512_set1_pd(k.Lp[1]), Lz = _mm512_set1_pd(k.Lp[2]);
+    const __m512d ix = _mm512_set1_pd(k.invL[0]), iy = _mm512_set1_pd(k.invL[1]), iz = _mm512_set1_pd(k.invL[2]);
+    const __m512i sel_a = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);   // lanes 0 1 8 9 4 5 12 13
+    const __m512i sel_b = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);  // lanes 2 3 10 11 6 7 14 15
+    __m512d en = zero, vir = zero;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const __m512d xi = _mm512_set1_pd(X[3 * i]), yi = _mm512_set1_pd(X[3 * i + 1]), zi = _mm512_set1_pd(X[3 * i + 2]);
+      __m512d fx = zero, fy = zero, fz = zero;
+      const std::uint32_t q0 = k.off[i], qi = k.img[i], q1 = k.off[i + 1];
+      for (std::uint32_t q = q0; q < q1; q += 8) {
+        const std::uint32_t rem = q1 - q;
+        const __mmask8 m = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
+        // the 8 partners' (x, y, z): one masked 256-bit load each, transposed to x, y, z vectors
+        const std::uint32_t* jq = k.nb + q;
+        std::uint32_t jl[8];
+        if (rem >= 8) {
+          for (int l = 0; l < 8; ++l) jl[l] = 3 * jq[l];
+        } else {
+          for (std::uint32_t l = 0; l < 8; ++l) jl[l] = 3 * jq[l < rem ? l : 0];  // spare lanes repeat lane 0
+        }
+        const __m512d a0 = pack(X, jl[0], jl[4]), a1 = pack(X, jl[1], jl[5]), a2 = pack(X, jl[2], jl[6]),
+                      a3 = pack(X, jl[3], jl[7]);
+        const __m512d t0 = _mm512_unpacklo_pd(a0, a1), t1 = _mm512_unpackhi_pd(a0, a1);  // x0 x1 z0 z1 x4 x5 z4 z5; y..
+        const __m512d t2 = _mm512_unpacklo_pd(a2, a3), t3 = _mm512_unpackhi_pd(a2, a3);
+        __m512d dx = _mm512_sub_pd(xi, _mm512_permutex2var_pd(t0, sel_a, t2));
+        __m512d dy = _mm512_sub_pd(yi, _mm512_permutex2var_pd(t1, sel_a, t3));
+        __m512d dz = _mm512_sub_pd(zi, _mm512_permutex2var_pd(t0, sel_b, t2));
+        if (q + 8 > qi) {  // the chunk reaches the partners across a periodic face
+          constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+          dx = _mm512_fnmadd_pd(Lx, _mm512_roundscale_pd(_mm512_mul_pd(dx, ix), rnd), dx);
+          dy = _mm512_fnmadd_pd(Ly, _mm512_roundscale_pd(_mm512_mul_pd(dy, iy), rnd), dy);
+          dz = _mm512_fnmadd_pd(Lz, _mm512_roundscale_pd(_mm512_mul_pd(dz, iz), rnd), dz);
+        }
+        const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+        const __mmask8 c = _mm512_mask_cmp_pd_mask(m, r2, rc2, _CMP_LT_OQ);
+        if (!c) continue;
+        const __m512d ir2 = _mm512_maskz_div_pd(c, one, r2);
+        const __m512d s2 = _mm512_mul_pd(sig2, ir2);
+        const __m512d s6 = _mm512_mul_pd(_mm512_mul_pd(s2, s2), s2);
+        __m512d fr = _mm512_mul_pd(_mm512_mul_pd(e24, s6), _mm512_mul_pd(_mm512_fmsub_pd(two, s6, one), ir2));
+        __m512d r = zero;
+        if constexpr (FS) {
+          r = _mm512_maskz_sqrt_pd(c, r2);
+          fr = _mm512_mask_sub_pd(fr, c, fr, _mm512_maskz_div_pd(c, fc, r));
+        }
+        const __m512d gx = _mm512_mul_pd(fr, dx), gy = _mm512_mul_pd(fr, dy), gz = _mm512_mul_pd(fr, dz);
+        fx = _mm512_add_pd(fx, gx);
+        fy = _mm512_add_pd(fy, gy);
+        fz = _mm512_add_pd(fz, gz);
+        {  // Newton's third law: the transpose back to (gx, gy, gz, 0) per partner, then 256-bit updates
+          const __m512d u0 = _mm512_permutex2var_pd(gx, sel_a, gz), u2 = _mm512_permutex2var_pd(gx, sel_b, gz);
+          const __m512d v1 = _mm512_permutex2var_pd(gy, sel_a, zero), v3 = _mm512_permutex2var_pd(gy, sel_b, zero);
+          const __m512d b0 = _mm512_unpacklo_pd(u0, v1), b1 = _mm512_unpackhi_pd(u0, v1);  // lanes 0|4, 1|5
+          const __m512d b2 = _mm512_unpacklo_pd(u2, v3), b3 = _mm512_unpackhi_pd(u2, v3);  // lanes 2|6, 3|7
+          update(F, jl[0], _mm512_castpd512_pd256(b0), lane(c, 0));
+          update(F, jl[1], _mm512_castpd512_pd256(b1), lane(c, 1));
+          update(F, jl[2], _mm512_castpd512_pd256(b2), lane(c, 2));
+          update(F, jl[3], _mm512_castpd512_pd256(b3), lane(c, 3));
+          update(F, jl[4], _mm512_extractf64x4_pd(b0, 1), lane(c, 4));
+          update(F, jl[5], _mm512_extractf64x4_pd(b1, 1), lane(c, 5));
+          update(F, jl[6], _mm512_extractf64x4_pd(b2, 1), lane(c, 6));
+          update(F, jl[7], _mm512_extractf64x4_pd(b3, 1), lane(c, 7));
+        }
+        if constexpr (EV) {
+          __m512d u = _mm512_maskz_sub_pd(c, _mm512_mul_pd(_mm512_mul_pd(e4, s6), _mm512_sub_pd(s6, one)), us);
+          if constexpr (FS) u = _mm512_mask3_fmadd_pd(_mm512_sub_pd(r, rc), fc, u, c);  // lanes beyond r_c keep u = 0
+          en = _mm512_add_pd(en, u);
+          vir = _mm512_fmadd_pd(fr, r2, vir);
+        }
+      }
+      F[3 * i] += _mm512_reduce_add_pd(fx);
+      F[3 * i + 1] += _mm512_reduce_add_pd(fy);
+      F[3 * i + 2] += _mm512_reduce_add_pd(fz);
+    }
+    if constexpr (EV) {
+      energy += _mm512_reduce_add_pd(en);
+      virial += _mm512_reduce_add_pd(vir);
+    }
+  }
+#else
+  template <bool EV, bool FS>
+  static void rows_avx512(const Kernel& k, double* F, std::size_t lo, std::size_t hi, double& e, double& w) {
+    rows<EV, false, FS>(k, reinterpret_cast<Vec<D>*>(F), nullptr, lo, hi, e, w);
+  }
+#endif
+
+  std::vector<std::size_t> bounds_;
+  ForceScratch<D> scratch_;
+  std::vector<double> part_;
   double eps_, sigma_, rc_;
   bool shift_, tail_, fshift_ = false;
   double rc2_, sig2_, ushift_, fc_;

@@ -6,9 +6,21 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <array>
+#include <cstring>
+#include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
 
 #include "tiling.hpp"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define MODMD_CELLS_AVX512 1
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#else
+#define MODMD_CELLS_AVX512 0
+#endif
 
 namespace {
 using namespace modmd;
@@ -40,11 +52,16 @@ class CellList final : public NeighbourFinder<D> {
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
     if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
     const double lim2 = 0.25 * skin_ * skin_;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const Vec<D> d = box.displacement(p.x[i], x0_[i]);
-      if (dot<D>(d, d) > lim2) return true;
+    const std::size_t n = p.size();
+    const Vec<D>* x = p.x.data();
+    const Vec<D>* x0 = x0_.data();
+    int moved = 0;  // no early exit: the loop vectorises and splits over the threads
+#pragma omp parallel for schedule(static) reduction(| : moved) if (n >= 8192)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec<D> d = box.displacement(x[i], x0[i]);
+      moved |= dot<D>(d, d) > lim2;
     }
-    return false;
+    return moved != 0;
   }
 
   void build(const Particles<D>& p, const Box<D>& box) override {
@@ -81,55 +98,67 @@ class CellList final : public NeighbourFinder<D> {
       position_[i] = fill_[cell_of_[i]]++;
       members_[position_[i]] = static_cast<std::uint32_t>(i);
     }
-    xs_.resize(n);  // positions in cell order: the candidate loop streams through memory
-    for (std::size_t m = 0; m < n; ++m) xs_[m] = p.x[members_[m]];
+    // Positions in cell order, one array per axis: the candidate loop streams through memory.
+    for (int k = 0; k < D; ++k) xs_[k].resize(n);
+    for (std::size_t m = 0; m < n; ++m)
+      for (int k = 0; k < D; ++k) xs_[k][m] = p.x[members_[m]][k];
 
     // The half list, particle by particle; within a row the partners whose plain difference is
     // the nearest image come first (see PairList). Candidates come in runs of cells that are
     // consecutive in memory; the loop over a run is branch-free (every candidate is written,
     // the fill counters advance only for pairs within the radius).
+    // Threads: thread t makes the rows of particles [lo_t, hi_t) into its own region of j
+    // (capacity from the last build); the regions are then moved together. A region that
+    // overflows (the first build, or a much denser state) grows and the build is repeated.
     list_.offset.resize(n + 1);
     list_.image.resize(n);
-    std::size_t np = 0;
-    std::uint64_t examined = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      list_.offset[i] = static_cast<std::uint32_t>(np);
-      const std::uint32_t c = cell_of_[i];
-      const Vec<D> xi = p.x[i];
-      const std::uint32_t own = position_[i];
-      std::size_t candidates = 0;
-      const cells::Run* rb = tiling_.stencil_begin(c);
-      const cells::Run* re = tiling_.stencil_end(c);
-      for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
-      if (list_.j.size() < np + candidates) list_.j.resize(2 * (np + candidates));
-      if (wrapped_.size() < candidates) wrapped_.resize(candidates);
-      std::uint32_t* out = list_.j.data() + np;
-      std::uint32_t* wout = wrapped_.data();
-      std::size_t a = 0, w = 0;
-      for (const cells::Run* run = rb; run != re; ++run) {
-        // the run that starts with the own cell begins after i (pairs i < j within a cell)
-        const std::uint32_t m0 = run->first == c ? own + 1 : start_[run->first];
-        const std::uint32_t m1 = start_[run->last + 1];
-        for (std::uint32_t m = m0; m < m1; ++m) {
-          Vec<D> d;
-          bool plain = true;
-          for (int k = 0; k < D; ++k) {
-            d[k] = xi[k] - xs_[m][k];
-            plain &= std::fabs(d[k]) <= half_L[k];
-          }
-          box.minimum_image(d);
-          const bool in = dot<D>(d, d) < r2;
-          const std::uint32_t j = members_[m];
-          out[a] = j;
-          wout[w] = j;
-          a += in & plain;
-          w += in & !plain;
-        }
+    const int T = n >= 4096 ? thread_count() : 1;
+    if (caps_.size() != static_cast<std::size_t>(T)) caps_.assign(static_cast<std::size_t>(T), 0);
+    used_.assign(static_cast<std::size_t>(T), 0);
+    need_.assign(static_cast<std::size_t>(T), 0);
+    examined_.assign(static_cast<std::size_t>(T), 0);
+    wrapped_.resize(static_cast<std::size_t>(T));
+    base_.resize(static_cast<std::size_t>(T) + 1);
+    Geometry g{r2, {}, {}, {}};
+    for (int k = 0; k < D; ++k) {
+      g.half_L[k] = half_L[k];
+      g.Lp[k] = box.periodic(k) ? box.length(k) : 0.0;
+      g.invL[k] = box.periodic(k) ? 1.0 / box.length(k) : 0.0;
+    }
+    const bool simd = D == 3 && cpu_has_avx512();
+    for (int attempt = 0;; ++attempt) {
+      base_[0] = 0;
+      for (int t = 0; t < T; ++t) base_[t + 1] = base_[t] + caps_[t];
+      if (list_.j.size() < base_[T]) list_.j.resize(base_[T]);
+      bool over = false;
+#pragma omp parallel num_threads(T) if (T > 1) reduction(|| : over)
+      {
+        const int t = T > 1 ? thread_index() : 0;
+        std::size_t lo, hi;
+        thread_range(n, t, T, lo, hi);
+        if (simd) over = !rows<true>(g, lo, hi, t);
+        else over = !rows<false>(g, lo, hi, t);
       }
-      examined += candidates - (own + 1 - start_[c]);
-      list_.image[i] = static_cast<std::uint32_t>(np + a);
-      std::copy(wout, wout + w, out + a);
-      np += a + w;
+      if (!over) break;
+      for (int t = 0; t < T; ++t) caps_[t] = std::max(caps_[t], need_[t]);
+    }
+    // Move the regions together and shift their rows' offsets.
+    std::size_t np = used_[0];
+    for (int t = 1; t < T; ++t) {
+      std::memmove(list_.j.data() + np, list_.j.data() + base_[t], used_[t] * sizeof(std::uint32_t));
+      const std::uint32_t shift = static_cast<std::uint32_t>(base_[t] - np);
+      std::size_t lo, hi;
+      thread_range(n, t, T, lo, hi);
+      for (std::size_t i = lo; i < hi; ++i) {
+        list_.offset[i] -= shift;
+        list_.image[i] -= shift;
+      }
+      np += used_[t];
+    }
+    std::uint64_t examined = 0;
+    for (int t = 0; t < T; ++t) {
+      examined += examined_[t];
+      caps_[t] = std::max(caps_[t], used_[t] + used_[t] / 8 + 4096);  // room to grow before the next build
     }
     list_.j.resize(np);
     list_.offset[n] = static_cast<std::uint32_t>(np);
@@ -144,6 +173,117 @@ class CellList final : public NeighbourFinder<D> {
   }
 
   const PairList& pairs() const override { return list_; }
+
+  struct Geometry {
+    double r2;
+    Vec<D> half_L, Lp, invL;  // half the periodic lengths (inf if not periodic); L and 1/L (0 if not)
+  };
+
+  // Rows [lo, hi) into thread t's region. false: the region is too small (need_[t] says how
+  // large it should be).
+  template <bool Simd>
+  bool rows(const Geometry& g, std::size_t lo, std::size_t hi, int t) {
+    std::uint32_t* const region = list_.j.data() + base_[t];
+    const std::size_t cap = caps_[t];
+    auto& wrapped = wrapped_[t];
+    std::size_t used = 0;
+    std::uint64_t examined = 0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const std::uint32_t c = cell_of_[i];
+      const std::uint32_t own = position_[i];
+      std::size_t candidates = 0;
+      const cells::Run* rb = tiling_.stencil_begin(c);
+      const cells::Run* re = tiling_.stencil_end(c);
+      for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
+      if (used + candidates + 16 > cap) {  // estimate what the region needs: the rows so far, extrapolated
+        const double per_row = static_cast<double>(used + candidates) / static_cast<double>(i - lo + 1);
+        need_[t] = static_cast<std::size_t>(per_row * static_cast<double>(hi - lo) * 1.1) + candidates + 4096;
+        return false;
+      }
+      if (wrapped.size() < candidates + 16) wrapped.resize(2 * (candidates + 16));
+      std::uint32_t* out = region + used;
+      std::uint32_t* wout = wrapped.data();
+      const std::size_t begin = base_[t] + used;
+      list_.offset[i] = static_cast<std::uint32_t>(begin);
+      std::size_t a = 0, w = 0;
+      for (const cells::Run* run = rb; run != re; ++run) {
+        // the run that starts with the own cell begins after i (pairs i < j within a cell)
+        const std::uint32_t m0 = run->first == c ? own + 1 : start_[run->first];
+        const std::uint32_t m1 = start_[run->last + 1];
+        if constexpr (Simd && D == 3) {
+          candidates_avx512(g, i, m0, m1, out, wout, a, w);
+        } else {
+          for (std::uint32_t m = m0; m < m1; ++m) {
+            Vec<D> d;
+            bool plain = true;
+            for (int k = 0; k < D; ++k) {
+              d[k] = xs_[k][own] - xs_[k][m];
+              plain &= std::fabs(d[k]) <= g.half_L[k];
+              d[k] -= g.Lp[k] * (static_cast<double>(static_cast<int>(d[k] * g.invL[k] + 8.5)) - 8.0);  // Box::minimum_image
+            }
+            const bool in = dot<D>(d, d) < g.r2;
+            const std::uint32_t j = members_[m];
+            out[a] = j;
+            wout[w] = j;
+            a += in & plain;
+            w += in & !plain;
+          }
+        }
+      }
+      examined += candidates - (own + 1 - start_[c]);
+      list_.image[i] = static_cast<std::uint32_t>(begin + a);
+      std::copy(wout, wout + w, out + a);
+      used += a + w;
+    }
+    used_[t] = used;
+    examined_[t] = examined;
+    return true;
+  }
+
+#if MODMD_CELLS_AVX512
+  // Candidates m0..m1-1 of particle i, 8 at a time: distances in SIMD, the partners within the
+  // radius compressed into out (plain) and wout (across a periodic face) in candidate order,
+  // exactly as the portable loop (same arithmetic, no fused multiply-add).
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) void candidates_avx512(const Geometry& g, std::size_t i,
+                                                                              std::uint32_t m0, std::uint32_t m1,
+                                                                              std::uint32_t* out, std::uint32_t* wout,
+                                                                              std::size_t& a, std::size_t& w) const {
+    const double* X = xs_[0].data();
+    const double* Y = xs_[1].data();
+    const double* Z = xs_[2].data();
+    const std::uint32_t own = position_[i];
+    const __m512d xi = _mm512_set1_pd(X[own]), yi = _mm512_set1_pd(Y[own]), zi = _mm512_set1_pd(Z[own]);
+    const __m512d hx = _mm512_set1_pd(g.half_L[0]), hy = _mm512_set1_pd(g.half_L[1]), hz = _mm512_set1_pd(g.half_L[2]);
+    const __m512d Lx = _mm512_set1_pd(g.Lp[0]), Ly = _mm512_set1_pd(g.Lp[1]), Lz = _mm512_set1_pd(g.Lp[2]);
+    const __m512d ix = _mm512_set1_pd(g.invL[0]), iy = _mm512_set1_pd(g.invL[1]), iz = _mm512_set1_pd(g.invL[2]);
+    const __m512d r2max = _mm512_set1_pd(g.r2);
+    constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+    for (std::uint32_t m = m0; m < m1; m += 8) {
+      const std::uint32_t rem = m1 - m;
+      const __mmask8 k = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
+      __m512d dx = _mm512_sub_pd(xi, _mm512_maskz_loadu_pd(k, X + m));
+      __m512d dy = _mm512_sub_pd(yi, _mm512_maskz_loadu_pd(k, Y + m));
+      __m512d dz = _mm512_sub_pd(zi, _mm512_maskz_loadu_pd(k, Z + m));
+      const __mmask8 plain = _mm512_cmp_pd_mask(_mm512_abs_pd(dx), hx, _CMP_LE_OQ) &
+                             _mm512_cmp_pd_mask(_mm512_abs_pd(dy), hy, _CMP_LE_OQ) &
+                             _mm512_cmp_pd_mask(_mm512_abs_pd(dz), hz, _CMP_LE_OQ);
+      dx = _mm512_sub_pd(dx, _mm512_mul_pd(Lx, _mm512_roundscale_pd(_mm512_mul_pd(dx, ix), rnd)));
+      dy = _mm512_sub_pd(dy, _mm512_mul_pd(Ly, _mm512_roundscale_pd(_mm512_mul_pd(dy, iy), rnd)));
+      dz = _mm512_sub_pd(dz, _mm512_mul_pd(Lz, _mm512_roundscale_pd(_mm512_mul_pd(dz, iz), rnd)));
+      const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+      const __mmask8 in = _mm512_mask_cmp_pd_mask(k, r2, r2max, _CMP_LT_OQ);
+      const __m256i j = _mm256_maskz_loadu_epi32(k, members_.data() + m);
+      // compress in registers, then plain stores (8 lanes; the buffers have room for them)
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + a), _mm256_maskz_compress_epi32(static_cast<__mmask8>(in & plain), j));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(wout + w), _mm256_maskz_compress_epi32(static_cast<__mmask8>(in & ~plain), j));
+      a += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(in & plain)));
+      w += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(in & ~plain & 0xFF)));
+    }
+  }
+#else
+  void candidates_avx512(const Geometry&, std::size_t, std::uint32_t, std::uint32_t, std::uint32_t*, std::uint32_t*,
+                         std::size_t&, std::size_t&) const {}
+#endif
 
   // Checkpoints: the list itself and the positions it was built at, so that a continued run
   // uses the very same pairs in the same order (bit-identical forces).
@@ -214,8 +354,11 @@ class CellList final : public NeighbourFinder<D> {
   std::uint64_t generation_ = 0;
   Vec<D> box_lengths_{};
   std::vector<Vec<D>> x0_;
-  std::vector<std::uint32_t> cell_of_, start_, members_, fill_, position_, wrapped_;
-  std::vector<Vec<D>> xs_;
+  std::vector<std::uint32_t> cell_of_, start_, members_, fill_, position_;
+  std::array<std::vector<double>, D> xs_;                // positions in cell order, per axis
+  std::vector<std::vector<std::uint32_t>> wrapped_;       // per thread: a row's partners across a face
+  std::vector<std::size_t> caps_, used_, need_, base_;   // per thread: region capacity, use, need, start
+  std::vector<std::uint64_t> examined_;
 };
 }  // namespace
 
