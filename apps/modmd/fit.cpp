@@ -5,6 +5,11 @@
 // Standard errors from the covariance (J^T W J)^-1; with errors given they are taken as absolute,
 // without (or with --scale-errors) multiplied by sqrt(chi^2/dof). Prints one line per group,
 // writes --out CSV of the fits and --plot PNG of data and fits (python3-matplotlib).
+// --window E: a fit window near the threshold, relative to it: the rows fitted are the widest set
+// of the lowest x (cut-offs at every distinct x, from the largest down) that lies within
+// x <= x_c (1 + E) of its own fit's x_c (the rows below x_c all stay in); the search stops at the
+// first cut-off whose fit has fewer than 3 distinct x above x_c (or fewer than 4 rows): then no
+// window, the fit fails. x_hi: the largest x fitted.
 #include <fmt/format.h>
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_multifit_nlinear.h>
@@ -32,6 +37,7 @@ struct FitArgs {
   std::vector<std::string> group;
   std::vector<std::string> where;  // KEY=VALUE row filters
   double xmin = -std::numeric_limits<double>::infinity(), xmax = std::numeric_limits<double>::infinity();
+  double window = -1;  // < 0: no relative window
   bool scale_errors = false, quiet = false;
 } args;
 
@@ -191,6 +197,14 @@ Fit fit_threshold_power(Data D, bool have_errors, bool scale) {
   F.eA = c * std::sqrt(gsl_matrix_get(cov, 2, 2));
   F.ok = status == GSL_SUCCESS && std::isfinite(F.exc);
   if (status != GSL_SUCCESS) F.note = gsl_strerror(status);
+  // gamma < 1 with x_c on a data point: the Jacobian diverges there (u^(gamma-1)) and the
+  // covariance can collapse (errors ~ 0): then there is no error estimate
+  double gap = std::numeric_limits<double>::infinity();
+  for (double xi : D.x) gap = std::min(gap, std::fabs(xi - F.xc));
+  if (F.g < 1 && gap < 1e-6 * span && !(F.exc > 1e-6 * span)) {
+    F.ok = false;
+    F.note += (F.note.empty() ? "" : "; ") + std::string("x_c on a data point with gamma < 1: no errors");
+  }
   std::size_t above = 0;
   for (double xi : D.x) above += xi > F.xc;
   if (above < 3) F.note += (F.note.empty() ? "" : "; ") + std::string("fewer than 3 points above x_c");
@@ -241,6 +255,10 @@ CLI::App* add_fit_command(CLI::App& app) {
   c->add_option("--where", a.where, "only rows with COLUMN=VALUE (repeatable)");
   c->add_option("--xmin", a.xmin, "only rows with x >= XMIN");
   c->add_option("--xmax", a.xmax, "only rows with x <= XMAX");
+  c->add_option("--window", a.window,
+                 "fit only the lowest x, the widest such set whose fit has all of them at x <= x_c (1 + WINDOW) and "
+                 ">= 3 distinct x above x_c")
+      ->check(CLI::PositiveNumber);
   c->add_flag("--scale-errors", a.scale_errors, "multiply the standard errors by sqrt(chi^2/dof) also with --yerr");
   c->add_option("--out", a.out, "write the fits as CSV");
   c->add_option("--plot", a.plot, "PNG of data and fits (python3-matplotlib)");
@@ -285,7 +303,7 @@ int cmd_fit() {
       out.open(a.out);
       if (!out) throw RunError(a.out + ": cannot create");
       for (auto& g : a.group) out << g << ",";
-      out << "x_c,x_c_error,gamma,gamma_error,A,A_error,chi2,dof,chi2_dof,points,note\n";
+      out << "x_c,x_c_error,gamma,gamma_error,A,A_error,chi2,dof,chi2_dof,points,x_hi,note\n";
     }
     if (!a.quiet)
       std::printf("%-28s %8s %8s  %8s %8s  %10s %10s  %9s %4s\n", "group", "x_c", "+-", "gamma", "+-", "A", "+-",
@@ -299,19 +317,53 @@ int cmd_fit() {
         if (s > 0 && std::isfinite(s)) smin = std::min(smin, s);
       for (double& s : d.s)
         if (!(s > 0) || !std::isfinite(s)) s = std::isfinite(smin) ? smin : 1.0;
-      const Fit F = fit_threshold_power(d, have_errors, a.scale_errors);
+      Fit F = fit_threshold_power(d, have_errors, a.scale_errors);
+      Data used = d;
+      double x_hi = *std::max_element(d.x.begin(), d.x.end());
+      if (a.window > 0) {
+        // self-consistent window: the widest set of the lowest x (cut-offs at every distinct x, from the
+        // largest down) whose fit has every fitted row within x <= x_c (1 + E)
+        std::vector<double> cuts = d.x;
+        std::sort(cuts.begin(), cuts.end());
+        cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+        bool found = false;
+        for (std::size_t k = cuts.size(); k-- > 0 && !found;) {
+          Data w;
+          for (std::size_t i = 0; i < d.x.size(); ++i)
+            if (d.x[i] <= cuts[k]) w.x.push_back(d.x[i]), w.y.push_back(d.y[i]), w.s.push_back(d.s[i]);
+          if (w.x.size() < 4) break;
+          Fit G = fit_threshold_power(w, have_errors, a.scale_errors);
+          if (!G.ok) continue;
+          const double lim = G.xc * (1.0 + a.window);
+          // a power law needs at least 3 distinct x above the threshold inside the window
+          const auto above = std::size_t(cuts.begin() + long(k) + 1 -
+                                         std::upper_bound(cuts.begin(), cuts.begin() + long(k) + 1, G.xc));
+          if (above < 3) break;
+          if (cuts[k] <= lim) {
+            F = G, used = w, x_hi = cuts[k], found = true;
+            F.note += (F.note.empty() ? "" : "; ") + fmt::format("window x_c (1 + {}) = {:.4g}: {} of {} rows",
+                                                                   a.window, lim, w.x.size(), d.x.size());
+          }
+        }
+        if (!found) {
+          F = Fit{};
+          F.note = "no self-consistent window";
+          x_hi = NAN;
+        }
+      }
       if (!F.ok) ++bad;
       std::string name;
       for (std::size_t i = 0; i < key.size(); ++i) name += (i ? " " : "") + a.group[i] + "=" + key[i];
       if (name.empty()) name = a.y;
       if (!a.quiet)
         std::printf("%-28s %8.4f %8.4f  %8.4f %8.4f  %10.4g %10.3g  %9.3g %4zu%s%s\n", name.c_str(), F.xc, F.exc, F.g,
-                    F.eg, F.A, F.eA, F.dof > 0 ? F.chi2 / double(F.dof) : NAN, d.x.size(), F.note.empty() ? "" : "  ",
+                    F.eg, F.A, F.eA, F.dof > 0 ? F.chi2 / double(F.dof) : NAN, used.x.size(), F.note.empty() ? "" : "  ",
                     F.note.c_str());
       if (out.is_open()) {
         for (auto& k : key) out << k << ",";
-        out << fmt::format("{:.8g},{:.4g},{:.8g},{:.4g},{:.8g},{:.4g},{:.6g},{},{:.4g},{},{}\n", F.xc, F.exc, F.g, F.eg,
-                           F.A, F.eA, F.chi2, F.dof, F.dof > 0 ? F.chi2 / double(F.dof) : NAN, d.x.size(), F.note);
+        out << fmt::format("{:.8g},{:.4g},{:.8g},{:.4g},{:.8g},{:.4g},{:.6g},{},{:.4g},{},{:.6g},{}\n", F.xc, F.exc, F.g,
+                           F.eg, F.A, F.eA, F.chi2, F.dof, F.dof > 0 ? F.chi2 / double(F.dof) : NAN, used.x.size(),
+                           x_hi, F.note);
       }
     }
     if (out.is_open()) out.close();

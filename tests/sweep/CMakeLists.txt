@@ -1,6 +1,6 @@
 # modmd sweep and modmd fit (docs/shear-transition.md). Python drivers (Debian's python3) get the
 # modmd binary as their first argument.
-set(sweep_drivers expand workers resume fit)
+set(sweep_drivers expand workers resume fit fit-window)
 foreach(t ${sweep_drivers})
   add_test(NAME sweep.${t}
     COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py ${t} $<TARGET_FILE:modmd>

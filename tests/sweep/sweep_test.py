@@ -6,6 +6,7 @@
   sweep_test.py resume  MODMD ...   SIGKILL mid-way, re-run: finished runs not repeated, table complete
   sweep_test.py mpi     MODMD ... --mpirun M   mpirun -n 2 gives the table of 1 worker, runs on both ranks
   sweep_test.py fit     MODMD ...   threshold-power fit recovers x_c and gamma of synthetic data
+  sweep_test.py fit-window MODMD ... --window: fit near the threshold recovers the law a full-range fit misses
 """
 import argparse, csv, math, os, random, shutil, signal, subprocess, sys, time
 
@@ -258,6 +259,52 @@ elif a.what == "fit":
     print(r.stdout)
     row = r.stdout.splitlines()[1].split()
     check(r.returncode == 0 and abs(float(row[1]) - xc) < 4 * float(row[2]), "unweighted fit (errors from chi^2) of realisation 0")
+elif a.what == "fit-window":
+    # --window E: the law y = (x - 0.3)^0.5 holds only near the threshold; above x = 0.5 a crossover
+    # term 4 (x - 0.5)^2 is added (as D far above F_c rises faster than the critical law). The
+    # reference is the generating law: a fit of all rows is biased by it, the windowed fit
+    # (x <= x_c (1 + 0.5) = 0.45) sees only the critical law and must recover x_c and gamma.
+    xc, g, E, sig = 0.3, 0.5, 0.5, 0.01
+    rng = random.Random(777)
+    p = os.path.join(a.work, "crossover.csv")
+    xs = [0.1 + 0.025 * i for i in range(37)]  # 0.1 ... 1.0
+    with open(p, "w") as f:
+        f.write("realisation,x,y,y_error\n")
+        for k in range(20):
+            for x in xs:
+                y = (x - xc) ** g if x > xc else 0.0
+                y += 4 * (x - 0.5) ** 2 if x > 0.5 else 0.0
+                f.write(f"{k},{x:.6g},{y + rng.gauss(0, sig):.8g},{sig}\n")
+    runs = {}
+    for name, extra in [("all", []), ("window", ["--window", str(E)])]:
+        fo = os.path.join(a.work, f"fits-{name}.csv")
+        r = subprocess.run([a.modmd, "fit", p, "--x", "x", "--y", "y", "--yerr", "y_error", "--model", "threshold-power",
+                            "--group", "realisation", "--out", fo, *extra], capture_output=True, text=True)
+        print(name, r.stdout[:1500], r.stderr)
+        check(os.path.exists(fo), f"{name}: fits written (exit {r.returncode})")
+        runs[name] = (r.returncode, table(fo) if os.path.exists(fo) else [])
+    rc_w, W = runs["window"]
+    _, F = runs["all"]
+    check(rc_w == 0 and len(W) == 20, f"windowed fits exit 0, 20 fits (exit {rc_w}, {len(W)} fits)")
+    # the full-range fit is biased (else this test could not tell the window from no window)
+    bias = sorted(abs(float(r["gamma"]) - g) / float(r["gamma_error"]) for r in F)
+    check(len(F) == 20 and bias[len(bias) // 2] > 5, f"full range: median |gamma - 0.5| = {bias[len(bias) // 2] if bias else 0:.1f} errors (> 5: biased)")
+    for k, true in [("x_c", xc), ("gamma", g)]:
+        z = [(float(r[k]) - true) / float(r[k + "_error"]) for r in W]
+        within = sum(abs(v) < 2 for v in z) / max(1, len(z))
+        print(f"window {k}: mean {sum(float(r[k]) for r in W) / max(1, len(W)):.4f}, within 2 errors {within:.2f}")
+        check(within >= 0.75, f"window: {k} within 2 errors of {true} in {within:.0%} of the realisations (>= 75%)")
+    # the window is self-consistent: every fitted row (x <= x_hi, the largest fitted x) lies within
+    # x_c (1 + E) of the final fit, and the fitted rows are all rows up to x_hi
+    xr = [float(f"{x:.6g}") for x in xs]
+    for r in W:
+        x_hi, xcf = float(r["x_hi"]), float(r["x_c"])
+        n = sum(x <= x_hi + 1e-12 for x in xr)
+        if not x_hi <= xcf * (1 + E) + 1e-9 or int(r["points"]) != n or "window x_c" not in r["note"]:
+            check(False, f"realisation {r['realisation']}: x_hi {x_hi} vs x_c (1 + E) = {xcf * (1 + E):.4f}, points {r['points']} vs {n}")
+            break
+    else:
+        check(len(W) > 0, "every window: fitted rows = the rows up to x_hi, all within x_c (1 + E) of the final fit")
 else:
     sys.exit(f"unknown test {a.what}")
 
