@@ -6,6 +6,8 @@
 # fraction, the reduced pressure, the packer's own wall time (the event loop) and the whole
 # process time, events and collisions per second, and the median time. Then the 2D bidisperse
 # 50:50, ratio 1.4, N = 4000 packing once. Single thread (the packer is serial).
+# STATIC=1 adds check_static = true: one more window at fixed radii after the stop, whose reduced
+# pressure is printed as "static" (a jammed packing keeps it; docs/packing.md).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "${1:-$here/../../build}" && pwd)
@@ -17,15 +19,18 @@ cd "$work"
 export OMP_NUM_THREADS=1
 field() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$@"; }
 times=()
+extra=()
+[ "${STATIC:-0}" = 1 ] && extra=(--set init.check_static=true)
 for r in $(seq "$reps"); do
   t0=$(date +%s.%N)
-  "$modmd" run "$here/ls3d.toml" --overwrite -q --set system.seed="$r" --set init.quiet=true -o "$work/ls3d.h5" >/dev/null
+  "$modmd" run "$here/ls3d.toml" --overwrite -q --set system.seed="$r" --set init.quiet=true "${extra[@]}" -o "$work/ls3d.h5" >/dev/null
   t1=$(date +%s.%N)
   wall=$(echo "$t1 - $t0" | bc -l)
   s=$(field ls3d.json seconds); cpu=$(field ls3d.json cpu_seconds)
   times+=("$s")
-  printf '3D N=4000 seed %d: phi %.5f  Z %.3g  packer %.2f s wall, %.2f s CPU (process %.2f s)  %s events, %.3g events/s, %s collisions, %.3g collisions/s  stop: %s\n' \
-    "$r" "$(field ls3d.json packing_fraction)" "$(field ls3d.json reduced_pressure)" "$s" "$cpu" "$wall" \
+  printf '3D N=4000 seed %d: phi %.5f  Z %.3g (static %.3g)  packer %.2f s wall, %.2f s CPU (process %.2f s)  %s events, %.3g events/s, %s collisions, %.3g collisions/s  stop: %s\n' \
+    "$r" "$(field ls3d.json packing_fraction)" "$(field ls3d.json reduced_pressure)" \
+    "$(field ls3d.json static_pressure)" "$s" "$cpu" "$wall" \
     "$(field ls3d.json events)" "$(field ls3d.json events_per_second)" "$(field ls3d.json collisions)" \
     "$(echo "$(field ls3d.json collisions) / $s" | bc -l)" "$(field ls3d.json stop)"
 done

@@ -337,6 +337,36 @@ TEST_CASE("packing analyzer: fcc and hexagonal reference values") {
   CHECK(m2.at("crystalline_fraction") == doctest::Approx(1));
 }
 
+// Rattler removal on a constructed case: fcc of touching unit spheres (cube cell a = 2 sqrt 2)
+// with one extra sphere in the octahedral hole at the cell centre, whose six neighbours are at
+// a / 2 = sqrt 2. Radius 0.3: no contact, a rattler (the fcc spheres keep 12). Radius
+// sqrt 2 - 1: touches all six, 6 >= D + 1 contacts, not a rattler.
+TEST_CASE("packing analyzer: rattlers in an fcc octahedral hole") {
+  const int nc = 4;
+  const double a = 2 * std::sqrt(2.0);
+  auto build = [&](double r_hole) {
+    std::string xyz = fmt::format("{}\nLattice=\"{} 0 0 0 {} 0 0 0 {}\" Properties=species:S:1:pos:R:3:radius:R:1\n",
+                                  4 * nc * nc * nc + 1, nc * a, nc * a, nc * a);
+    const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    for (int i = 0; i < nc; ++i)
+      for (int j = 0; j < nc; ++j)
+        for (int k = 0; k < nc; ++k)
+          for (auto& b : basis)
+            xyz += fmt::format("A {:.17g} {:.17g} {:.17g} 1.0\n", (i + b[0]) * a, (j + b[1]) * a, (k + b[2]) * a);
+    xyz += fmt::format("B {:.17g} {:.17g} {:.17g} {:.17g}\n", 1.5 * a, 1.5 * a, 1.5 * a, r_hole);
+    return xyz;
+  };
+  const double n = 4 * nc * nc * nc + 1;
+  auto m = analyze("fcc-rattler.xyz", build(0.3), 3);
+  CHECK(m.at("contact_number") == doctest::Approx(12 * (n - 1) / n));
+  CHECK(m.at("contact_number_nr") == doctest::Approx(12));
+  CHECK(m.at("rattler_fraction") == doctest::Approx(1 / n));
+  auto t = analyze("fcc-filled.xyz", build(std::sqrt(2.0) - 1), 3);
+  CHECK(t.at("contact_number") == doctest::Approx((12 * (n - 1) + 12) / n));
+  CHECK(t.at("contact_number_nr") == doctest::Approx((12 * (n - 1) + 12) / n));
+  CHECK(t.at("rattler_fraction") == doctest::Approx(0));
+}
+
 TEST_CASE("packing analyzer on an LS packing: jammed contact network, amorphous") {
   const Scene sc = load_scene_text(ls_scene(3, 1000, "growth_rate = 0.03") +
                                        "[[analyzer]]\nplugin = \"packing\"\nevery = 1\ncontact_tolerance = 1e-6\n",
@@ -353,6 +383,125 @@ TEST_CASE("packing analyzer on an LS packing: jammed contact network, amorphous"
   CHECK(m.at("rattler_fraction") < 0.2);
   CHECK(m.at("q6_global") < 0.1);
   CHECK(m.at("crystalline_fraction") < 0.1);
+}
+
+// Jamming at fixed radii (check_static): a jammed packing keeps its reduced pressure when the
+// growth stops (elastic hard spheres in their cages); the fast two-rate schedule's Z = 1e12 is a
+// growth-driven pressure that falls to ~1e4-1e5 (docs/packing.md), so only plain LS is checked.
+TEST_CASE("ls: plain LS keeps its pressure at fixed radii (static check)") {
+  Loaded<3> l(ls_scene(3, 500, "growth_rate = 0.03\ncheck_static = true\nreport = \"ls500s.json\""));
+  const auto r = read_report("ls500s.json");
+  INFO("Z " << r.at("reduced_pressure") << " static " << r.at("static_pressure"));
+  CHECK(r.at("reduced_pressure") >= 1e12);
+  CHECK(r.at("static_pressure") >= 1e11);
+  CHECK(min_relative_gap<3>(l.p(), l.box()) >= -1e-10);
+  Loaded<3> f(ls_scene(3, 500, std::string(kFast) + "check_static = true\nreport = \"ls500f.json\""));
+  const auto rf = read_report("ls500f.json");
+  MESSAGE("two-rate schedule, N = 500: Z " << rf.at("reduced_pressure") << ", static " << rf.at("static_pressure"));
+  CHECK(rf.at("static_pressure") > 0);  // measured (the value is documented, not asserted)
+  CHECK(min_relative_gap<3>(f.p(), f.box()) >= -1e-10);
+}
+
+// Neighbour count against the structure of real random close packings (thesis Fig. 3.13 compares
+// with Mason 1968, Nature 217, 733): no centre closer than one diameter, and the split second peak
+// of the radial distribution function at r = sqrt(3) d and r = 2 d (Mason 1968; Bernal 1960s ball
+// packings; Finney 1970, Proc. R. Soc. A 319, 479) with the dip between and the sharp drop just
+// above 2 d. Counted here by brute force over all pairs (independent of the analyzer), shells of
+// 0.04 d normalised by the shell area (g(r) up to a constant).
+TEST_CASE("ls: neighbour count of a jammed packing: split second peak at sqrt(3) d and 2 d") {
+  Loaded<3> l(ls_scene(3, 1000, "growth_rate = 0.03"));
+  const auto& P = l.p();
+  const auto& R = P.field("radius");
+  const std::size_t n = P.size();
+  double d = 0;
+  for (double r : R) d += 2 * r;
+  d /= static_cast<double>(n);
+  std::vector<double> shell(80, 0.0);  // [0, 3.2) d in 0.04 d
+  double below = 0, contact = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      double r2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        double x = P.x[i][k] - P.x[j][k];
+        x -= l.box().length(k) * std::round(x / l.box().length(k));
+        r2 += x * x;
+      }
+      const double r = std::sqrt(r2) / d;
+      if (r < 1 - 1e-9) below += 2;
+      if (r < 1 + 1e-6) contact += 2;
+      const auto b = static_cast<std::size_t>(r / 0.04);
+      if (b < shell.size()) shell[b] += 2;
+    }
+  auto g = [&](double r0) {  // shell [r0, r0 + 0.04) per particle, divided by its mid radius squared
+    const auto b = static_cast<std::size_t>(std::lround(r0 / 0.04));
+    const double m = (static_cast<double>(b) + 0.5) * 0.04;
+    return shell[b] / static_cast<double>(n) / (m * m);
+  };
+  INFO("g(1.72) " << g(1.72) << " g(1.80) " << g(1.80) << " g(1.96) " << g(1.96) << " g(2.00) " << g(2.00));
+  CHECK(below == 0);
+  // contacts: between the isostatic 6 (1 - rattlers) and Bernal & Mason's ~6.4 (Nature 188, 910)
+  CHECK(contact / static_cast<double>(n) > 5.0);
+  CHECK(contact / static_cast<double>(n) < 6.5);
+  CHECK(g(1.72) > 1.05 * g(1.80));  // first sub-peak at sqrt(3) = 1.732 above the dip
+  CHECK(g(1.96) > 1.15 * g(1.80));  // second sub-peak just below 2
+  CHECK(g(2.00) < 0.75 * g(1.96));  // sharp drop above 2 d
+  CHECK(g(1.00) > 5 * g(1.96));     // the contact peak dominates
+}
+
+// Very slow growth crystallises (docs/packing.md): N = 500 at growth rate 3e-4 against 0.1, both
+// with the two-rate schedule (final rate 1.0 above Z = 1e3). Reference: fcc Q6 = 0.5745 and
+// crystalline fraction 1 (analyzer-reference test); amorphous packings Q6 ~ 1/sqrt(bonds) < 0.1.
+TEST_CASE("ls long: very slow growth ends denser and crystalline") {
+  auto measure = [](const std::string& rate) {
+    const Scene sc = load_scene_text(ls_scene(3, 500, "growth_rate = " + rate + "\nfinal_growth_rate = 1.0\n"
+                                                      "switch_pressure = 1e3\n", 1) +
+                                         "[[analyzer]]\nplugin = \"packing\"\nevery = 1\n",
+                                     "<test scene>", {}, "");
+    std::map<std::string, double> m;
+    RunOptions o;
+    o.on_scalar = [&](const std::string& name, std::uint64_t, double, double v) { m[name] = v; };
+    run_scene(sc, o);
+    return m;
+  };
+  const auto fast = measure("0.1"), slow = measure("3e-4");
+  INFO("fast: phi " << fast.at("packing_fraction") << " Q6 " << fast.at("q6_global") << " crystalline "
+                    << fast.at("crystalline_fraction"));
+  INFO("slow: phi " << slow.at("packing_fraction") << " Q6 " << slow.at("q6_global") << " crystalline "
+                    << slow.at("crystalline_fraction"));
+  CHECK(fast.at("q6_global") < 0.1);
+  CHECK(fast.at("crystalline_fraction") < 0.05);
+  CHECK(slow.at("packing_fraction") > fast.at("packing_fraction") + 0.02);
+  CHECK(slow.at("packing_fraction") > 0.65);  // above random close packing
+  CHECK(slow.at("q6_global") > 0.2);
+  CHECK(slow.at("crystalline_fraction") > 0.5);
+}
+
+// Isostatic contact network (docs/packing.md): a mechanically stable packing of frictionless
+// spheres has 2D = 6 contacts per non-rattler (Alexander 1998; Donev, Torquato, Stillinger 2005,
+// PRE 71, 011105; O'Hern et al. 2003, PRE 68, 011306) and a few per cent rattlers. LS reaches it
+// only with a slow final compression: 0.03 up to Z = 1e3, then 0.003, to Z = 1e10 (gaps of the
+// contacts ~ 1e-10 d, near-contact gaps > 1e-5 d, so the tolerance 1e-6 lies on the plateau).
+// Against it, plain LS at 0.03 stays below (5.5 per non-rattler, 11 % rattlers at N = 1000).
+TEST_CASE("ls long: slow final compression gives an isostatic contact network") {
+  auto measure = [](const std::string& opts) {
+    const Scene sc = load_scene_text(ls_scene(3, 500, opts) +
+                                         "[[analyzer]]\nplugin = \"packing\"\nevery = 1\ncontact_tolerance = 1e-6\n",
+                                     "<test scene>", {}, "");
+    std::map<std::string, double> m;
+    RunOptions o;
+    o.on_scalar = [&](const std::string& name, std::uint64_t, double, double v) { m[name] = v; };
+    run_scene(sc, o);
+    return m;
+  };
+  const auto fast = measure("growth_rate = 0.03\nmax_pressure = 1e10\n");
+  const auto slow =
+      measure("growth_rate = 0.03\nfinal_growth_rate = 0.003\nswitch_pressure = 1e3\nmax_pressure = 1e10\n");
+  INFO("0.03: z_nr " << fast.at("contact_number_nr") << " rattlers " << fast.at("rattler_fraction"));
+  INFO("0.003: z_nr " << slow.at("contact_number_nr") << " rattlers " << slow.at("rattler_fraction"));
+  CHECK(slow.at("contact_number_nr") == doctest::Approx(6.0).epsilon(0.03));  // 6 within 3 %
+  CHECK(slow.at("rattler_fraction") < 0.06);
+  CHECK(slow.at("contact_number_nr") > fast.at("contact_number_nr") + 0.15);
+  CHECK(slow.at("min_gap") >= -1e-10);
 }
 
 TEST_CASE("ls: steps = 0 with trajectory_every = 1 writes the packing; from-file reads it back") {

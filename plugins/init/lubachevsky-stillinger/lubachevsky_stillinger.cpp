@@ -16,7 +16,10 @@
 //  - every `window` collisions per particle all particles are synchronised, the reduced pressure
 //    Z = 1 + sum(sigma_ij |dp_ij|) / (D N kT dt) is measured, velocities are rescaled to kT = 1,
 //    the local time origin is reset (event times stay small, so gaps of 1e-12 stay resolvable)
-//    and the calendar is rebuilt.
+//    and the calendar is rebuilt;
+//  - check_static: after the jamming stop, one more window with g = 0 (elastic hard spheres);
+//    its pressure is reported as static_pressure. A jammed packing keeps its pressure; under
+//    fast growth (rate ~ thermal speed) Z is growth-driven and falls (docs/packing.md).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -48,6 +51,7 @@ double ball_volume(double R) {
 
 struct PackResult {
   double packing_fraction = 0, reduced_pressure = 0, seconds = 0, cpu_seconds = 0;
+  double static_pressure = -1;  // reduced pressure of a window at zero growth after jamming (< 0: not measured)
   std::uint64_t collisions = 0, events = 0, crossings = 0, windows = 0, regrids = 0;
   std::string stop;  // "packing_fraction", "jammed", "max_events"
 };
@@ -61,6 +65,7 @@ class Packer {
     double growth_rate = 0.01, final_growth_rate = 0.01, switch_pressure = 1e300;
     double phi_target = 1.0, max_pressure = 1e12, window = 10.0;
     std::uint64_t max_events = 0;
+    bool check_static = false;  // after jamming: one window at zero growth, its pressure reported
     bool debug = false;
   };
   Packer(std::size_t n, const std::vector<double>& rel, const Options& o, Rng& rng) : n_(n), o_(o) {
@@ -106,7 +111,8 @@ class Packer {
     const auto t0 = std::chrono::steady_clock::now();
     const std::clock_t c0 = std::clock();
     PackResult res;
-    double Z = 1;
+    double Z = 1, Zjam = 0;
+    bool static_window = false;
     for (;;) {
       // one window: events until window * N collisions, the target, or the grid limit
       predict_all();
@@ -172,12 +178,24 @@ class Packer {
                      static_cast<unsigned long long>(res.windows), packing_fraction(), Z,
                      static_cast<unsigned long long>(res.collisions), static_cast<unsigned long long>(res.events),
                      2 * g_);
+      if (static_window) {  // the zero-growth window after jamming
+        res.static_pressure = Z;
+        Z = Zjam;
+        res.stop = "jammed";
+        break;
+      }
       if (hit_target) {
         G0_ = Gtarget_;
         res.stop = "packing_fraction";
         break;
       }
       if (res.collisions - coll0 >= want && Z > o_.max_pressure) {
+        if (o_.check_static) {  // one more window with the radii fixed (elastic hard spheres)
+          static_window = true;
+          Zjam = Z;
+          g_ = 0;
+          continue;
+        }
         res.stop = "jammed";
         break;
       }
@@ -544,7 +562,8 @@ class LubachevskyStillinger final : public Initializer<D> {
         species_(packing::Species::from(p)),
         dist_(packing::RadiusDistribution::from(p, 1.0)),
         volume_masses_(p.string("masses") == "volume"),
-        quiet_(p.boolean("quiet")) {
+        quiet_(p.boolean("quiet")),
+        check_static_(p.boolean("check_static")) {
     if (packing::RadiusDistribution::given(p) && (species_.radii != std::vector<double>{1.0} || p.has("fractions")))
       throw ParamError("distribution", "give either 'radii'/'fractions' (species) or 'distribution', not both");
     use_dist_ = packing::RadiusDistribution::given(p);
@@ -570,6 +589,7 @@ class LubachevskyStillinger final : public Initializer<D> {
     o.max_pressure = Zmax_;
     o.window = window_;
     o.max_events = max_events_;
+    o.check_static = check_static_;
     o.debug = std::getenv("MODMD_LS_DEBUG") != nullptr;
     std::vector<double> rel;
     if (use_dist_) {  // drawn from the same stream, before the positions
@@ -607,10 +627,11 @@ class LubachevskyStillinger final : public Initializer<D> {
     }
     const double eps = res.seconds > 0 ? static_cast<double>(res.events) / res.seconds : 0.0;
     const std::string line = fmt::format(
-        "lubachevsky-stillinger: N = {}, D = {}, packing fraction {:.6f}, reduced pressure {:.4g}, stop: {}, "
+        "lubachevsky-stillinger: N = {}, D = {}, packing fraction {:.6f}, reduced pressure {:.4g}{}, stop: {}, "
         "{} collisions, {} events ({} cell crossings), {:.3f} s ({:.3f} s CPU), {:.3g} events/s, {:.3g} collisions/s",
-        count_, D, res.packing_fraction, res.reduced_pressure, res.stop, res.collisions, res.events,
-        res.crossings, res.seconds, res.cpu_seconds, eps, res.seconds > 0 ? static_cast<double>(res.collisions) / res.seconds : 0.0);
+        count_, D, res.packing_fraction, res.reduced_pressure,
+        res.static_pressure >= 0 ? fmt::format(" (static {:.4g})", res.static_pressure) : std::string(), res.stop,
+        res.collisions, res.events, res.crossings, res.seconds, res.cpu_seconds, eps, res.seconds > 0 ? static_cast<double>(res.collisions) / res.seconds : 0.0);
     if (!quiet_) std::printf("%s\n", line.c_str());
     if (!report_.empty()) {
       std::ofstream f(report_);
@@ -619,10 +640,11 @@ class LubachevskyStillinger final : public Initializer<D> {
           "{{\"count\": {}, \"dimension\": {}, \"packing_fraction\": {:.12g}, \"reduced_pressure\": {:.6g}, "
           "\"stop\": \"{}\", \"collisions\": {}, \"events\": {}, \"cell_crossings\": {}, \"windows\": {}, "
           "\"regrids\": {}, \"seconds\": {:.6g}, \"cpu_seconds\": {:.6g}, \"events_per_second\": {:.6g}, "
-          "\"growth_rate\": {}, "
+          "\"growth_rate\": {}, \"static_pressure\": {:.6g}, "
           "\"box_length\": {:.12g}}}\n",
           count_, D, res.packing_fraction, res.reduced_pressure, res.stop, res.collisions, res.events,
-          res.crossings, res.windows, res.regrids, res.seconds, res.cpu_seconds, eps, growth_, L[0]);
+          res.crossings, res.windows, res.regrids, res.seconds, res.cpu_seconds, eps, growth_,
+          res.static_pressure, L[0]);
     }
   }
 
@@ -636,6 +658,7 @@ class LubachevskyStillinger final : public Initializer<D> {
   bool volume_masses_;
   bool use_dist_ = false;
   bool quiet_;
+  bool check_static_;
   double phi_ = 1.0;
   std::int64_t seed_ = 0;
   bool has_seed_ = false;
@@ -676,5 +699,9 @@ MODMD_PLUGIN(modmd::PluginManifest{
                                             "own seed instead of the scene's stream for this initializer", 0)),
      modmd::optional_param(modmd::param_string("report", std::nullopt,
                                                "write the summary as one JSON object to this file")),
-     modmd::param_bool("quiet", false, "do not print the one-line summary on stdout")}, false),
+     modmd::param_bool("quiet", false, "do not print the one-line summary on stdout"),
+     modmd::param_bool("check_static", false,
+                       "after jamming run one more window with the radii fixed and report its reduced pressure "
+                       "(static_pressure): a jammed packing keeps it, a packing that only looked jammed under "
+                       "fast growth loses it")}, false),
     modmd::factory2<LubachevskyStillinger>(), modmd::factory3<LubachevskyStillinger>()})
