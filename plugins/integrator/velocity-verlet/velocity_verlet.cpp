@@ -1,5 +1,6 @@
 // Velocity Verlet (digest section 1): x += v dt + f dt^2 / 2m; v += (f(t) + f(t+dt)) dt / 2m.
-// Second order, symplectic, time reversible, one force evaluation per step.
+// Second order, symplectic, time reversible, one force evaluation per step. The loops split
+// over the run's threads (element-wise: the result does not depend on the count).
 #include <modmd/plugin.hpp>
 
 namespace {
@@ -19,6 +20,7 @@ class VelocityVerlet final : public Integrator<D> {
     Vec<D>* v = P.v.data();
     const Vec<D>* f = P.f.data();
     const double* im = P.inv_mass.data();
+#pragma omp parallel for schedule(static) if (n >= 8192)
     for (std::size_t i = 0; i < n; ++i)
       for (int k = 0; k < D; ++k) {
         v[i][k] += h * im[i] * f[i][k];  // half kick
@@ -26,6 +28,7 @@ class VelocityVerlet final : public Integrator<D> {
       }
     ctx.forces.evaluate(Stage::Final);
     f = P.f.data();
+#pragma omp parallel for schedule(static) if (n >= 8192)
     for (std::size_t i = 0; i < n; ++i)
       for (int k = 0; k < D; ++k) v[i][k] += h * im[i] * f[i][k];  // second half kick
   }

@@ -75,21 +75,27 @@ class CellList final : public NeighbourFinder<D> {
       hi[k] = -lo[k];
       half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
     }
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < D; ++k) {
-        lo[k] = std::min(lo[k], p.x[i][k]);
-        hi[k] = std::max(hi[k], p.x[i][k]);
-      }
+    bool all_periodic = true;
+    for (int k = 0; k < D; ++k) all_periodic &= box.periodic(k);
+    if (!all_periodic)  // the extent matters only on open axes
+      for (std::size_t i = 0; i < n; ++i)
+        for (int k = 0; k < D; ++k) {
+          lo[k] = std::min(lo[k], p.x[i][k]);
+          hi[k] = std::max(hi[k], p.x[i][k]);
+        }
     tiling_.setup(geometry_, cell_size_, r, box, lo, hi);
     const std::size_t ncell = tiling_.cells();
+    const bool split = n >= 8192;  // the O(N) passes below split over the threads from here on
     // Counting sort of particles into cells (stable: ascending index within a cell).
     cell_of_.resize(n);
     start_.assign(ncell + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t c = tiling_.cell_of(p.x[i]);
-      cell_of_[i] = c;
-      ++start_[c + 1];
+    {
+      const Vec<D>* x = p.x.data();
+      std::uint32_t* co = cell_of_.data();
+#pragma omp parallel for schedule(static) if (split)
+      for (std::size_t i = 0; i < n; ++i) co[i] = tiling_.cell_of(x[i]);
     }
+    for (std::size_t i = 0; i < n; ++i) ++start_[cell_of_[i] + 1];
     for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
     members_.resize(n);
     fill_.assign(start_.begin(), start_.end() - 1);
@@ -100,8 +106,15 @@ class CellList final : public NeighbourFinder<D> {
     }
     // Positions in cell order, one array per axis: the candidate loop streams through memory.
     for (int k = 0; k < D; ++k) xs_[k].resize(n);
-    for (std::size_t m = 0; m < n; ++m)
-      for (int k = 0; k < D; ++k) xs_[k][m] = p.x[members_[m]][k];
+    {
+      const Vec<D>* x = p.x.data();
+      const std::uint32_t* mem = members_.data();
+      std::array<double*, D> xs;
+      for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
+#pragma omp parallel for schedule(static) if (split)
+      for (std::size_t m = 0; m < n; ++m)
+        for (int k = 0; k < D; ++k) xs[k][m] = x[mem[m]][k];
+    }
 
     // The half list, particle by particle; within a row the partners whose plain difference is
     // the nearest image come first (see PairList). Candidates come in runs of cells that are
@@ -126,6 +139,13 @@ class CellList final : public NeighbourFinder<D> {
       g.invL[k] = box.periodic(k) ? 1.0 / box.length(k) : 0.0;
     }
     const bool simd = D == 3 && cpu_has_avx512();
+    if (caps_[0] == 0) {  // first build: the expected number of partners (uniform density) plus a margin
+      double volume = 1;
+      for (int k = 0; k < D; ++k) volume *= box.periodic(k) ? box.length(k) : std::max(hi[k] - lo[k], r);
+      const double ball = D == 3 ? 4.0 / 3.0 * M_PI * r * r * r : M_PI * r * r;
+      const double per_row = 0.5 * ball * static_cast<double>(n) / volume;
+      for (int t = 0; t < T; ++t) caps_[t] = static_cast<std::size_t>(1.2 * per_row * static_cast<double>(n) / T) + 8192;
+    }
     for (int attempt = 0;; ++attempt) {
       base_[0] = 0;
       for (int t = 0; t < T; ++t) base_[t + 1] = base_[t] + caps_[t];
@@ -156,17 +176,30 @@ class CellList final : public NeighbourFinder<D> {
       np += used_[t];
     }
     std::uint64_t examined = 0;
+    std::size_t total_cap = 0;
     for (int t = 0; t < T; ++t) {
       examined += examined_[t];
-      caps_[t] = std::max(caps_[t], used_[t] + used_[t] / 8 + 4096);  // room to grow before the next build
+      caps_[t] = used_[t] + used_[t] / 8 + 4096;  // room to grow before the next build (else: one more try)
+      total_cap += caps_[t];
     }
     list_.j.resize(np);
+    if (list_.j.capacity() > 2 * total_cap) list_.j.shrink_to_fit();  // after an overestimate or a dilution
     list_.offset[n] = static_cast<std::uint32_t>(np);
     list_.candidates = examined;
     list_.cells = tiling_.cells();
-    list_.stencil = tiling_.mean_half_stencil();
+    if (stencil_cells_ != tiling_.cells()) {  // O(cells): only when the tiling changed
+      mean_stencil_ = tiling_.mean_half_stencil();
+      stencil_cells_ = tiling_.cells();
+    }
+    list_.stencil = mean_stencil_;
     ++list_.builds;
-    x0_ = p.x;
+    x0_.resize(n);
+    {
+      const Vec<D>* x = p.x.data();
+      Vec<D>* x0 = x0_.data();
+#pragma omp parallel for schedule(static) if (split)
+      for (std::size_t i = 0; i < n; ++i) x0[i] = x[i];
+    }
     generation_ = p.generation();
     box_lengths_ = box.lengths();
     built_ = true;
@@ -196,8 +229,10 @@ class CellList final : public NeighbourFinder<D> {
       const cells::Run* re = tiling_.stencil_end(c);
       for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
       if (used + candidates + 16 > cap) {  // estimate what the region needs: the rows so far, extrapolated
-        const double per_row = static_cast<double>(used + candidates) / static_cast<double>(i - lo + 1);
-        need_[t] = static_cast<std::size_t>(per_row * static_cast<double>(hi - lo) * 1.1) + candidates + 4096;
+        const double per_row = i > lo ? static_cast<double>(used) / static_cast<double>(i - lo)
+                                      : static_cast<double>(candidates);
+        need_[t] = std::max(cap + cap / 4, static_cast<std::size_t>(per_row * static_cast<double>(hi - lo) * 1.2) +
+                                               candidates + 4096);
         return false;
       }
       if (wrapped.size() < candidates + 16) wrapped.resize(2 * (candidates + 16));
@@ -359,6 +394,8 @@ class CellList final : public NeighbourFinder<D> {
   std::vector<std::vector<std::uint32_t>> wrapped_;       // per thread: a row's partners across a face
   std::vector<std::size_t> caps_, used_, need_, base_;   // per thread: region capacity, use, need, start
   std::vector<std::uint64_t> examined_;
+  std::size_t stencil_cells_ = 0;
+  double mean_stencil_ = 0;
 };
 }  // namespace
 

@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# The benchmark suite (docs/performance.md): one table of modmd against LAMMPS, measured in
+# the same run. Machines here are noisy: every figure is a median of REPEATS runs, and the
+# ratios (computed within the run) are what to compare.
+#
+#   bench/run.sh [BUILD_DIR] [REPEATS] [--max-n N] [--no-granular]
+#
+# Rows:
+#   in.lj          32000 atoms, 500 steps (bench/lj): modmd 1 thread vs LAMMPS serial, and
+#                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works)
+#   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
+#                  an unsampled step costs the same as in a run that samples nothing
+#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44): time per atom-step and
+#                  peak memory; LAMMPS at the same size up to --lammps-max-n (default 1e6)
+#   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
+# atom-steps/s = atoms x steps / step-loop wall time; memory = peak resident set / atoms.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+build=$(cd "${1:-$here/../build}" && pwd)
+reps=${2:-3}
+shift $(( $# >= 2 ? 2 : $# )) || true
+max_n=11000000
+lammps_max_n=1100000
+granular=1
+while [ $# -gt 0 ]; do
+  case $1 in
+    --max-n) max_n=$2; shift 2 ;;
+    --lammps-max-n) lammps_max_n=$2; shift 2 ;;
+    --no-granular) granular=0; shift ;;
+    *) echo "unknown option $1" >&2; exit 2 ;;
+  esac
+done
+modmd=$build/bin/modmd
+[ -x "$modmd" ] || { echo "no $modmd: build first (scripts/build.sh)" >&2; exit 2; }
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+median() { sort -g | awk '{a[NR]=$1} END {print (NR%2) ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2}'; }
+med() { printf '%s\n' "$@" | median; }
+have_lmp=0; command -v lmp >/dev/null && have_lmp=1
+have_mpi=0
+if [ $have_lmp = 1 ] && command -v mpirun >/dev/null &&
+   mpirun -np 2 --oversubscribe lmp -h >/dev/null 2>&1; then have_mpi=1; fi
+
+# modmd_run THREADS ARGS...: prints "seconds peak_kb" (step-loop wall time, peak RSS)
+modmd_run() {
+  local t=$1; shift
+  OMP_NUM_THREADS=$t /usr/bin/time -f "rss %M" -o "$work/time.txt" \
+    "$modmd" run "$here/lj/lj.toml" --overwrite -o "$work/lj.h5" --set run.threads="$t" "$@" > "$work/out.txt"
+  echo "$(sed -n 's/.* in \([0-9.]*\) s .*/\1/p' "$work/out.txt") $(sed -n 's/rss //p' "$work/time.txt")"
+}
+# lammps_run NP CELLS STEPS: prints "loop_seconds peak_kb"
+lammps_run() {
+  local np=$1 c=$2 steps=$3
+  sed -e "s/block 0 20 0 20 0 20/block 0 $c 0 $c 0 $c/" -e "s/^run 500/run $steps/" "$here/lj/in.lj" > "$work/in.lj"
+  if [ "$np" = 1 ]; then
+    OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -o "$work/ltime.txt" lmp -in "$work/in.lj" -log none -echo none > "$work/lout.txt"
+  else
+    OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -o "$work/ltime.txt" mpirun -np "$np" lmp -in "$work/in.lj" -log none -echo none > "$work/lout.txt"
+  fi
+  echo "$(sed -n 's/^Loop time of \([0-9.e+-]*\) .*/\1/p' "$work/lout.txt") $(sed -n 's/rss //p' "$work/ltime.txt")"
+}
+rate() { echo "$1 * $2 / $3" | bc -l; }  # atoms steps seconds -> atom-steps/s
+
+printf '%-34s %10s %12s %9s %12s %10s %8s\n' "case" "atoms" "atom-steps/s" "ns/at-st" "bytes/atom" "LAMMPS a-s/s" "ratio"
+row() {  # name atoms steps seconds rss_kb [lammps_seconds]
+  local name=$1 n=$2 s=$3 t=$4 kb=$5 lt=${6:-}
+  local r; r=$(rate "$n" "$s" "$t")
+  if [ -n "$lt" ]; then
+    printf '%-34s %10d %12.4g %9.1f %12.0f %10.4g %8.3f\n' "$name" "$n" "$r" "$(echo "1000000000 * $t / ($n * $s)" | bc -l)" \
+      "$(echo "1024 * $kb / $n" | bc -l)" "$(rate "$n" "$s" "$lt")" "$(echo "$t / $lt" | bc -l)"
+  else
+    printf '%-34s %10d %12.4g %9.1f %12.0f %10s %8s\n' "$name" "$n" "$r" "$(echo "1000000000 * $t / ($n * $s)" | bc -l)" \
+      "$(echo "1024 * $kb / $n" | bc -l)" "-" "-"
+  fi
+}
+
+# ---- in.lj, 1 and 2 threads ----
+for threads in 1 2; do
+  m=(); mk=(); l=()
+  for r in $(seq "$reps"); do
+    read -r t kb <<<"$(modmd_run "$threads")"; m+=("$t"); mk+=("$kb")
+    if [ $have_lmp = 1 ] && { [ "$threads" = 1 ] || [ $have_mpi = 1 ]; }; then
+      read -r t kb <<<"$(lammps_run "$threads" 20 500)"; l+=("$t")
+    fi
+  done
+  lt=""; [ ${#l[@]} -gt 0 ] && lt=$(med "${l[@]}")
+  label="in.lj, $threads thread$([ "$threads" = 1 ] || echo s)"
+  [ -n "$lt" ] && label="$label vs LAMMPS $([ "$threads" = 1 ] && echo serial || echo "-np 2")"
+  row "$label" 32000 500 "$(med "${m[@]}")" "$(med "${mk[@]}")" "$lt"
+  echo "  runs: modmd ${m[*]}  LAMMPS ${l[*]:-}" >&2
+  [ "$threads" = 1 ] && t1=$(med "${m[@]}")
+  [ "$threads" = 2 ] && t2=$(med "${m[@]}")
+done
+printf '%-34s %.3f (parallel efficiency %.0f %%)\n' "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" \
+  "$(echo "50 * $t1 / $t2" | bc -l)"
+
+# ---- compute on demand ----
+a=(); b=(); c=()
+for r in $(seq "$reps"); do
+  a+=("$(modmd_run 1 --set analyzer.every=1000000 | cut -d' ' -f1)")  # samples step 0 only
+  b+=("$(modmd_run 1 | cut -d' ' -f1)")
+  c+=("$(modmd_run 1 --set analyzer.every=1 | cut -d' ' -f1)")
+done
+ta=$(med "${a[@]}"); tb=$(med "${b[@]}"); tc=$(med "${c[@]}")
+printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled steps %+.1f %%, sampling every step %+.1f %%\n' \
+  "on-demand energy/virial (in.lj)" "$ta" "$tb" "$tc" "$(echo "100 * ($tb - $ta) / $ta" | bc -l)" \
+  "$(echo "100 * ($tc - $ta) / $ta" | bc -l)"
+
+# ---- LJ from 10^3 to 10^7 atoms ----
+per32=$(echo "$t1 / (32000 * 500)" | bc -l)
+for c in 7 14 29 63 136; do
+  n=$((4 * c * c * c))
+  [ "$n" -le "$max_n" ] || continue
+  steps=$(( 20000000 / n )); [ $steps -lt 10 ] && steps=10
+  m=(); mk=(); l=()
+  nrep=$reps; [ "$n" -gt 2000000 ] && nrep=1
+  for r in $(seq "$nrep"); do
+    read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000 \
+                       --set neighbours.sort_every=20)"
+    m+=("$t"); mk+=("$kb")
+    if [ $have_lmp = 1 ] && [ "$n" -le "$lammps_max_n" ]; then
+      read -r t kb <<<"$(lammps_run 1 "$c" "$steps")"; l+=("$t")
+    fi
+  done
+  lt=""; [ ${#l[@]} -gt 0 ] && lt=$(med "${l[@]}")
+  tm=$(med "${m[@]}")
+  row "lj N=$n, $steps steps" "$n" "$steps" "$tm" "$(med "${mk[@]}")" "$lt"
+  printf '  time per atom-step / in.lj value: %.3f\n' "$(echo "$tm / ($n * $steps) / $per32" | bc -l)"
+done
+
+# ---- granular ----
+if [ $granular = 1 ]; then
+  if [ -x "$build/bin/bench_granular" ]; then
+    echo "granular (bench/granular/run.sh, 32000 grains):"
+    "$here/granular/run.sh" "$build" "$reps" | sed -n '/^code/,$p' | sed 's/^/  /'
+  else
+    echo "granular: no $build/bin/bench_granular (build the target bench_granular)"
+  fi
+fi
