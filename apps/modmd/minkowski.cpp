@@ -278,9 +278,6 @@ int cmd_minkowski() {
       add = cfg.radius[0];
       for (double r : cfg.radius)
         if (std::fabs(r - add) > 1e-12 * std::max(1.0, add)) unequal = true;
-      if (unequal && D == 2)
-        fail("the particles have different radii: discs of radius_i + R (a power diagram changing with R) are "
-             "implemented in 3D only; use --points for discs of radius R on the centres");
       if (unequal) add = 0;
     }
     std::vector<double> rr = radii;
@@ -315,14 +312,21 @@ int cmd_minkowski() {
     } else {
       std::vector<std::array<double, 2>> x(n);
       for (std::size_t i = 0; i < n; ++i) x[i] = {cfg.x[2 * i], cfg.x[2 * i + 1]};
-      const auto f = minkowski::union_of_discs(x, {cfg.L[0], cfg.L[1]}, {cfg.periodic[0], cfg.periodic[1]}, rr);
+      const std::array<double, 2> L2{cfg.L[0], cfg.L[1]};
+      const std::array<bool, 2> p2{cfg.periodic[0], cfg.periodic[1]};
+      const auto f = unequal ? minkowski::union_of_discs_radii(x, cfg.radius, L2, p2, rr)
+                             : minkowski::union_of_discs(x, L2, p2, rr);
       out << "radius,area,perimeter,euler,phi0,phi1,phi2\n";
       for (std::size_t r = 0; r < rr.size(); ++r) {
         const double m[3] = {f[r].area, f[r].perimeter, f[r].euler};
         out << num(radii[r]);
         for (double v : m) out << ',' << num(v);
         for (int nu = 0; nu < 3; ++nu) {
-          const double m1 = minkowski::mnu_disc(nu, rr[r]);
+          double m1 = minkowski::mnu_disc(nu, rr[r]);
+          if (unequal) {  // mean single-grain value
+            m1 = 0;
+            for (double pr : cfg.radius) m1 += minkowski::mnu_disc(nu, pr + rr[r]) / static_cast<double>(n);
+          }
           out << ',' << num(m1 > 0 && n ? m[nu] / (static_cast<double>(n) * m1) : NAN);
         }
         out << '\n';

@@ -8,8 +8,11 @@ usage: check_cli.py MODMD WORKDIR
    extended XYZ must give the same numbers (1e-12 relative), with the documented CSV columns and
    STOP included.
 2. phi_nu at small R is 1 (isolated grains) and V(R) is non-decreasing up to the filled box.
-3. A radius column with equal radii r0 gives the functionals at R + r0; unequal radii are refused
-   with a message; bad --radii is an error with exit status != 0.
+3. A radius column with equal radii r0 gives the functionals at R + r0; unequal radii (power
+   diagram, 2D and 3D) give a slightly larger union; 12 polydisperse discs in free space agree
+   with an exposed-arc reference written here (area, perimeter, chi by Gauss-Bonnet) at 7 radii;
+   bad --radii is an error with exit status != 0.
+4. The analyzer with add_particle_radius in 2D (two unequal discs) gives the closed-form lens.
 """
 import csv
 import io
@@ -79,7 +82,7 @@ steps = 0
         edges = np.diag(e) if e.ndim == 2 else e
         for nu in range(dim + 1):
             check(f"minkowski_phi{nu}_mean" in obs and f"minkowski_vbar{nu}_gauss" in obs
-                  and f"minkowski_vbar{nu}_average_then_invert" in obs and f"minkowski_boolean_phi{nu}" in obs
+                  and f"minkowski_vbar{nu}_average_then_invert" in obs and f"minkowski_vbar{nu}_average_then_invert_jackknife" in obs and f"minkowski_boolean_phi{nu}" in obs
                   and f"minkowski_vbar{nu}_gauss_sample" in obs,
                   f"{dim}D: finish observables for nu={nu}")
     check(len(radii) == 21 and radii[-1] == 2.0, f"{dim}D: STOP included in the plugin's radii")
@@ -145,12 +148,118 @@ steps = 0
     with open(xyzr, "w") as f:
         f.writelines(lines)
     p = run(["minkowski", xyzr, "--radii", "0.5:2:7"], ok=False)
-    if dim == 2:
-        check(p.returncode != 0 and "different radii" in p.stderr, f"{dim}D: unequal radii refused: {p.stderr.strip()}")
-    else:  # power diagram: one ball slightly larger than in the equal-radius case
-        _, un = read_csv(p.stdout) if p.returncode == 0 else (None, None)
-        check(p.returncode == 0 and np.all(un[:, 1] >= eq[:, 1] - 1e-9) and np.all(un[:, 1] - eq[:, 1] < 4 * np.pi * 2.3 ** 2 * 0.05),
-              f"3D: unequal radii (power diagram) accepted and V slightly above the equal case: {p.stderr.strip()}")
+    # power diagram: one ball (disc) slightly larger than in the equal-radius case
+    _, un = read_csv(p.stdout) if p.returncode == 0 else (None, None)
+    dmax = 4 * np.pi * 2.3 ** 2 * 0.05 if dim == 3 else 2 * np.pi * 2.3 * 0.05
+    check(p.returncode == 0 and np.all(un[:, 1] >= eq[:, 1] - 1e-9) and np.all(un[:, 1] - eq[:, 1] < dmax),
+          f"{dim}D: unequal radii (power diagram) accepted and V slightly above the equal case: {p.stderr.strip()}")
+
+
+def discs_reference(c, s):
+    """Union of discs of radii s (free space) from the exposed arcs, independent of modmd: perimeter,
+    area (Green's theorem) and chi (Gauss-Bonnet: exposed arc angles minus the corner angles)."""
+    area = per = turn = 0.0
+    n = len(c)
+    for i in range(n):
+        cov = []
+        for j in range(n):
+            if j == i:
+                continue
+            d = c[j] - c[i]
+            dn = math.hypot(*d)
+            k = (s[i] ** 2 + dn ** 2 - s[j] ** 2) / (2 * s[i] * dn)
+            if k >= 1:
+                continue
+            w = math.pi if k <= -1 else math.acos(k)
+            a0 = (math.atan2(d[1], d[0]) - w) % (2 * math.pi)
+            cov += [(a0, a0 + 2 * w)] if a0 + 2 * w <= 2 * math.pi else [(a0, 2 * math.pi), (0.0, a0 + 2 * w - 2 * math.pi)]
+        cov.sort()
+        cur, iv = 0.0, []
+        for a_, b_ in cov:
+            if a_ > cur:
+                iv.append((cur, a_))
+            cur = max(cur, b_)
+        if cur < 2 * math.pi:
+            iv.append((cur, 2 * math.pi))
+        for a_, b_ in iv:
+            turn += b_ - a_
+            per += s[i] * (b_ - a_)
+            area += 0.5 * (s[i] ** 2 * (b_ - a_) + s[i] * (c[i][0] * (math.sin(b_) - math.sin(a_)) + c[i][1] * (math.cos(a_) - math.cos(b_))))
+        for j in range(n):
+            if j == i:
+                continue
+            d = c[j] - c[i]
+            dn = math.hypot(*d)
+            if not (abs(s[i] - s[j]) < dn < s[i] + s[j]):
+                continue
+            a_ = (dn ** 2 + s[i] ** 2 - s[j] ** 2) / (2 * dn)
+            h = math.sqrt(max(0.0, s[i] ** 2 - a_ ** 2))
+            e = d / dn
+            th = math.acos(max(-1.0, min(1.0, (s[i] ** 2 + s[j] ** 2 - dn ** 2) / (2 * s[i] * s[j]))))
+            for sg in (-1, 1):
+                q = c[i] + a_ * e + sg * h * np.array([-e[1], e[0]])
+                if not any(np.hypot(*(q - c[k])) < s[k] for k in range(n) if k not in (i, j)):
+                    turn -= 0.5 * th
+    return area, per, turn / (2 * math.pi)
+
+
+# 2D polydisperse discs in free space (no Lattice): the radius column against the exposed-arc
+# reference above, at several R
+rng = np.random.default_rng(3)
+c2 = rng.uniform(0, 3, (12, 2))
+r2 = rng.uniform(0.1, 0.6, 12)
+xyzp = os.path.join(work, "poly2.xyz")
+with open(xyzp, "w") as f:
+    f.write(f"{len(c2)}\nProperties=species:S:1:pos:R:2:radius:R:1\n")
+    for p_, r_ in zip(c2, r2):
+        f.write(f"A {p_[0]:.17g} {p_[1]:.17g} {r_:.17g}\n")
+_, t = read_csv(run(["minkowski", xyzp, "--radii", "0:0.6:7"]).stdout)
+for row in t:
+    ar, pe, chi = discs_reference(c2, r2 + row[0])
+    check(abs(row[1] - ar) < 1e-10 * ar and abs(row[2] - pe) < 1e-10 * pe and abs(row[3] - chi) < 1e-8,
+          f"2D polydisperse R = {row[0]}: modmd {row[1:4]} vs exposed arcs {(ar, pe, chi)}")
+    m1 = [np.mean(np.pi * (r2 + row[0]) ** 2), np.mean(2 * np.pi * (r2 + row[0])), 1.0]
+    check(np.allclose(row[4:7], row[1:4] / (len(c2) * np.array(m1)), rtol=1e-12),
+          f"2D polydisperse R = {row[0]}: phi normalised by the mean single-disc values")
+print("2D polydisperse chi:", [int(round(v)) for v in t[:, 3]])
+
+# the analyzer in a run with add_particle_radius, 2D, two discs of radii 1 and 0.5 at distance 1.2
+# (the centre of the small one lies outside its power cell at R = 0): closed-form lens
+scene = os.path.join(work, "scene2r.toml")
+with open(scene, "w") as f:
+    f.write("""[system]
+seed = 5
+dimension = 2
+[box]
+lengths = [10.0, 10.0]
+[[init]]
+plugin = "particles"
+positions = [3.0, 3.0, 4.2, 3.0]
+radii = [1.0, 0.5]
+[[analyzer]]
+plugin = "minkowski"
+every = 1
+radii = [0.0, 0.1, 0.3]
+add_particle_radius = true
+[run]
+steps = 0
+""")
+out = os.path.join(work, "out2r.h5")
+run(["run", scene, "-o", out, "--overwrite", "-q"])
+with h5py.File(out, "r") as h:
+    obs = h["observables"]
+    val = {k: np.array(obs[k]["value"][0] if isinstance(obs[k], h5py.Group) else obs[k])
+           for k in ["minkowski_radius", "minkowski_area", "minkowski_perimeter", "minkowski_euler"]}
+for i, R in enumerate(val["minkowski_radius"]):
+    r1, r2, d = 1 + R, 0.5 + R, 1.2
+    d1 = (d * d + r1 * r1 - r2 * r2) / (2 * d)
+    d2 = d - d1
+    t1, t2 = math.acos(d1 / r1), math.acos(d2 / r2)
+    area = math.pi * (r1 * r1 + r2 * r2) - (r1 * r1 * t1 - d1 * math.sqrt(r1 * r1 - d1 * d1) + r2 * r2 * t2 - d2 * math.sqrt(r2 * r2 - d2 * d2))
+    per = 2 * math.pi * (r1 + r2) - 2 * r1 * t1 - 2 * r2 * t2
+    check(abs(val["minkowski_area"][i] - area) < 1e-11 * area and abs(val["minkowski_perimeter"][i] - per) < 1e-11 * per
+          and val["minkowski_euler"][i] == 1, f"plugin 2D unequal radii R = {R}: {val['minkowski_area'][i]}, "
+          f"{val['minkowski_perimeter'][i]} vs lens {area}, {per}")
 
 p = run(["minkowski", os.path.join(work, "frame3.xyz"), "--radii", "1:0:3"], ok=False)
 check(p.returncode != 0 and "radii" in p.stderr, "STOP < START refused")

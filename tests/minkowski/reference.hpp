@@ -254,3 +254,449 @@ inline double voxel_volume(const std::vector<P3>& c, const P3& L, double R, int 
 }
 
 }  // namespace mref
+
+namespace mref {
+
+// Union of discs of per-disc radii rad[i] (closed-form exposed arcs, independent of the power
+// diagram): perimeter = sum of the exposed arcs of the circles in `own`; area by Green's theorem
+// (free space only: own = all); Euler characteristic by Gauss-Bonnet, 2 pi chi = sum of the
+// exposed arc angles - sum over the boundary corners (intersection points of two circles not
+// inside any other disc) of the angle between the two outward normals. With periodic images in
+// `c` and own = the originals, perimeter and chi are those of the union in the torus (each corner
+// is seen from both of its circles: weight 1/2).
+struct DiscsR {
+  double area = 0, perimeter = 0, euler = 0;
+};
+inline DiscsR boundary_discs_radii(const std::vector<P2>& c, const std::vector<double>& rad, const std::vector<int>& own) {
+  DiscsR out;
+  double turn = 0;
+  for (int i : own) {
+    const double si = rad[i];
+    std::vector<std::pair<double, double>> arcs;
+    for (std::size_t j = 0; j < c.size(); ++j) {
+      if (static_cast<int>(j) == i) continue;
+      const double dx = c[j][0] - c[i][0], dy = c[j][1] - c[i][1], dn = std::hypot(dx, dy);
+      if (dn == 0) {
+        if (rad[j] > si) arcs.emplace_back(0.0, pi);
+        continue;
+      }
+      const double k = (si * si + dn * dn - rad[j] * rad[j]) / (2 * si * dn);  // covered where cos > k
+      if (k >= 1) continue;
+      arcs.emplace_back(std::atan2(dy, dx), k <= -1 ? pi : std::acos(k));
+    }
+    for (auto [a, b] : exposed(arcs)) {
+      turn += b - a;
+      out.perimeter += si * (b - a);
+      out.area += 0.5 * (si * si * (b - a) + si * (c[i][0] * (std::sin(b) - std::sin(a)) + c[i][1] * (std::cos(a) - std::cos(b))));
+    }
+    // corners on circle i
+    for (std::size_t j = 0; j < c.size(); ++j) {
+      if (static_cast<int>(j) == i) continue;
+      const double sj = rad[j];
+      const double dx = c[j][0] - c[i][0], dy = c[j][1] - c[i][1], dn = std::hypot(dx, dy);
+      if (!(dn < si + sj) || !(dn > std::fabs(si - sj))) continue;
+      const double a = (dn * dn + si * si - sj * sj) / (2 * dn), h = std::sqrt(std::max(0.0, si * si - a * a));
+      const double ex = dx / dn, ey = dy / dn;
+      const double th = std::acos(std::max(-1.0, std::min(1.0, (si * si + sj * sj - dn * dn) / (2 * si * sj))));
+      for (double sg : {-1.0, 1.0}) {
+        const double px = c[i][0] + a * ex - sg * h * ey, py = c[i][1] + a * ey + sg * h * ex;
+        bool covered = false;
+        for (std::size_t k = 0; k < c.size() && !covered; ++k) {
+          if (static_cast<int>(k) == i || k == j) continue;
+          covered = std::hypot(px - c[k][0], py - c[k][1]) < rad[k];
+        }
+        if (!covered) turn -= 0.5 * th;
+      }
+    }
+  }
+  out.euler = turn / (2 * pi);
+  return out;
+}
+
+// Area of the union of discs inside the rectangle [x0, x1] x [y0, y1] by quadrature over x of the
+// length of the union of the y-intervals (tanh-sinh between the kinks: disc extremes, circle
+// crossings, circles meeting the clip lines). With the periodic images of a torus in `c` and the
+// rectangle = the box this is the area in the torus.
+inline double sweep_area_discs(const std::vector<P2>& c, const std::vector<double>& rad, double x0, double x1, double y0,
+                               double y1, double tol = 1e-13) {
+  std::vector<double> br{x0, x1};
+  auto addbr = [&](double x) {
+    if (x > x0 && x < x1) br.push_back(x);
+  };
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double s = rad[i];
+    addbr(c[i][0] - s);
+    addbr(c[i][0] + s);
+    for (double yl : {y0, y1}) {
+      const double dy = yl - c[i][1];
+      if (std::fabs(dy) < s) {
+        const double w = std::sqrt(s * s - dy * dy);
+        addbr(c[i][0] - w);
+        addbr(c[i][0] + w);
+      }
+    }
+    for (std::size_t j = i + 1; j < c.size(); ++j) {
+      const double dx = c[j][0] - c[i][0], dy = c[j][1] - c[i][1], dn = std::hypot(dx, dy);
+      if (!(dn < s + rad[j]) || !(dn > std::fabs(s - rad[j]))) continue;
+      const double a = (dn * dn + s * s - rad[j] * rad[j]) / (2 * dn), h = std::sqrt(std::max(0.0, s * s - a * a));
+      addbr(c[i][0] + a * dx / dn - h * dy / dn);
+      addbr(c[i][0] + a * dx / dn + h * dy / dn);
+    }
+  }
+  std::sort(br.begin(), br.end());
+  auto len = [&](double x) {
+    std::vector<std::pair<double, double>> iv;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const double dx = x - c[i][0];
+      if (std::fabs(dx) >= rad[i]) continue;
+      const double w = std::sqrt(rad[i] * rad[i] - dx * dx);
+      const double a = std::max(y0, c[i][1] - w), b = std::min(y1, c[i][1] + w);
+      if (b > a) iv.emplace_back(a, b);
+    }
+    std::sort(iv.begin(), iv.end());
+    double total = 0, cur_a = 0, cur_b = -1e300;
+    for (auto [a, b] : iv) {
+      if (a > cur_b) {
+        if (cur_b > cur_a) total += cur_b - cur_a;
+        cur_a = a;
+        cur_b = b;
+      } else {
+        cur_b = std::max(cur_b, b);
+      }
+    }
+    if (cur_b > cur_a) total += cur_b - cur_a;
+    return total;
+  };
+  boost::math::quadrature::tanh_sinh<double> ts;
+  double s = 0;
+  for (std::size_t k = 0; k + 1 < br.size(); ++k)
+    if (br[k + 1] - br[k] > 1e-15) s += ts.integrate(len, br[k], br[k + 1], tol);
+  return s;
+}
+
+}  // namespace mref
+
+namespace mref {
+
+// ---- voxel (pixel) estimators of all functionals ------------------------------------------
+// The union is digitised on a grid (a voxel is "in" when its centre is in the union: what the
+// thesis' program did); the functionals are then estimated from the binary image alone:
+//  - volume / area: count x h^D;
+//  - Euler characteristic: exact combinatorial count over a cubical complex (voxel_euler: the
+//    6-connected digitised set, 2D 4-connected, by default). In a periodic box the complex lives
+//    in the torus (the filled torus has chi = 0);
+//  - surface area (2D perimeter): Cauchy-Crofton from the in/out transitions between neighbouring
+//    voxels along the grid axes: the number of transitions along axis d times h^(D-1) estimates
+//    the integral over the boundary of |n_d|, and E_u |n . u| = 1/2 (3D), 2/pi (2D) over
+//    isotropic directions, so A = 2 <...>_u, P = (pi/2) <...>_u;
+//  - integral mean curvature (3D): Crofton for the mean width, H = 2 pi <int chi(K ∩ plane_{u,t})
+//    dt>_u (additive and motion invariant, exact for balls), with chi of every grid layer
+//    perpendicular to the axis (the 2D pixel count above) times h.
+// Along the grid axes only, the surface and curvature estimators converge (h -> 0) to the
+// directional quantities, not to the isotropic ones; in free space the caller rotates the point
+// set (digitise_free takes a rotation) and averages over rotations, which removes that bias up to
+// the spread over the directions (docs/minkowski.md: voxel reference).
+template <int D>
+struct Image {
+  std::array<int, D> n{};
+  std::array<double, D> h{};
+  bool periodic = false;
+  std::vector<unsigned char> v;
+  std::size_t idx(const std::array<int, D>& i) const {
+    std::size_t k = 0;
+    for (int d = 0; d < D; ++d) k = k * static_cast<std::size_t>(n[d]) + static_cast<std::size_t>(i[d]);
+    return k;
+  }
+  // value at a voxel index (wrapped in a periodic box, 0 outside in free space)
+  unsigned char get(std::array<int, D> i) const {
+    for (int d = 0; d < D; ++d) {
+      if (i[d] < 0 || i[d] >= n[d]) {
+        if (!periodic) return 0;
+        i[d] = ((i[d] % n[d]) + n[d]) % n[d];
+      }
+    }
+    return v[idx(i)];
+  }
+};
+
+// grid of n^D voxels over a periodic box [0, L)
+template <int D>
+Image<D> digitise_periodic(const std::vector<std::array<double, D>>& c, const std::vector<double>& rad,
+                           const std::array<double, D>& L, int n) {
+  Image<D> im;
+  im.periodic = true;
+  std::size_t tot = 1;
+  for (int d = 0; d < D; ++d) {
+    im.n[d] = n;
+    im.h[d] = L[d] / n;
+    tot *= static_cast<std::size_t>(n);
+  }
+  im.v.assign(tot, 0);
+  for (std::size_t p = 0; p < c.size(); ++p) {
+    const double R = rad[p];
+    std::array<int, D> lo, hi, i;
+    for (int d = 0; d < D; ++d) {
+      lo[d] = static_cast<int>(std::floor((c[p][d] - R) / im.h[d] - 0.5)) - 1;
+      hi[d] = static_cast<int>(std::ceil((c[p][d] + R) / im.h[d] - 0.5)) + 1;
+      i[d] = lo[d];
+    }
+    for (;;) {
+      double r2 = 0;
+      for (int d = 0; d < D; ++d) {
+        const double x = (i[d] + 0.5) * im.h[d] - c[p][d];
+        r2 += x * x;
+      }
+      if (r2 <= R * R) {
+        std::array<int, D> w;
+        for (int d = 0; d < D; ++d) w[d] = ((i[d] % n) + n) % n;
+        im.v[im.idx(w)] = 1;
+      }
+      int d = D - 1;
+      while (d >= 0 && ++i[d] > hi[d]) {
+        i[d] = lo[d];
+        --d;
+      }
+      if (d < 0) break;
+    }
+  }
+  return im;
+}
+
+// free space: grid of spacing h over the bounding box of the balls (plus a margin), after
+// rotating the centres by the orthogonal matrix Q (row-major D x D)
+template <int D>
+Image<D> digitise_free(std::vector<std::array<double, D>> c, const std::vector<double>& rad, double h,
+                       const std::array<double, D * D>& Q) {
+  for (auto& p : c) {
+    std::array<double, D> q{};
+    for (int a = 0; a < D; ++a)
+      for (int b = 0; b < D; ++b) q[a] += Q[a * D + b] * p[b];
+    p = q;
+  }
+  std::array<double, D> lo, hi;
+  lo.fill(1e300);
+  hi.fill(-1e300);
+  for (std::size_t p = 0; p < c.size(); ++p)
+    for (int d = 0; d < D; ++d) {
+      lo[d] = std::min(lo[d], c[p][d] - rad[p]);
+      hi[d] = std::max(hi[d], c[p][d] + rad[p]);
+    }
+  std::vector<std::array<double, D>> s(c.size());
+  std::array<double, D> L;
+  for (int d = 0; d < D; ++d) {
+    lo[d] -= 2 * h;
+    L[d] = std::ceil((hi[d] + 2 * h - lo[d]) / h) * h;
+  }
+  for (std::size_t p = 0; p < c.size(); ++p)
+    for (int d = 0; d < D; ++d) s[p][d] = c[p][d] - lo[d];
+  // a "periodic" digitisation of a box with empty margins is the free one
+  Image<D> im;
+  im.periodic = false;
+  std::size_t tot = 1;
+  for (int d = 0; d < D; ++d) {
+    im.n[d] = static_cast<int>(std::lround(L[d] / h));
+    im.h[d] = h;
+    tot *= static_cast<std::size_t>(im.n[d]);
+  }
+  im.v.assign(tot, 0);
+  for (std::size_t p = 0; p < s.size(); ++p) {
+    const double R = rad[p];
+    std::array<int, D> a, b, i;
+    for (int d = 0; d < D; ++d) {
+      a[d] = std::max(0, static_cast<int>(std::floor((s[p][d] - R) / h - 0.5)) - 1);
+      b[d] = std::min(im.n[d] - 1, static_cast<int>(std::ceil((s[p][d] + R) / h - 0.5)) + 1);
+      i[d] = a[d];
+    }
+    for (;;) {
+      double r2 = 0;
+      for (int d = 0; d < D; ++d) {
+        const double x = (i[d] + 0.5) * h - s[p][d];
+        r2 += x * x;
+      }
+      if (r2 <= R * R) im.v[im.idx(i)] = 1;
+      int d = D - 1;
+      while (d >= 0 && ++i[d] > b[d]) {
+        i[d] = a[d];
+        --d;
+      }
+      if (d < 0) break;
+    }
+  }
+  return im;
+}
+
+// Euler characteristic of the digitised set. six_connected (the default, 2D: 4-connected): the
+// voxels are the vertices of a complex whose k-cells are the 2^k blocks of voxels that are all
+// in (chi = #voxels - #adjacent pairs + #2x2 squares - #2x2x2 cubes); this is the right choice
+// for unions of balls, whose complement has wedges at the concave edges where the balls meet:
+// with 26-connected voxels (the union of the closed cubes) a thin background wedge breaks into
+// isolated voxels near its apex at every grid spacing (the wedge is scale invariant), and those
+// count as spurious holes. six_connected = false: the union of the closed voxels (a k-cell of
+// the grid belongs to it when any voxel incident to it is in).
+template <int D>
+long voxel_euler(const Image<D>& im, bool six_connected = true) {
+  long chi = 0;
+  for (int t = 0; t < (1 << D); ++t) {  // bit d set: the grid cell spans voxel i_d along axis d
+    int dim = 0;
+    std::array<int, D> top;
+    for (int d = 0; d < D; ++d) {
+      const bool span = (t >> d) & 1;
+      dim += span;
+      top[d] = span || im.periodic ? im.n[d] : im.n[d] + 1;
+    }
+    // the grid cell of dimension dim is dual to a block of 2^(D - dim) voxels
+    const long sign = (six_connected ? D - dim : dim) % 2 ? -1 : 1;
+    std::array<int, D> i{};
+    for (;;) {
+      // incident voxels: offsets -1, 0 along the axes the cell does not span
+      bool any = false, all = true;
+      for (int o = 0; o < (1 << D); ++o) {
+        if (o & t) continue;  // no offset along spanned axes
+        std::array<int, D> j = i;
+        for (int d = 0; d < D; ++d) j[d] -= (o >> d) & 1;
+        const bool in = im.get(j) != 0;
+        any = any || in;
+        all = all && in;
+      }
+      chi += (six_connected ? all : any) ? sign : 0;
+      int d = D - 1;
+      while (d >= 0 && ++i[d] >= top[d]) {
+        i[d] = 0;
+        --d;
+      }
+      if (d < 0) break;
+    }
+  }
+  return chi;
+}
+
+// Morphological closing (dilation, then erosion) with the digital ball of radius rho voxels
+// (offsets o with |o| <= rho). Used before counting chi (and the slices for H): it fills the
+// background wedges narrower than ~2 rho voxels at the concave edges where two balls meet (whose
+// digitisation is a dotted line of isolated background voxels: spurious holes / cavities at
+// every grid spacing), and changes the topology otherwise only for holes smaller than ~2 rho h
+// and gaps narrower than ~2 rho h, which vanish as h -> 0 for a fixed configuration.
+template <int D>
+Image<D> voxel_closing(const Image<D>& im, int rho) {
+  std::vector<std::array<int, D>> off;
+  std::array<int, D> o;
+  o.fill(-rho);
+  for (;;) {
+    int r2 = 0;
+    for (int d = 0; d < D; ++d) r2 += o[d] * o[d];
+    if (r2 <= rho * rho) off.push_back(o);
+    int d = D - 1;
+    while (d >= 0 && ++o[d] > rho) {
+      o[d] = -rho;
+      --d;
+    }
+    if (d < 0) break;
+  }
+  auto pass = [&](const Image<D>& in, bool dilate) {
+    Image<D> out = in;
+    std::array<int, D> i{};
+    for (;;) {
+      bool v = !dilate;
+      for (const auto& q : off) {
+        std::array<int, D> j;
+        for (int d = 0; d < D; ++d) j[d] = i[d] + q[d];
+        const bool x = in.get(j) != 0;
+        if (dilate && x) {
+          v = true;
+          break;
+        }
+        if (!dilate && !x) {
+          v = false;
+          break;
+        }
+      }
+      out.v[in.idx(i)] = v;
+      int d = D - 1;
+      while (d >= 0 && ++i[d] >= in.n[d]) {
+        i[d] = 0;
+        --d;
+      }
+      if (d < 0) break;
+    }
+    return out;
+  };
+  return pass(pass(im, true), false);
+}
+
+// in/out transitions between neighbouring voxels along axis d (free space: with the empty outside)
+template <int D>
+long voxel_transitions(const Image<D>& im, int axis) {
+  long cnt = 0;
+  std::array<int, D> i{};
+  for (int d = 0; d < D; ++d) i[d] = (d == axis && !im.periodic) ? -1 : 0;
+  for (;;) {
+    std::array<int, D> j = i;
+    ++j[axis];
+    cnt += im.get(i) != im.get(j);
+    int d = D - 1;
+    while (d >= 0 && ++i[d] >= im.n[d]) {
+      i[d] = (d == axis && !im.periodic) ? -1 : 0;
+      --d;
+    }
+    if (d < 0) break;
+  }
+  return cnt;
+}
+
+struct Voxel3 {
+  double volume = 0, area = 0, mean_curvature = 0, euler = 0;
+};
+struct Voxel2 {
+  double area = 0, perimeter = 0, euler = 0;
+};
+
+// closing: radius (voxels) of the closing applied before counting chi and the slices (0: none)
+inline Voxel2 voxel_functionals(const Image<2>& im, int closing = 1) {
+  Voxel2 o;
+  std::size_t cnt = 0;
+  for (unsigned char x : im.v) cnt += x;
+  o.area = static_cast<double>(cnt) * im.h[0] * im.h[1];
+  o.perimeter = pi / 4 * (voxel_transitions(im, 0) * im.h[1] + voxel_transitions(im, 1) * im.h[0]);
+  o.euler = static_cast<double>(voxel_euler(closing > 0 ? voxel_closing(im, closing) : im));
+  return o;
+}
+
+// with_euler / with_curvature: the cubical count and the slices cost O(n^3) each
+inline Voxel3 voxel_functionals(const Image<3>& im0, bool with_euler = true, bool with_curvature = true, int closing = 1) {
+  const Image<3>& im = im0;
+  const Image<3> cl = closing > 0 && (with_euler || with_curvature) ? voxel_closing(im0, closing) : Image<3>{};
+  Voxel3 o;
+  std::size_t cnt = 0;
+  for (unsigned char x : im.v) cnt += x;
+  o.volume = static_cast<double>(cnt) * im.h[0] * im.h[1] * im.h[2];
+  double a = 0;
+  for (int d = 0; d < 3; ++d) a += voxel_transitions(im, d) * im.h[(d + 1) % 3] * im.h[(d + 2) % 3];
+  o.area = 2.0 / 3.0 * a;
+  if (with_euler) o.euler = static_cast<double>(voxel_euler(closing > 0 ? cl : im));
+  if (with_curvature) {
+    double w = 0;
+    for (int d = 0; d < 3; ++d) {
+      const int p = (d + 1) % 3, q = (d + 2) % 3;
+      Image<2> s;
+      s.periodic = im.periodic;
+      s.n = {im.n[p], im.n[q]};
+      s.h = {im.h[p], im.h[q]};
+      s.v.assign(static_cast<std::size_t>(s.n[0]) * s.n[1], 0);
+      for (int l = 0; l < im.n[d]; ++l) {
+        for (int x = 0; x < s.n[0]; ++x)
+          for (int y = 0; y < s.n[1]; ++y) {
+            std::array<int, 3> i;
+            i[d] = l;
+            i[p] = x;
+            i[q] = y;
+            s.v[static_cast<std::size_t>(x) * s.n[1] + y] = (closing > 0 ? cl : im).v[im.idx(i)];
+          }
+        w += static_cast<double>(voxel_euler(s)) * im.h[d];
+      }
+    }
+    o.mean_curvature = 2 * pi * w / 3.0;
+  }
+  return o;
+}
+
+}  // namespace mref

@@ -128,6 +128,17 @@ double run(int D, double rho, double mean_n, int reps, int nr, std::uint64_t see
         CHECK(std::fabs(z) < 3.0);
         zmax = std::max(zmax, std::fabs(z));
       }
+      // jackknife bias correction of average-then-invert (removes the O(1/reps) bias of the
+      // nonlinear inversion of the averaged densities): checked where v <= 0.99 like the plain
+      // estimator; printed (MINKOWSKI_PRINT=1) at v = 0.995, where both are still biased
+      // (docs/minkowski.md, section 3: the correction is small against the deviation there)
+      const double ejk = reps * e[nu] - (reps - 1) * js[nu], zjk = se > 0 ? ejk / se : 0.0;
+      if (print) std::printf("D=%d rho=%g R=%.4f v=%.4f nu=%d jackknife vbar=%+.5f +- %.5f z=%+.2f\n", D, rho, radii[r], vfrac, nu, ejk, se, zjk);
+      INFO("jackknife-corrected average then invert: D=" << D << " rho=" << rho << " R=" << radii[r] << " v=" << vfrac << " nu=" << nu << " vbar " << ejk << " +- " << se);
+      if (vfrac <= 0.99) {
+        CHECK(std::fabs(zjk) < 3.0);
+        zmax = std::max(zmax, std::fabs(zjk));
+      }
     }
   }
   for (int r = 0; r < nr; ++r)
@@ -168,13 +179,15 @@ TEST_CASE("the inversion of the Boolean formulas is exact (round trip)") {
 }
 
 TEST_CASE("boolean model, 3D, two densities") {
-  run(3, 1.0, 800, 16, 14, 101, false);
-  run(3, 0.2, 800, 16, 14, 202, false);
+  const bool print = std::getenv("MINKOWSKI_PRINT") != nullptr;
+  run(3, 1.0, 800, 16, 14, 101, print);
+  run(3, 0.2, 800, 16, 14, 202, print);
 }
 
 TEST_CASE("boolean model, 2D, two densities") {
-  run(2, 1.0, 2000, 20, 16, 303, false);
-  run(2, 0.2, 2000, 20, 16, 404, false);
+  const bool print = std::getenv("MINKOWSKI_PRINT") != nullptr;
+  run(2, 1.0, 2000, 20, 16, 303, print);
+  run(2, 0.2, 2000, 20, 16, 404, print);
 }
 
 TEST_CASE("long boolean model, 3D and 2D") {

@@ -326,3 +326,122 @@ TEST_CASE("unequal radii (power diagram): analytic, boundary integration, equal-
     CHECK(b[i].euler == a[i].euler);
   }
 }
+
+TEST_CASE("2D unequal radii (power diagram): lens, hidden disc, boundary references, periodic, equal limit") {
+  // two discs of radii r1, r2 at distance d: the union minus the two circular segments of the lens
+  // (d2 < 0 for d = 0.6: the centre of the small disc lies outside its own power cell)
+  const double r1 = 1.0, r2 = 0.5;
+  for (double d : {0.6, 0.9, 1.2, 1.45}) {
+    const auto f = union_of_discs_radii({{0.3, -0.2}, {0.3 + 0.8 * d, -0.2 + 0.6 * d}}, {r1, r2}, {1, 1}, free2, {0.0})[0];
+    const double d1 = (d * d + r1 * r1 - r2 * r2) / (2 * d), d2 = d - d1;
+    const double t1 = std::acos(d1 / r1), t2 = std::acos(d2 / r2);
+    const double lens = r1 * r1 * t1 - d1 * std::sqrt(r1 * r1 - d1 * d1) + r2 * r2 * t2 - d2 * std::sqrt(r2 * r2 - d2 * d2);
+    INFO("d = " << d);
+    close(f.area, pi * (r1 * r1 + r2 * r2) - lens, 1e-11, "lens area");
+    close(f.perimeter, 2 * pi * (r1 + r2) - 2 * r1 * t1 - 2 * r2 * t2, 1e-11, "lens perimeter");
+    CHECK(f.euler == 1.0);
+  }
+  // a disc inside another (hidden by the regular triangulation), and the same at R = 0.2
+  const auto h = union_of_discs_radii({{0, 0}, {0.3, 0}}, {1.0, 0.5}, {1, 1}, free2, {0.0, 0.2});
+  close(h[0].area, pi, 1e-12, "contained area");
+  close(h[1].area, pi * 1.44, 1e-12, "contained area R = 0.2");
+  close(h[1].perimeter, 2 * pi * 1.2, 1e-12, "contained perimeter");
+  CHECK(h[0].euler == 1.0);
+  CHECK(h[1].euler == 1.0);
+  // separate discs; a ring of 8 alternating discs around a hole (chi = 0); closed at larger R
+  {
+    std::vector<std::array<double, 2>> c;
+    std::vector<double> r;
+    for (int k = 0; k < 8; ++k) {
+      c.push_back({2 * std::cos(k * pi / 4), 2 * std::sin(k * pi / 4)});
+      r.push_back(k % 2 ? 0.5 : 0.8);
+    }
+    // neighbours 1.531 apart; 0.5 + 0.8 = 1.3 < 1.531 (separate); at R = 0.2: 1.7 > 1.531
+    const auto g = union_of_discs_radii(c, r, {1, 1}, free2, {0.0, 0.2, 1.5});
+    CHECK(g[0].euler == 8.0);
+    CHECK(g[1].euler == 0.0);
+    CHECK(g[2].euler == 1.0);  // the hole (inradius 2 - ...) is filled by discs of radius >= 2.0
+    for (int q = 0; q < 3; ++q) {
+      std::vector<double> s;
+      for (double v : r) s.push_back(v + std::array<double, 3>{0.0, 0.2, 1.5}[q]);
+      const auto ref = mref::boundary_discs_radii(c, s, {0, 1, 2, 3, 4, 5, 6, 7});
+      close(g[q].area, ref.area, 1e-11, "ring area");
+      close(g[q].perimeter, ref.perimeter, 1e-11, "ring perimeter");
+      close(ref.euler, g[q].euler, 1e-9, "ring chi (Gauss-Bonnet)");
+    }
+  }
+  // three discs, and random polydisperse clusters: exposed arcs (perimeter, Green area,
+  // Gauss-Bonnet chi) and the independent sweep quadrature of the area
+  std::mt19937_64 gen(31);
+  std::uniform_real_distribution<double> u(0, 2), ur(0.05, 0.6);
+  for (int trial = 0; trial < 5; ++trial) {
+    const int n = trial == 0 ? 3 : 25;
+    std::vector<std::array<double, 2>> c(n);
+    std::vector<double> r(n);
+    for (auto& p : c) p = {u(gen), u(gen)};
+    for (double& v : r) v = trial == 0 ? 0.3 + 0.3 * u(gen) : ur(gen);
+    const std::vector<double> radii{0.0, 0.05, 0.15, 0.3};
+    const auto e = union_of_discs_radii(c, r, {1, 1}, free2, radii);
+    for (std::size_t q = 0; q < radii.size(); ++q) {
+      std::vector<double> s(n);
+      std::vector<int> own(n);
+      for (int i = 0; i < n; ++i) {
+        s[i] = r[i] + radii[q];
+        own[i] = i;
+      }
+      const auto ref = mref::boundary_discs_radii(c, s, own);
+      const double sw = mref::sweep_area_discs(c, s, -2, 4, -2, 4);
+      INFO("trial " << trial << " R = " << radii[q]);
+      close(e[q].area, ref.area, 1e-10, "poly area (Green)");
+      close(e[q].area, sw, 1e-9, "poly area (sweep)");
+      close(e[q].perimeter, ref.perimeter, 1e-10, "poly perimeter");
+      CHECK(std::fabs(ref.euler - std::round(ref.euler)) < 1e-8);
+      CHECK(e[q].euler == std::round(ref.euler));
+    }
+  }
+  // periodic: polydisperse discs in a periodic square, up to filling, against the references
+  // applied to the originals plus their images (sweep area clipped to the box)
+  {
+    const double L = 3.0;
+    std::uniform_real_distribution<double> uL(0, L);
+    std::vector<std::array<double, 2>> c(20);
+    std::vector<double> r(20);
+    for (auto& p : c) p = {uL(gen), uL(gen)};
+    for (double& v : r) v = ur(gen);
+    const std::vector<double> radii{0.0, 0.1, 0.3, 0.5, 0.8};
+    const auto e = union_of_discs_radii(c, r, {L, L}, per2, radii);
+    std::vector<std::array<double, 2>> img;
+    std::vector<int> own;
+    for (int sx = -1; sx <= 1; ++sx)
+      for (int sy = -1; sy <= 1; ++sy)
+        for (std::size_t i = 0; i < c.size(); ++i) {
+          if (sx == 0 && sy == 0) own.push_back(static_cast<int>(img.size()));
+          img.push_back({c[i][0] + sx * L, c[i][1] + sy * L});
+        }
+    for (std::size_t q = 0; q < radii.size(); ++q) {
+      std::vector<double> s;
+      for (int k = 0; k < 9; ++k)
+        for (double v : r) s.push_back(v + radii[q]);
+      const auto ref = mref::boundary_discs_radii(img, s, own);
+      INFO("periodic R = " << radii[q]);
+      close(e[q].area, mref::sweep_area_discs(img, s, 0, L, 0, L), 1e-9, "periodic area (sweep)");
+      close(e[q].perimeter, ref.perimeter, 1e-10, "periodic perimeter");
+      CHECK(e[q].euler == std::round(ref.euler));
+      CHECK(std::fabs(ref.euler - std::round(ref.euler)) < 1e-8);
+    }
+    // filled torus
+    const auto full = union_of_discs_radii(c, r, {L, L}, per2, {3.0})[0];
+    close(full.area, L * L, 1e-11, "filled area");
+    CHECK(std::fabs(full.perimeter) < 1e-9);
+    CHECK(full.euler == 0.0);
+    // equal radii: the same as the Delaunay path
+    const std::vector<double> rad_eq(c.size(), 0.25);
+    const auto a = union_of_discs(c, {L, L}, per2, {0.35, 0.55, 0.75, 1.05, 3.25});
+    const auto b = union_of_discs_radii(c, rad_eq, {L, L}, per2, {0.1, 0.3, 0.5, 0.8, 3.0});
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      close(b[i].area, a[i].area, 1e-11, "eq area");
+      close(b[i].perimeter, a[i].perimeter, 1e-10, "eq perimeter");
+      CHECK(b[i].euler == a[i].euler);
+    }
+  }
+}

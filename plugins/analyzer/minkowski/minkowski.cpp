@@ -76,8 +76,6 @@ class Minkowski final : public Analyzer<D> {
       const double r0 = prad[0];
       for (double r : prad)
         if (std::fabs(r - r0) > 1e-12 * std::max(1.0, std::fabs(r0))) unequal = true;
-      if (unequal && D == 2)
-        throw RunError("minkowski: add_particle_radius with unequal radii is implemented in 3D only (power diagram)");
       if (!unequal)
         for (double& r : radii) r += r0;
     }
@@ -96,7 +94,8 @@ class Minkowski final : public Analyzer<D> {
     } else {
       std::vector<std::array<double, 2>> x(n);
       for (std::size_t i = 0; i < n; ++i) x[i] = {P.x[i][0], P.x[i][1]};
-      const auto f = mk::union_of_discs(x, {L[0], L[1]}, ctx.box.periodic(), radii);
+      const auto f = unequal ? mk::union_of_discs_radii(x, prad, {L[0], L[1]}, ctx.box.periodic(), radii)
+                             : mk::union_of_discs(x, {L[0], L[1]}, ctx.box.periodic(), radii);
       for (std::size_t r = 0; r < radii.size(); ++r) raw[r] = {f[r].area, f[r].perimeter, f[r].euler};
     }
     // per sample: raw functionals, phi_nu, densities, vbar_nu
@@ -106,7 +105,8 @@ class Minkowski final : public Analyzer<D> {
         double m1 = D == 3 ? mk::mnu_ball(nu, radii[r]) : mk::mnu_disc(nu, radii[r]);
         if (unequal) {  // the mean single-grain value over the particles
           m1 = 0;
-          for (double pr : prad) m1 += mk::mnu_ball(nu, pr + radii[r]) / static_cast<double>(n);
+          for (double pr : prad)
+            m1 += (D == 3 ? mk::mnu_ball(nu, pr + radii[r]) : mk::mnu_disc(nu, pr + radii[r])) / static_cast<double>(n);
         }
         phi[r][nu] = m1 > 0 ? raw[r][nu] / (static_cast<double>(n) * m1) : kNaN;
         dens[r][nu] = raw[r][nu] / vol_box;
@@ -134,6 +134,7 @@ class Minkowski final : public Analyzer<D> {
     samples_vbar_.push_back(vbar);
     rho_.push_back(rho);
     radii_used_ = radii;
+    mean_rad_ = mean_rad;
     const std::vector<double> g = accumulate_g(ctx);
     // the Gaussian approximation from this configuration's own g(r)
     if (!g.empty()) {
@@ -150,6 +151,7 @@ class Minkowski final : public Analyzer<D> {
     a.put("g_sum", g_sum_);
     a.put_count("g_samples", g_samples_);
     a.put("radii_used", radii_used_);
+    a.put_number("mean_particle_radius", mean_rad_);
     a.put("rho", rho_);
     auto flat = [&](const std::vector<std::vector<std::array<double, F>>>& v) {
       std::vector<double> out;
@@ -165,6 +167,7 @@ class Minkowski final : public Analyzer<D> {
     g_sum_ = a.doubles("g_sum");
     g_samples_ = static_cast<std::size_t>(a.count("g_samples"));
     radii_used_ = a.doubles("radii_used");
+    mean_rad_ = a.has("mean_particle_radius") ? a.number("mean_particle_radius") : 0.0;
     rho_ = a.doubles("rho");
     const std::size_t nr = radii_used_.size(), ns = rho_.size();
     auto unflat = [&](const std::vector<double>& v, std::vector<std::vector<std::array<double, F>>>& out) {
@@ -215,12 +218,12 @@ class Minkowski final : public Analyzer<D> {
       out.vector("minkowski_vbar" + sfx + "_invert_then_average_se", se);
     }
     // average, then invert (jackknife standard errors)
-    std::vector<std::array<double, F>> all(nr), se_all(nr);
+    std::vector<std::array<double, F>> all(nr), se_all(nr), jk_all(nr);
     for (std::size_t r = 0; r < nr; ++r) {
       std::array<double, F> mean_d{};
       for (std::size_t i = 0; i < ns; ++i)
         for (int nu = 0; nu < F; ++nu) mean_d[nu] += samples_dens_[i][r][nu] / static_cast<double>(ns);
-      all[r] = effective(rho, radii_used_[r], mean_d);
+      all[r] = effective(rho, radii_used_[r] + mean_rad_, mean_d);
       std::array<double, F> s{}, s2{};
       if (ns > 1) {
         for (std::size_t i = 0; i < ns; ++i) {
@@ -228,7 +231,7 @@ class Minkowski final : public Analyzer<D> {
           for (int nu = 0; nu < F; ++nu)
             d[nu] = (mean_d[nu] * static_cast<double>(ns) - samples_dens_[i][r][nu]) / static_cast<double>(ns - 1);
           const double rho_i = (rho * static_cast<double>(ns) - rho_[i]) / static_cast<double>(ns - 1);
-          const auto e = effective(rho_i, radii_used_[r], d);
+          const auto e = effective(rho_i, radii_used_[r] + mean_rad_, d);
           for (int nu = 0; nu < F; ++nu) {
             s[nu] += e[nu];
             s2[nu] += e[nu] * e[nu];
@@ -237,9 +240,12 @@ class Minkowski final : public Analyzer<D> {
         for (int nu = 0; nu < F; ++nu) {
           const double mm = s[nu] / static_cast<double>(ns);
           se_all[r][nu] = std::sqrt(std::max(0.0, s2[nu] / static_cast<double>(ns) - mm * mm) * static_cast<double>(ns - 1));
+          // jackknife bias correction: ns theta - (ns - 1) <theta_(i)>
+          jk_all[r][nu] = static_cast<double>(ns) * all[r][nu] - static_cast<double>(ns - 1) * mm;
         }
       } else {
         se_all[r].fill(kNaN);
+        jk_all[r].fill(kNaN);
       }
     }
     // Gaussian approximation from the averaged g(r); Boolean model at the mean density
@@ -259,6 +265,8 @@ class Minkowski final : public Analyzer<D> {
       }
       out.vector("minkowski_vbar" + sfx + "_average_then_invert", m);
       out.vector("minkowski_vbar" + sfx + "_average_then_invert_se", se);
+      for (std::size_t r = 0; r < nr; ++r) m[r] = jk_all[r][nu];
+      out.vector("minkowski_vbar" + sfx + "_average_then_invert_jackknife", m);
       for (std::size_t r = 0; r < nr; ++r)
         m[r] = periodic_all_ ? mk::gaussian_ratio(D, nu, rho, radii_used_[r], g, dr) - 1.0 : kNaN;
       out.vector("minkowski_vbar" + sfx + "_gauss", m);
@@ -315,6 +323,7 @@ class Minkowski final : public Analyzer<D> {
   }
 
   std::vector<double> radii_, radii_used_;
+  double mean_rad_ = 0;  // unequal radii: <radius_i>, vbar is relative to a grain of radius R + <radius_i>
   bool add_radius_;
   std::uint64_t start_;
   std::size_t bins_;
@@ -337,8 +346,8 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::param_float("r_stop", 2.0, "length", "last radius of the range (included)", 0.0),
      modmd::param_int("r_count", 40, "number of radii, equally spaced from r_start to r_stop", 1, 100000),
      modmd::param_bool("add_particle_radius", false,
-                       "use radius_i + R (the particle's own radius plus the dilation; unequal radii: 3D only, one power "
-                       "diagram per radius)"),
+                       "use radius_i + R (the particle's own radius plus the dilation; unequal radii: one power "
+                       "diagram (regular triangulation) per radius, 2D and 3D)"),
      modmd::param_int("g_bins", 400, "bins of the g(r) used by the Gaussian approximation (0 .. min(2 R_max, L/2))",
                       1, 1000000),
      modmd::param_int("start", 0, "first step that is sampled (skip the equilibration)", 0)},

@@ -17,7 +17,10 @@
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Regular_triangulation_2.h>
 #include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Regular_triangulation_face_base_2.h>
+#include <CGAL/Regular_triangulation_vertex_base_2.h>
 #include <CGAL/Regular_triangulation_cell_base_3.h>
 #include <CGAL/Regular_triangulation_vertex_base_3.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
@@ -813,6 +816,165 @@ std::vector<Functionals2> union_of_discs(const std::vector<std::array<double, 2>
     o.perimeter = per + R * th_in;
     o.euler = al.chi(R);
     if (R == 0) o.area = o.perimeter = 0;
+  }
+  return out;
+}
+
+// ---- 2D, unequal radii: power diagram, one regular triangulation per radius ----------------
+// The 2D analogue of weighted_one: flags (i, edge ij, triangle ijk) are the right triangles
+// (x_i, F, V) with F the foot of x_i on the power line of ij, a = (d^2 + s_i^2 - s_j^2) / 2d its
+// signed distance (negative when x_i lies outside its own cell) and V the power centre of ijk,
+// b the signed distance from F to V towards k; the flag sign is sgn a sgn b. Alpha values are
+// powers at the same minimising points (<= 0: in the complex).
+namespace {
+Functionals2 weighted_one2(const std::vector<std::array<double, 2>>& x, const std::vector<double>& s,
+                           const std::array<double, 2>& L, const std::array<bool, 2>& periodic) {
+  Functionals2 out;
+  double smax = 0;
+  for (double v : s) smax = std::max(smax, v);
+  const Replicated<2> rep = replicate<2>(x, L, periodic, smax);
+  struct WInfo {
+    int kind = -2;
+    std::uint32_t id = 0;
+  };
+  using Vb = CGAL::Triangulation_vertex_base_with_info_2<WInfo, K, CGAL::Regular_triangulation_vertex_base_2<K>>;
+  using Fb = CGAL::Regular_triangulation_face_base_2<K>;
+  using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+  using RT = CGAL::Regular_triangulation_2<K, Tds>;
+  std::vector<std::pair<RT::Weighted_point, WInfo>> pts;
+  pts.reserve(rep.p.size());
+  for (std::size_t i = 0; i < rep.p.size(); ++i) {
+    const double r = rep.src[i] >= 0 ? s[static_cast<std::size_t>(rep.src[i])] : 0.0;
+    pts.emplace_back(RT::Weighted_point(K::Point_2(rep.p[i][0], rep.p[i][1]), r * r), WInfo{rep.kind[i], 0});
+  }
+  RT rt(pts.begin(), pts.end());
+  using P2 = std::array<double, 2>;
+  std::vector<P2> vp;
+  std::vector<double> vw;
+  std::vector<int> vkind;
+  for (auto v = rt.finite_vertices_begin(); v != rt.finite_vertices_end(); ++v) {
+    v->info().id = static_cast<std::uint32_t>(vp.size());
+    vp.push_back({v->point().x(), v->point().y()});
+    vw.push_back(v->point().weight());
+    vkind.push_back(v->info().kind);
+  }
+  auto orig = [&](std::uint32_t i) { return vkind[i] >= 0; };
+  // power centre of the triangle (p0, p1, p2), absolute
+  auto centre = [&](std::uint32_t i0, std::uint32_t i1, std::uint32_t i2) {
+    const double ux = vp[i1][0] - vp[i0][0], uy = vp[i1][1] - vp[i0][1];
+    const double wx = vp[i2][0] - vp[i0][0], wy = vp[i2][1] - vp[i0][1];
+    const double cu = ux * ux + uy * uy + vw[i0] - vw[i1], cw = wx * wx + wy * wy + vw[i0] - vw[i2];
+    const double det = 2.0 * (ux * wy - uy * wx);
+    return P2{vp[i0][0] + (cu * wy - cw * uy) / det, vp[i0][1] + (ux * cw - wx * cu) / det};
+  };
+  // signed distance from the foot F of i on the power line of ij to the point V, towards k
+  struct Leg {
+    double a, b;
+  };
+  auto legs = [&](std::uint32_t i, std::uint32_t j, std::uint32_t k, const P2& V) {
+    const double ex = vp[j][0] - vp[i][0], ey = vp[j][1] - vp[i][1], ee = ex * ex + ey * ey, en = std::sqrt(ee);
+    const double a = (ee + vw[i] - vw[j]) / (2.0 * en);
+    const double gx = vp[k][0] - vp[i][0], gy = vp[k][1] - vp[i][1];
+    const double gn = (gx * ex + gy * ey) / ee;
+    const double mx = gx - gn * ex, my = gy - gn * ey, mn = std::hypot(mx, my);
+    const double b = ((V[0] - vp[i][0]) * mx + (V[1] - vp[i][1]) * my) / mn;  // F - x_i is along e
+    return Leg{a, b};
+  };
+  std::unordered_map<RT::Face_handle, double> face_val;
+  long chi12 = 0;
+  for (auto fh = rt.finite_faces_begin(); fh != rt.finite_faces_end(); ++fh) {
+    std::array<std::uint32_t, 3> v;
+    int norig = 0;
+    for (int k = 0; k < 3; ++k) {
+      v[k] = fh->vertex(k)->info().id;
+      norig += orig(v[k]);
+    }
+    if (norig == 0) continue;
+    const P2 V = centre(v[0], v[1], v[2]);
+    const double pw = (V[0] - vp[v[0]][0]) * (V[0] - vp[v[0]][0]) + (V[1] - vp[v[0]][1]) * (V[1] - vp[v[0]][1]) - vw[v[0]];
+    face_val.emplace(fh, pw);
+    if (pw <= 1e-12 * vw[v[0]]) chi12 += 4L * norig;
+    for (int ii = 0; ii < 3; ++ii) {
+      if (!orig(v[ii])) continue;
+      const double R = std::sqrt(vw[v[ii]]), R2 = vw[v[ii]];
+      for (int jj = 0; jj < 3; ++jj) {
+        if (jj == ii) continue;
+        const int kk = 3 - ii - jj;
+        const Leg lg = legs(v[ii], v[jj], v[kk], V);
+        const double sg = (lg.a < 0 ? -1.0 : 1.0) * (lg.b < 0 ? -1.0 : 1.0);
+        const double a = std::fabs(lg.a), b = std::fabs(lg.b), rt2 = a * a + b * b;
+        const double thv = std::atan2(b, a);
+        if (R <= a) {
+          out.area += sg * 0.5 * R2 * thv;
+          out.perimeter += sg * R * thv;
+        } else if (R2 >= rt2) {
+          out.area += sg * 0.5 * a * b;
+        } else {
+          const double q = std::sqrt(std::max(0.0, R2 - a * a));
+          const double dth = std::max(0.0, thv - std::atan2(q, a));
+          out.area += sg * (0.5 * a * q + 0.5 * R2 * dth);
+          out.perimeter += sg * R * dth;
+        }
+      }
+    }
+  }
+  // edges: the minimum power over the dual Voronoi edge is at the foot F if F lies on it (both
+  // b >= 0), else at the nearer power centre (the smaller triangle value); vertices: at x_i if
+  // x_i lies in its own cell (every a >= 0), else the smallest edge value
+  std::vector<double> vert_val(vp.size(), std::numeric_limits<double>::infinity());
+  std::vector<char> inside(vp.size(), 1);
+  for (auto eit = rt.finite_edges_begin(); eit != rt.finite_edges_end(); ++eit) {
+    const RT::Face_handle f1 = eit->first;
+    const int i1 = eit->second;
+    const std::uint32_t i = f1->vertex(RT::cw(i1))->info().id, j = f1->vertex(RT::ccw(i1))->info().id;
+    const int norig = orig(i) + orig(j);
+    if (norig == 0) continue;
+    const double ex = vp[j][0] - vp[i][0], ey = vp[j][1] - vp[i][1], ee = ex * ex + ey * ey, en = std::sqrt(ee);
+    const double a = (ee + vw[i] - vw[j]) / (2.0 * en);
+    if (a < 0) inside[i] = 0;
+    if (en - a < 0) inside[j] = 0;
+    bool on_edge = true;
+    double vmin = std::numeric_limits<double>::infinity();
+    const RT::Face_handle f2 = f1->neighbor(i1);
+    for (const auto& [fh, opp] : {std::pair{f1, i1}, std::pair{f2, f2->index(f1)}}) {
+      if (rt.is_infinite(fh)) {
+        on_edge = false;
+        continue;
+      }
+      const std::uint32_t k = fh->vertex(opp)->info().id;
+      const auto it = face_val.find(fh);
+      const P2 V = centre(i, j, k);
+      if (legs(i, j, k, V).b < 0) on_edge = false;
+      if (it != face_val.end()) vmin = std::min(vmin, it->second);
+    }
+    const double val = on_edge ? a * a - vw[i] : vmin;
+    if (val <= 1e-12 * vw[i]) chi12 -= 6L * norig;
+    vert_val[i] = std::min(vert_val[i], val);
+    vert_val[j] = std::min(vert_val[j], val);
+  }
+  for (std::size_t i = 0; i < vp.size(); ++i) {
+    if (!orig(static_cast<std::uint32_t>(i))) continue;
+    const double val = inside[i] ? -vw[i] : vert_val[i];
+    if (val <= 1e-12 * vw[i]) chi12 += 12;
+  }
+  out.euler = static_cast<double>(chi12) / 12.0;
+  return out;
+}
+}  // namespace
+
+std::vector<Functionals2> union_of_discs_radii(const std::vector<std::array<double, 2>>& x,
+                                               const std::vector<double>& radius, const std::array<double, 2>& L,
+                                               const std::array<bool, 2>& periodic, const std::vector<double>& radii) {
+  check_radii(radii);
+  if (radius.size() != x.size()) throw std::invalid_argument("minkowski: one radius per centre");
+  for (double r : radius)
+    if (!(r >= 0) || !std::isfinite(r)) throw std::invalid_argument("minkowski: particle radii must be finite and >= 0");
+  std::vector<Functionals2> out(radii.size());
+  if (x.empty()) return out;
+  for (std::size_t r = 0; r < radii.size(); ++r) {
+    std::vector<double> s(radius.size());
+    for (std::size_t i = 0; i < s.size(); ++i) s[i] = radius[i] + radii[r];
+    out[r] = weighted_one2(x, s, L, periodic);
   }
   return out;
 }

@@ -13,7 +13,8 @@
 // triangle ijk, tetrahedron ijkl) of the triangulation, whose intersections with a ball have
 // closed forms. The Euler characteristic is that of the alpha complex (nerve theorem; Edelsbrunner
 // 1995), chi = #V - #E + #F - #T of the Delaunay simplices whose alpha value is <= R^2.
-// In 2D: area, perimeter and chi the same way with flags (vertex, edge, triangle).
+// In 2D: area, perimeter and chi the same way with flags (vertex, edge, triangle). Unequal radii
+// radius_i + R (both dimensions): the power diagram instead of the Voronoi diagram.
 #pragma once
 #include <array>
 #include <vector>
@@ -44,6 +45,10 @@ std::vector<Functionals2> union_of_discs(const std::vector<std::array<double, 2>
                                          const std::array<double, 2>& L,
                                          const std::array<bool, 2>& periodic,
                                          const std::vector<double>& radii);
+// Discs of unequal radii radius_i + R: one 2D regular triangulation (power diagram) per radius.
+std::vector<Functionals2> union_of_discs_radii(const std::vector<std::array<double, 2>>& x,
+                                               const std::vector<double>& radius, const std::array<double, 2>& L,
+                                               const std::array<bool, 2>& periodic, const std::vector<double>& radii);
 
 // Single-grain values (digest section 5 conventions) and the Boolean model.
 // mnu_ball(nu, R): V, A, H, chi of a ball; mnu_disc: area, perimeter, chi of a disc.
