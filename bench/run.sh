@@ -10,7 +10,8 @@
 #                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works)
 #   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
 #                  an unsampled step costs the same as in a run that samples nothing
-#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44): time per atom-step and
+#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; 2e7 atom-steps, at least 40
+#                  steps, 20 at 1e7; lattice order, no re-sorting): time per atom-step and
 #                  peak memory; LAMMPS at the same size up to --lammps-max-n (default 1e6)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
 # atom-steps/s = atoms x steps / step-loop wall time; memory = peak resident set / atoms.
@@ -113,12 +114,11 @@ per32=$(echo "$t1 / (32000 * 500)" | bc -l)
 for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
   [ "$n" -le "$max_n" ] || continue
-  steps=$(( 20000000 / n )); [ $steps -lt 10 ] && steps=10
+  steps=$(( 20000000 / n )); [ $steps -lt 40 ] && steps=40; [ "$n" -gt 2000000 ] && steps=20
   m=(); mk=(); l=()
   nrep=$reps; [ "$n" -gt 2000000 ] && nrep=1
   for r in $(seq "$nrep"); do
-    read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000 \
-                       --set neighbours.sort_every=20)"
+    read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
     m+=("$t"); mk+=("$kb")
     if [ $have_lmp = 1 ] && [ "$n" -le "$lammps_max_n" ]; then
       read -r t kb <<<"$(lammps_run 1 "$c" "$steps")"; l+=("$t")

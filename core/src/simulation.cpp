@@ -862,6 +862,11 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     std::uint64_t evaluations() const override { return st.evaluations; }
   } eval(st);
 
+  // The per-step copies of the state get their memory now, not in the first timed step.
+  st.good_x.resize(st.p.size());
+  st.good_v.resize(st.p.size());
+  if (st.checkpointing()) st.good_f.resize(st.p.size());
+  if (st.p.has_image()) st.good_image.resize(st.p.size());
   const bool tty = opts.progress && isatty(STDERR_FILENO);
   const auto t0 = Clock::now();
   auto last_print = t0, last_checkpoint = t0;

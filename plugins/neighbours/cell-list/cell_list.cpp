@@ -360,10 +360,13 @@ class CellList final : public NeighbourFinder<D> {
     for (int k = 0; k < D; ++k) box_lengths_[k] = L[k];
   }
 
-  // Re-sorting by cell every `sort_every` builds: the order of the last build's counting sort.
+  // Re-sorting by cell every `sort_every` builds (and once after the first build): the order of
+  // the last build's counting sort.
   bool sort_due() const override {
-    return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= static_cast<std::uint64_t>(sort_every_) &&
-           members_.size() == x0_.size();
+    // the first time right after the first build (an initial state in any order is then in cell
+    // order from the start), then every sort_every builds
+    const std::uint64_t due = sorted_at_ == 0 ? 1 : static_cast<std::uint64_t>(sort_every_);
+    return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= due && members_.size() == x0_.size();
   }
   void sort_order(const Particles<D>& p, std::vector<std::uint32_t>& order) override {
     order.assign(members_.begin(), members_.end());
@@ -414,5 +417,5 @@ MODMD_PLUGIN(modmd::PluginManifest{
                          "verlet: half Verlet list with skin, rebuilt on need; cells: pairs from the cells at "
                          "every evaluation (no skin)",
                          {"verlet", "cells"}),
-     modmd::param_int("sort_every", 0, "re-sort the particles by cell every N list builds (0: never)", 0)},
+     modmd::param_int("sort_every", 0, "re-sort the particles by cell after the first list build and then every N builds (0: never)", 0)},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})

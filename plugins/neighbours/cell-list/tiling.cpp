@@ -305,7 +305,9 @@ void Tiling<D>::expand(const Box<D>&) {
         runs_.push_back({nbrs[q], nbrs[q]});
     }
     start_[c + 1] = static_cast<std::uint32_t>(runs_.size());
+    if (c == 0) runs_.reserve(runs_.size() * n_cells_ + n_cells_);  // every cell has about as many runs
   }
+  runs_.shrink_to_fit();
 }
 
 template <int D>
