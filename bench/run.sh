@@ -64,6 +64,8 @@ lammps_run() {
 }
 rate() { echo "$1 * $2 / $3" | bc -l; }  # atoms steps seconds -> atom-steps/s
 
+load=$(cut -d' ' -f1 /proc/loadavg)
+echo "machine: $(nproc) cores, load average $load at the start$(awk -v l="$load" 'BEGIN { if (l > 0.5) print " (other jobs are running: the 2-thread and 2-rank rows need idle cores)" }')"
 printf '%-34s %10s %12s %9s %12s %10s %8s\n' "case" "atoms" "atom-steps/s" "ns/at-st" "bytes/atom" "LAMMPS a-s/s" "ratio"
 row() {  # name atoms steps seconds rss_kb [lammps_seconds]
   local name=$1 n=$2 s=$3 t=$4 kb=$5 lt=${6:-}

@@ -33,6 +33,20 @@ void parallel_copy(std::vector<T>& dst, const std::vector<T>& src) {
 #pragma omp parallel for schedule(static) if (n >= parallel_min)
   for (std::size_t i = 0; i < n; ++i) d[i] = s[i];
 }
+// good_x = x and good_v = v in one parallel region (each region is a fork and a join).
+template <class T>
+void parallel_copy2(std::vector<T>& d1, const std::vector<T>& s1, std::vector<T>& d2, const std::vector<T>& s2) {
+  d1.resize(s1.size());
+  d2.resize(s2.size());
+  const std::size_t n = std::min(s1.size(), s2.size());
+  T *a = d1.data(), *b = d2.data();
+  const T *x = s1.data(), *y = s2.data();
+#pragma omp parallel for schedule(static) if (n >= parallel_min)
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = x[i];
+    b[i] = y[i];
+  }
+}
 template <class T>
 void parallel_fill(std::vector<T>& dst, const T& value) {
   const std::size_t n = dst.size();
@@ -508,6 +522,17 @@ struct Simulation<D>::State {
       for (int k = 0; k < D; ++k) s += v[i][k] * 0.0;  // NaN or inf anywhere makes s NaN
     return s == 0.0;
   }
+  // x, v and f in one pass (one parallel region)
+  static bool finite3(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v, const std::vector<Vec<D>>& f) {
+    if (x.size() != v.size() || x.size() != f.size()) return finite(x) && finite(v) && finite(f);
+    double s = 0;
+    const std::size_t n = x.size();
+    const Vec<D>*a = x.data(), *b = v.data(), *c = f.data();
+#pragma omp parallel for schedule(static) reduction(+ : s) if (n >= parallel_min)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) s += a[i][k] * 0.0 + b[i][k] * 0.0 + c[i][k] * 0.0;  // NaN or inf anywhere: s NaN
+    return s == 0.0;
+  }
   std::string culprit_energy() {
     for (auto& f : forces) {
       ForceRequest req;
@@ -522,7 +547,7 @@ struct Simulation<D>::State {
     return "";
   }
   void check_finite(std::uint64_t s) {
-    if (finite(p.x) && finite(p.v) && finite(p.f)) return;
+    if (finite3(p.x, p.v, p.f)) return;
     std::string what;
     for (std::size_t i = 0; i < p.size() && what.empty(); ++i) {
       for (int k = 0; k < D; ++k) {
@@ -878,8 +903,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
         st.finder->obj->sort_order(st.p, order);
         if (order.size() == st.p.size()) st.p.reorder(order);
       }
-      parallel_copy(st.good_x, st.p.x);
-      parallel_copy(st.good_v, st.p.v);
+      parallel_copy2(st.good_x, st.p.x, st.good_v, st.p.v);
       if (st.checkpointing()) parallel_copy(st.good_f, st.p.f);
       if (st.p.has_image()) parallel_copy(st.good_image, st.p.image);
       const bool sampled = st.any_sample(s);
