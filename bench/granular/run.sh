@@ -64,7 +64,7 @@ if [ ${#m[@]} -gt 0 ]; then
   printf '%-30s %9.3f %9.3f %10s %9s   %s / %s\n' "LAMMPS gran/hooke/history" "$tm" "$cm" "$mneigh" "-" "${m[*]}" "${mc[*]}"
 fi
 printf '(pairs: modmd list radius 2.5 = 2.2 + skin 0.3, at the last step; LAMMPS "Total # of neighbors", radius 2 + 0.3)\n'
-printf 'ratio bridge / LJ:      wall %.3f  cpu %.3f   (target <= 1.5)\n' "$(echo "$tb / $tl" | bc -l)" "$(echo "$cb / $cl" | bc -l)"
+printf 'ratio bridge / LJ:      wall %.3f  cpu %.3f   (target <= 1.2)\n' "$(echo "$tb / $tl" | bc -l)" "$(echo "$cb / $cl" | bc -l)"
 if [ ${#m[@]} -gt 0 ]; then
   printf 'ratio bridge / LAMMPS:  wall %.3f  cpu %.3f   (target <= 1)\n' "$(echo "$tb / $tm" | bc -l)" "$(echo "$cb / $cm" | bc -l)"
 else

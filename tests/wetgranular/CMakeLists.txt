@@ -7,3 +7,11 @@ add_executable(test_contact_forces test_contact_forces.cpp)
 target_link_libraries(test_contact_forces PRIVATE modmd_test_main)
 add_test(NAME wetgranular.contact-forces COMMAND test_contact_forces)
 set_tests_properties(wetgranular.contact-forces PROPERTIES TIMEOUT 300)
+
+add_executable(test_bridge_kernels test_bridge_kernels.cpp)
+target_link_libraries(test_bridge_kernels PRIVATE modmd_test_main)
+add_test(NAME wetgranular.bridge-kernels COMMAND test_bridge_kernels)
+set_tests_properties(wetgranular.bridge-kernels PROPERTIES TIMEOUT 600)
+# the same with the portable (non-AVX-512) kernels
+add_test(NAME wetgranular.bridge-kernels.portable COMMAND test_bridge_kernels)
+set_tests_properties(wetgranular.bridge-kernels.portable PROPERTIES TIMEOUT 600 ENVIRONMENT MODMD_NO_AVX512=1)
