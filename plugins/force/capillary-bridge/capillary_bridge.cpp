@@ -16,12 +16,9 @@
 #include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
+#include <modmd/simd.hpp>
+#if MODMD_AVX512
 #define MODMD_CB_AVX512 1
-// GCC 12 warns about the undefined pass-through operands inside <avx512fintrin.h> itself
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #else
 #define MODMD_CB_AVX512 0
 #endif
@@ -313,12 +310,6 @@ class CapillaryBridge final : public Force<D> {
   // operations in its order (no contraction into FMA: -ffp-contract=off for this file), so the
   // decisions are the scalar ones bit for bit, and so is every pair's force; only the summation
   // order of the force on i and of the energy differs.
-  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d pack(const double* X,
-                                                                                              std::uint32_t a,
-                                                                                              std::uint32_t b) {
-    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_maskz_loadu_pd(0x7, X + a)),
-                              _mm256_maskz_loadu_pd(0x7, X + b), 1);
-  }
   // Box::minimum_image on the lanes in mi: d -= L (trunc(d / L + 8.5) - 8)
   __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d image(
       __m512d d, __m512d L, __m512d iL, __m512d c85, __m512d c8, __mmask8 mi) {
@@ -352,8 +343,6 @@ class CapillaryBridge final : public Force<D> {
       }
       const __m512d Lx = _mm512_set1_pd(Lp[0]), Ly = _mm512_set1_pd(Lp[1]), Lz = _mm512_set1_pd(Lp[2]);
       const __m512d ix = _mm512_set1_pd(iL[0]), iy = _mm512_set1_pd(iL[1]), iz = _mm512_set1_pd(iL[2]);
-      const __m512i sel_a = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
-      const __m512i sel_b = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
       __m512d en = zero, vir = zero;
       for (std::size_t i = lo; i < hi; ++i) {
         const __m512d xi = _mm512_set1_pd(X[3 * i]), yi = _mm512_set1_pd(X[3 * i + 1]),
@@ -376,14 +365,12 @@ class CapillaryBridge final : public Force<D> {
           if (!Fused && !b) continue;  // a trial state: only bridged pairs count
           const std::uint32_t* jq = k.nb + q;
           std::uint32_t jl[8];
-          for (std::uint32_t l = 0; l < 8; ++l) jl[l] = 3 * jq[l < cnt ? l : 0];  // spare lanes repeat lane 0
-          const __m512d a0 = pack(X, jl[0], jl[4]), a1 = pack(X, jl[1], jl[5]), a2 = pack(X, jl[2], jl[6]),
-                        a3 = pack(X, jl[3], jl[7]);
-          const __m512d t0 = _mm512_unpacklo_pd(a0, a1), t1 = _mm512_unpackhi_pd(a0, a1);
-          const __m512d t2 = _mm512_unpacklo_pd(a2, a3), t3 = _mm512_unpackhi_pd(a2, a3);
-          __m512d dx = _mm512_sub_pd(xi, _mm512_permutex2var_pd(t0, sel_a, t2));
-          __m512d dy = _mm512_sub_pd(yi, _mm512_permutex2var_pd(t1, sel_a, t3));
-          __m512d dz = _mm512_sub_pd(zi, _mm512_permutex2var_pd(t0, sel_b, t2));
+          avx512::partner_offsets(jq, cnt, jl);
+          __m512d dx, dy, dz;
+          avx512::load_xyz(X, jl, dx, dy, dz);
+          dx = _mm512_sub_pd(xi, dx);
+          dy = _mm512_sub_pd(yi, dy);
+          dz = _mm512_sub_pd(zi, dz);
           if (q + 8 > qi) {  // entries from qi on are across a periodic face
             const __mmask8 mi = qi > q ? static_cast<__mmask8>(m & ~((1u << (qi - q)) - 1u)) : m;
             dx = image(dx, Lx, ix, c85, c8, mi);

@@ -9,12 +9,9 @@
 #include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
+#include <modmd/simd.hpp>
+#if MODMD_AVX512
 #define MODMD_LJ_AVX512 1
-// GCC 12 warns about the undefined pass-through operands inside <avx512fintrin.h> itself
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #else
 #define MODMD_LJ_AVX512 0
 #endif
@@ -86,6 +83,7 @@ class LennardJones final : public Force<D> {
     const Box<D>& box = ctx.box;
     const std::size_t n = P.size();
     Kernel k;
+    k.box = &box;
     k.x = &P.x.data()->front();
     k.off = L.offset.data();
     k.img = L.image.data();
@@ -145,6 +143,7 @@ class LennardJones final : public Force<D> {
 
   // What the kernels read: positions as x0 y0 z0 x1 ..., the list, the constants.
   struct Kernel {
+    const Box<D>* box;
     const double* x;
     const std::uint32_t *off, *img, *nb;
     double rc2, sig2, e4, e24, us, fc, rc;
@@ -197,10 +196,8 @@ class LennardJones final : public Force<D> {
       for (std::uint32_t q = k.img[i]; q < k.off[i + 1]; ++q) {  // across a periodic face
         const std::uint32_t j = k.nb[q];
         Vec<D> d;
-        for (int a = 0; a < D; ++a) {
-          d[a] = xi[a] - x[j][a];
-          d[a] -= k.Lp[a] * (static_cast<double>(static_cast<int>(d[a] * k.invL[a] + 8.5)) - 8.0);  // Box::minimum_image
-        }
+        for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
+        k.box->minimum_image(d);
         pair(i, j, d, fi);
       }
       for (int a = 0; a < D; ++a) f[i][a] += fi[a];
@@ -213,23 +210,6 @@ class LennardJones final : public Force<D> {
   // 8 indices of a chunk are distinct: one row of a half list). Lanes beyond the cutoff are
   // masked, so there is no branch per pair. Measured alternatives: gathers + scatters, and
   // scalar updates of the partners through a stack buffer (docs/performance.md).
-  // (x, y, z) of particles a and b (offsets 3a, 3b) as [xa ya za 0 | xb yb zb 0]; the masked
-  // loads never touch the double after z (the last particle has none).
-  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d pack(const double* X,
-                                                                                              std::uint32_t a,
-                                                                                              std::uint32_t b) {
-    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_maskz_loadu_pd(0x7, X + a)),
-                              _mm256_maskz_loadu_pd(0x7, X + b), 1);
-  }
-  // f[j] -= g for the partner at offset 3j, if its lane is within the cutoff.
-  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline void update(double* F,
-                                                                                              std::uint32_t j3,
-                                                                                              __m256d g,
-                                                                                              __mmask8 m) {
-    _mm256_mask_storeu_pd(F + j3, m, _mm256_sub_pd(_mm256_maskz_loadu_pd(0x7, F + j3), g));
-  }
-  static constexpr __mmask8 lane(__mmask8 c, int l) { return static_cast<__mmask8>(((c >> l) & 1) * 0x7); }
-
   template <bool EV, bool FS>
   __attribute__((target("avx512f,avx512dq,avx512vl"))) static void rows_avx512(const Kernel& k, double* F,
                                                                                std::size_t lo, std::size_t hi,
@@ -241,8 +221,6 @@ class LennardJones final : public Force<D> {
                   zero = _mm512_setzero_pd();
     const __m512d Lx = _mm512_set1_pd(k.Lp[0]), Ly = _mm512_set1_pd(k.Lp[1]), Lz = _mm512_set1_pd(k.Lp[2]);
     const __m512d ix = _mm512_set1_pd(k.invL[0]), iy = _mm512_set1_pd(k.invL[1]), iz = _mm512_set1_pd(k.invL[2]);
-    const __m512i sel_a = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);   // lanes 0 1 8 9 4 5 12 13
-    const __m512i sel_b = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);  // lanes 2 3 10 11 6 7 14 15
     __m512d en = zero, vir = zero;
     for (std::size_t i = lo; i < hi; ++i) {
       const __m512d xi = _mm512_set1_pd(X[3 * i]), yi = _mm512_set1_pd(X[3 * i + 1]), zi = _mm512_set1_pd(X[3 * i + 2]);
@@ -251,21 +229,13 @@ class LennardJones final : public Force<D> {
       for (std::uint32_t q = q0; q < q1; q += 8) {
         const std::uint32_t rem = q1 - q;
         const __mmask8 m = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
-        // the 8 partners' (x, y, z): one masked 256-bit load each, transposed to x, y, z vectors
-        const std::uint32_t* jq = k.nb + q;
         std::uint32_t jl[8];
-        if (rem >= 8) {
-          for (int l = 0; l < 8; ++l) jl[l] = 3 * jq[l];
-        } else {
-          for (std::uint32_t l = 0; l < 8; ++l) jl[l] = 3 * jq[l < rem ? l : 0];  // spare lanes repeat lane 0
-        }
-        const __m512d a0 = pack(X, jl[0], jl[4]), a1 = pack(X, jl[1], jl[5]), a2 = pack(X, jl[2], jl[6]),
-                      a3 = pack(X, jl[3], jl[7]);
-        const __m512d t0 = _mm512_unpacklo_pd(a0, a1), t1 = _mm512_unpackhi_pd(a0, a1);  // x0 x1 z0 z1 x4 x5 z4 z5; y..
-        const __m512d t2 = _mm512_unpacklo_pd(a2, a3), t3 = _mm512_unpackhi_pd(a2, a3);
-        __m512d dx = _mm512_sub_pd(xi, _mm512_permutex2var_pd(t0, sel_a, t2));
-        __m512d dy = _mm512_sub_pd(yi, _mm512_permutex2var_pd(t1, sel_a, t3));
-        __m512d dz = _mm512_sub_pd(zi, _mm512_permutex2var_pd(t0, sel_b, t2));
+        avx512::partner_offsets(k.nb + q, rem, jl);
+        __m512d dx, dy, dz;
+        avx512::load_xyz(X, jl, dx, dy, dz);
+        dx = _mm512_sub_pd(xi, dx);
+        dy = _mm512_sub_pd(yi, dy);
+        dz = _mm512_sub_pd(zi, dz);
         if (q + 8 > qi) {  // the chunk reaches the partners across a periodic face
           constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
           dx = _mm512_fnmadd_pd(Lx, _mm512_roundscale_pd(_mm512_mul_pd(dx, ix), rnd), dx);
@@ -288,20 +258,7 @@ class LennardJones final : public Force<D> {
         fx = _mm512_add_pd(fx, gx);
         fy = _mm512_add_pd(fy, gy);
         fz = _mm512_add_pd(fz, gz);
-        {  // Newton's third law: the transpose back to (gx, gy, gz, 0) per partner, then 256-bit updates
-          const __m512d u0 = _mm512_permutex2var_pd(gx, sel_a, gz), u2 = _mm512_permutex2var_pd(gx, sel_b, gz);
-          const __m512d v1 = _mm512_permutex2var_pd(gy, sel_a, zero), v3 = _mm512_permutex2var_pd(gy, sel_b, zero);
-          const __m512d b0 = _mm512_unpacklo_pd(u0, v1), b1 = _mm512_unpackhi_pd(u0, v1);  // lanes 0|4, 1|5
-          const __m512d b2 = _mm512_unpacklo_pd(u2, v3), b3 = _mm512_unpackhi_pd(u2, v3);  // lanes 2|6, 3|7
-          update(F, jl[0], _mm512_castpd512_pd256(b0), lane(c, 0));
-          update(F, jl[1], _mm512_castpd512_pd256(b1), lane(c, 1));
-          update(F, jl[2], _mm512_castpd512_pd256(b2), lane(c, 2));
-          update(F, jl[3], _mm512_castpd512_pd256(b3), lane(c, 3));
-          update(F, jl[4], _mm512_extractf64x4_pd(b0, 1), lane(c, 4));
-          update(F, jl[5], _mm512_extractf64x4_pd(b1, 1), lane(c, 5));
-          update(F, jl[6], _mm512_extractf64x4_pd(b2, 1), lane(c, 6));
-          update(F, jl[7], _mm512_extractf64x4_pd(b3, 1), lane(c, 7));
-        }
+        avx512::subtract_xyz(F, jl, gx, gy, gz, c);  // Newton's third law
         if constexpr (EV) {
           __m512d u = _mm512_maskz_sub_pd(c, _mm512_mul_pd(_mm512_mul_pd(e4, s6), _mm512_sub_pd(s6, one)), us);
           if constexpr (FS) u = _mm512_mask3_fmadd_pd(_mm512_sub_pd(r, rc), fc, u, c);  // lanes beyond r_c keep u = 0

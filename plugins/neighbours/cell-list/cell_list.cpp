@@ -13,11 +13,9 @@
 
 #include "tiling.hpp"
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
+#include <modmd/simd.hpp>
+#if MODMD_AVX512
 #define MODMD_CELLS_AVX512 1
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #else
 #define MODMD_CELLS_AVX512 0
 #endif
@@ -132,7 +130,7 @@ class CellList final : public NeighbourFinder<D> {
     examined_.assign(static_cast<std::size_t>(T), 0);
     wrapped_.resize(static_cast<std::size_t>(T));
     base_.resize(static_cast<std::size_t>(T) + 1);
-    Geometry g{r2, {}, {}, {}};
+    Geometry g{&box, r2, {}, {}, {}};
     for (int k = 0; k < D; ++k) {
       g.half_L[k] = half_L[k];
       g.Lp[k] = box.periodic(k) ? box.length(k) : 0.0;
@@ -154,10 +152,10 @@ class CellList final : public NeighbourFinder<D> {
 #pragma omp parallel num_threads(T) if (T > 1) reduction(|| : over)
       {
         const int t = T > 1 ? thread_index() : 0;
-        std::size_t lo, hi;
-        thread_range(n, t, T, lo, hi);
-        if (simd) over = !rows<true>(g, lo, hi, t);
-        else over = !rows<false>(g, lo, hi, t);
+        std::size_t i0, i1;
+        thread_range(n, t, T, i0, i1);
+        if (simd) over = !rows<true>(g, i0, i1, t);
+        else over = !rows<false>(g, i0, i1, t);
       }
       if (!over) break;
       for (int t = 0; t < T; ++t) caps_[t] = std::max(caps_[t], need_[t]);
@@ -167,9 +165,9 @@ class CellList final : public NeighbourFinder<D> {
     for (int t = 1; t < T; ++t) {
       std::memmove(list_.j.data() + np, list_.j.data() + base_[t], used_[t] * sizeof(std::uint32_t));
       const std::uint32_t shift = static_cast<std::uint32_t>(base_[t] - np);
-      std::size_t lo, hi;
-      thread_range(n, t, T, lo, hi);
-      for (std::size_t i = lo; i < hi; ++i) {
+      std::size_t i0, i1;
+      thread_range(n, t, T, i0, i1);
+      for (std::size_t i = i0; i < i1; ++i) {
         list_.offset[i] -= shift;
         list_.image[i] -= shift;
       }
@@ -208,6 +206,7 @@ class CellList final : public NeighbourFinder<D> {
   const PairList& pairs() const override { return list_; }
 
   struct Geometry {
+    const Box<D>* box;
     double r2;
     Vec<D> half_L, Lp, invL;  // half the periodic lengths (inf if not periodic); L and 1/L (0 if not)
   };
@@ -254,8 +253,8 @@ class CellList final : public NeighbourFinder<D> {
             for (int k = 0; k < D; ++k) {
               d[k] = xs_[k][own] - xs_[k][m];
               plain &= std::fabs(d[k]) <= g.half_L[k];
-              d[k] -= g.Lp[k] * (static_cast<double>(static_cast<int>(d[k] * g.invL[k] + 8.5)) - 8.0);  // Box::minimum_image
             }
+            g.box->minimum_image(d);
             const bool in = dot<D>(d, d) < g.r2;
             const std::uint32_t j = members_[m];
             out[a] = j;
