@@ -1,4 +1,4 @@
-// Lennard-Jones energy, forces and virial against an independent O(N^2) pair sum written here
+// Lennard-Jones energy, forces and virial against an independent O(N^2) pair sum (tests/support/lj_reference.hpp)
 // from the textbook formulas (long double, exact minimum image), for shift on and off, 2D and
 // 3D, through both neighbour finders; and steps = 0 sampling through the thermo analyzer.
 #include <doctest/doctest.h>
@@ -6,47 +6,12 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "lj_reference.hpp"
 #include "scene_helpers.hpp"
 
 using namespace modmd;
 
 namespace {
-template <int D>
-struct Reference {
-  long double energy = 0, virial = 0;
-  std::vector<std::array<long double, D>> f;
-};
-
-template <int D>
-Reference<D> reference(const Particles<D>& p, const Box<D>& box, double rc, bool shift) {
-  Reference<D> r;
-  r.f.assign(p.size(), {});
-  const long double rc2 = (long double)rc * rc;
-  const long double src6 = 1.0L / (rc2 * rc2 * rc2);
-  const long double ushift = shift ? 4.0L * (src6 * src6 - src6) : 0.0L;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = i + 1; j < p.size(); ++j) {
-      std::array<long double, D> d;
-      long double r2 = 0;
-      for (int k = 0; k < D; ++k) {
-        long double dk = (long double)p.x[i][k] - p.x[j][k];
-        if (box.periodic(k)) dk -= box.length(k) * std::round(dk / box.length(k));
-        d[k] = dk;
-        r2 += dk * dk;
-      }
-      if (r2 >= rc2) continue;
-      const long double rr = std::sqrt(r2);
-      const long double s6 = 1.0L / (r2 * r2 * r2);
-      r.energy += 4.0L * (s6 * s6 - s6) - ushift;
-      const long double F = 24.0L * (2.0L * s6 * s6 - s6) / rr;  // -dU/dr
-      r.virial += F * rr;
-      for (int k = 0; k < D; ++k) {
-        r.f[i][k] += F * d[k] / rr;
-        r.f[j][k] -= F * d[k] / rr;
-      }
-    }
-  return r;
-}
 
 template <int D>
 void check_config(const std::string& finder, bool shift, double density) {
@@ -73,7 +38,7 @@ steps = 0
                                         D, density, finder, shift ? "true" : "false");
   Simulation<D> sim(test::scene_from(scene));
   sim.initialize();
-  const auto ref = reference<D>(sim.particles(), sim.box(), 2.5, shift);
+  const auto ref = test::lj_reference<D>(sim.particles(), sim.box(), 2.5, shift);
   const RunSummary s = sim.run();  // steps = 0: forces and samples at the initial state
   const auto& p = sim.particles();
   const double n = static_cast<double>(p.size());

@@ -1,5 +1,5 @@
 // Threads and SIMD kernels (docs/performance.md): the Lennard-Jones forces, energy and virial
-// with 1, 2 and 3 threads against an independent O(N^2) pair sum in long double (exact minimum
+// with 1, 2 and 3 threads against the independent O(N^2) pair sum of tests/support/lj_reference.hpp (long double, exact minimum
 // image), for systems large enough that the force loop and the cell-list build really split;
 // the neighbour list of 2 threads equals that of 1 thread entry by entry; MD with a fixed thread
 // count is bit-reproducible, and 1 and 2 threads differ only by summation order. The ctest
@@ -10,46 +10,12 @@
 #include <optional>
 #include <fmt/format.h>
 
+#include "lj_reference.hpp"
 #include "scene_helpers.hpp"
 
 using namespace modmd;
 
 namespace {
-template <int D>
-struct Reference {
-  long double energy = 0, virial = 0;
-  std::vector<std::array<long double, D>> f;
-};
-
-template <int D>
-Reference<D> reference(const Particles<D>& p, const Box<D>& box, double rc) {
-  Reference<D> r;
-  r.f.assign(p.size(), {});
-  const long double rc2 = (long double)rc * rc;
-  const long double src6 = 1.0L / (rc2 * rc2 * rc2);
-  const long double ushift = 4.0L * (src6 * src6 - src6);
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = i + 1; j < p.size(); ++j) {
-      std::array<long double, D> d;
-      long double r2 = 0;
-      for (int k = 0; k < D; ++k) {
-        long double dk = (long double)p.x[i][k] - p.x[j][k];
-        if (box.periodic(k)) dk -= box.length(k) * std::round(dk / box.length(k));
-        d[k] = dk;
-        r2 += dk * dk;
-      }
-      if (r2 >= rc2) continue;
-      const long double s6 = 1.0L / (r2 * r2 * r2);
-      r.energy += 4.0L * (s6 * s6 - s6) - ushift;
-      const long double fr = 24.0L * (2.0L * s6 * s6 - s6) / r2;  // |F| / r
-      r.virial += fr * r2;
-      for (int k = 0; k < D; ++k) {
-        r.f[i][k] += fr * d[k];
-        r.f[j][k] -= fr * d[k];
-      }
-    }
-  return r;
-}
 
 std::string scene(int dim, int count, int threads, int steps = 0) {
   return fmt::format(R"(
@@ -100,7 +66,7 @@ void shake(Simulation<D>& sim, std::uint64_t seed, const std::string& periodic) 
 
 template <int D>
 void check_forces(int cells, const std::string& periodic) {
-  std::optional<Reference<D>> ref;
+  std::optional<test::LjReference<D>> ref;
   for (int threads : {1, 2, 3}) {
     Simulation<D> sim(test::scene_from(scene(D, cells, threads)));
     sim.initialize();
@@ -108,7 +74,7 @@ void check_forces(int cells, const std::string& periodic) {
     const ForceResult r = sim.evaluate(true, true);
     const auto& p = sim.particles();
     REQUIRE(p.size() > 5000);  // above the sizes at which the loops split
-    if (!ref) ref = reference<D>(p, sim.box(), 2.5);  // the same positions for every count
+    if (!ref) ref = test::lj_reference<D>(p, sim.box(), 2.5, true);  // the same positions for every count
     CAPTURE(D);
     CAPTURE(threads);
     CAPTURE(periodic);
