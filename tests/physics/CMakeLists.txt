@@ -23,3 +23,10 @@ add_test(NAME physics.threads.portable COMMAND test_threads)
 set_tests_properties(physics.threads.portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
 add_test(NAME physics.lj-forces.portable COMMAND test_lj_forces)
 set_tests_properties(physics.lj-forces.portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
+
+# the cell tiling's translation-invariant stencil against its per-cell table (plugin sources)
+add_executable(test_tiling test_tiling.cpp ${PROJECT_SOURCE_DIR}/plugins/neighbours/cell-list/tiling.cpp
+  ${PROJECT_SOURCE_DIR}/plugins/neighbours/cell-list/cell_distance.cpp)
+target_include_directories(test_tiling PRIVATE ${PROJECT_SOURCE_DIR}/plugins/neighbours/cell-list)
+target_link_libraries(test_tiling PRIVATE modmd_test_main CGAL::CGAL)
+add_test(NAME physics.cell-tiling COMMAND test_tiling)

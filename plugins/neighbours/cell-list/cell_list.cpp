@@ -51,12 +51,18 @@ class CellList final : public NeighbourFinder<D> {
     if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
     const double lim2 = 0.25 * skin_ * skin_;
     const std::size_t n = p.size();
+    if (position_.size() != n) return true;
+    // the positions at the last build are the builder's cell-ordered copy: xs_[k][position_[i]]
     const Vec<D>* x = p.x.data();
-    const Vec<D>* x0 = x0_.data();
-    int moved = 0;  // no early exit: the loop vectorises and splits over the threads
+    const std::uint32_t* pos = position_.data();
+    std::array<const double*, D> xs;
+    for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
+    int moved = 0;  // no early exit: the loop splits over the threads
 #pragma omp parallel for schedule(static) reduction(| : moved) if (n >= 8192)
     for (std::size_t i = 0; i < n; ++i) {
-      const Vec<D> d = box.displacement(x[i], x0[i]);
+      Vec<D> x0;
+      for (int k = 0; k < D; ++k) x0[k] = xs[k][pos[i]];
+      const Vec<D> d = box.displacement(x[i], x0);
       moved |= dot<D>(d, d) > lim2;
     }
     return moved != 0;
@@ -129,6 +135,7 @@ class CellList final : public NeighbourFinder<D> {
     need_.assign(static_cast<std::size_t>(T), 0);
     examined_.assign(static_cast<std::size_t>(T), 0);
     wrapped_.resize(static_cast<std::size_t>(T));
+    runs_.resize(static_cast<std::size_t>(T));
     base_.resize(static_cast<std::size_t>(T) + 1);
     Geometry g{&box, r2, {}, {}, {}};
     for (int k = 0; k < D; ++k) {
@@ -142,7 +149,9 @@ class CellList final : public NeighbourFinder<D> {
       for (int k = 0; k < D; ++k) volume *= box.periodic(k) ? box.length(k) : std::max(hi[k] - lo[k], r);
       const double ball = D == 3 ? 4.0 / 3.0 * M_PI * r * r * r : M_PI * r * r;
       const double per_row = 0.5 * ball * static_cast<double>(n) / volume;
-      for (int t = 0; t < T; ++t) caps_[t] = static_cast<std::size_t>(1.2 * per_row * static_cast<double>(n) / T) + 8192;
+      // (7 % over: the count of a liquid or a lattice is within a few per cent of it; a shortfall
+      // costs one more build, a surplus stays allocated: peak memory)
+      for (int t = 0; t < T; ++t) caps_[t] = static_cast<std::size_t>(1.07 * per_row * static_cast<double>(n) / T) + 8192;
     }
     for (int attempt = 0;; ++attempt) {
       base_[0] = 0;
@@ -177,7 +186,7 @@ class CellList final : public NeighbourFinder<D> {
     std::size_t total_cap = 0;
     for (int t = 0; t < T; ++t) {
       examined += examined_[t];
-      caps_[t] = used_[t] + used_[t] / 8 + 4096;  // room to grow before the next build (else: one more try)
+      caps_[t] = used_[t] + used_[t] / 16 + 4096;  // room to grow before the next build (else: one more try)
       total_cap += caps_[t];
     }
     list_.j.resize(np);
@@ -191,13 +200,6 @@ class CellList final : public NeighbourFinder<D> {
     }
     list_.stencil = mean_stencil_;
     ++list_.builds;
-    x0_.resize(n);
-    {
-      const Vec<D>* x = p.x.data();
-      Vec<D>* x0 = x0_.data();
-#pragma omp parallel for schedule(static) if (split)
-      for (std::size_t i = 0; i < n; ++i) x0[i] = x[i];
-    }
     generation_ = p.generation();
     box_lengths_ = box.lengths();
     built_ = true;
@@ -220,18 +222,26 @@ class CellList final : public NeighbourFinder<D> {
     auto& wrapped = wrapped_[t];
     std::size_t used = 0;
     std::uint64_t examined = 0;
+    auto& runs = runs_[t];
+    if (runs.size() < tiling_.max_runs()) runs.resize(tiling_.max_runs());
+    std::uint32_t run_cell = std::numeric_limits<std::uint32_t>::max();
+    std::size_t nruns = 0;
     for (std::size_t i = lo; i < hi; ++i) {
       const std::uint32_t c = cell_of_[i];
       const std::uint32_t own = position_[i];
       std::size_t candidates = 0;
-      const cells::Run* rb = tiling_.stencil_begin(c);
-      const cells::Run* re = tiling_.stencil_end(c);
+      if (c != run_cell) {  // the stencil's runs for this cell (consecutive rows often share it)
+        nruns = tiling_.stencil(c, runs.data());
+        run_cell = c;
+      }
+      const cells::Run* rb = runs.data();
+      const cells::Run* re = rb + nruns;
       for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
       if (used + candidates + 16 > cap) {  // estimate what the region needs: the rows so far, extrapolated
         const double per_row = i > lo ? static_cast<double>(used) / static_cast<double>(i - lo)
                                       : static_cast<double>(candidates);
-        need_[t] = std::max(cap + cap / 4, static_cast<std::size_t>(per_row * static_cast<double>(hi - lo) * 1.2) +
-                                               candidates + 4096);
+        need_[t] = std::max(cap + cap / 16, static_cast<std::size_t>(per_row * static_cast<double>(hi - lo) * 1.07) +
+                                                candidates + 4096);
         return false;
       }
       if (wrapped.size() < candidates + 16) wrapped.resize(2 * (candidates + 16));
@@ -329,9 +339,9 @@ class CellList final : public NeighbourFinder<D> {
     a.put("counters", std::vector<std::uint64_t>{list_.builds, list_.candidates, list_.cells, sorted_at_, generation_,
                                                  built_ ? 1u : 0u});
     a.put("stencil", std::vector<double>{list_.stencil});
-    std::vector<double> x0(x0_.size() * D), L(D);
-    for (std::size_t i = 0; i < x0_.size(); ++i)
-      for (int k = 0; k < D; ++k) x0[i * D + k] = x0_[i][k];
+    std::vector<double> x0(position_.size() * D), L(D);  // positions at the last build, by particle
+    for (std::size_t i = 0; i < position_.size(); ++i)
+      for (int k = 0; k < D; ++k) x0[i * D + k] = xs_[k][position_[i]];
     for (int k = 0; k < D; ++k) L[k] = box_lengths_[k];
     a.put("x0", std::move(x0));
     a.put("box_lengths", std::move(L));
@@ -353,9 +363,17 @@ class CellList final : public NeighbourFinder<D> {
     const auto& x0 = a.doubles("x0");
     const auto& L = a.doubles("box_lengths");
     if (x0.size() % D != 0 || L.size() != D) throw std::runtime_error("cell-list: malformed reference positions");
-    x0_.resize(x0.size() / D);
-    for (std::size_t i = 0; i < x0_.size(); ++i)
-      for (int k = 0; k < D; ++k) x0_[i][k] = x0[i * D + k];
+    const std::size_t n = x0.size() / D;
+    if (members_.size() != n) throw std::runtime_error("cell-list: reference positions and cell members differ in count");
+    position_.assign(n, 0);
+    for (std::size_t m = 0; m < n; ++m) {
+      if (members_[m] >= n) throw std::runtime_error("cell-list: malformed cell members");
+      position_[members_[m]] = static_cast<std::uint32_t>(m);
+    }
+    for (int k = 0; k < D; ++k) {
+      xs_[k].resize(n);
+      for (std::size_t m = 0; m < n; ++m) xs_[k][m] = x0[members_[m] * D + k];
+    }
     for (int k = 0; k < D; ++k) box_lengths_[k] = L[k];
   }
 
@@ -365,7 +383,7 @@ class CellList final : public NeighbourFinder<D> {
     // the first time right after the first build (an initial state in any order is then in cell
     // order from the start), then every sort_every builds
     const std::uint64_t due = sorted_at_ == 0 ? 1 : static_cast<std::uint64_t>(sort_every_);
-    return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= due && members_.size() == x0_.size();
+    return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= due && members_.size() == position_.size();
   }
   void sort_order(const Particles<D>& p, std::vector<std::uint32_t>& order) override {
     order.assign(members_.begin(), members_.end());
@@ -390,10 +408,10 @@ class CellList final : public NeighbourFinder<D> {
   bool built_ = false;
   std::uint64_t generation_ = 0;
   Vec<D> box_lengths_{};
-  std::vector<Vec<D>> x0_;
   std::vector<std::uint32_t> cell_of_, start_, members_, fill_, position_;
   std::array<std::vector<double>, D> xs_;                // positions in cell order, per axis
   std::vector<std::vector<std::uint32_t>> wrapped_;       // per thread: a row's partners across a face
+  std::vector<std::vector<cells::Run>> runs_;             // per thread: the stencil runs of the current cell
   std::vector<std::size_t> caps_, used_, need_, base_;   // per thread: region capacity, use, need, start
   std::vector<std::uint64_t> examined_;
   std::size_t stencil_cells_ = 0;

@@ -224,6 +224,17 @@ void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r) 
     for_cells_near<D>(g, A, b, r + 2 * rc + 1e-9, verts, [&](const std::array<int, D>& c, int b2, double dist) {
       if (dist < r) offsets_[static_cast<std::size_t>(b)].push_back({c, b2});
     });
+  // The exact distances of a pair of cells and of its mirror image can differ in the last bit
+  // (rounded vertex coordinates) where the gap equals r: keep the set symmetric (cell b2 at -d
+  // from b whenever b at d from b2), so that every cell sees the same neighbours from both sides.
+  for (int b = 0; b < nb; ++b)
+    for (const auto& o : std::vector<Offset>(offsets_[static_cast<std::size_t>(b)])) {
+      Offset m{o.d, b};
+      for (int k = 0; k < D; ++k) m.d[k] = -m.d[k];
+      auto& other = offsets_[static_cast<std::size_t>(o.basis)];
+      if (std::none_of(other.begin(), other.end(), [&](const Offset& q) { return q.d == m.d && q.basis == m.basis; }))
+        other.push_back(m);
+    }
 }
 
 template <int D>
@@ -252,15 +263,135 @@ void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Bo
     derive_offsets(g, A, r);
     derived_A_ = A;
     derived_r_ = r;
-    n_cells_ = 0;  // force the expansion below
+    rel_.clear();  // force the relative stencil or the table below to be made again
+    expanded_cells_ = 0;
   }
   A_ = A;
   std::size_t cells = g.basis.size();
   for (int k = 0; k < D; ++k) cells *= static_cast<std::size_t>(n_[k]);
-  if (cells != n_cells_ || start_.empty()) {
-    n_cells_ = cells;
-    expand(box);
+  n_cells_ = cells;
+  // Translation-invariant stencil when every axis is periodic and no two offsets (nor an offset
+  // and its reverse) reach the same cell: then the half stencil "partner after the own cell in
+  // memory order" is the same set of pairs for every cell, kept once per basis type.
+  bool rel = !force_table_;
+  for (int k = 0; k < D; ++k) {
+    int reach = 0;
+    for (const auto& offs : offsets_)
+      for (const auto& o : offs) reach = std::max(reach, std::abs(o.d[k]));
+    reach_[k] = reach;
+    rel &= periodic_[k] && n_[k] > 2 * reach + 1;
   }
+  if (rel) {
+    if (!relative_ || rel_.empty() || n_ != shift_grid_) make_relative();
+    relative_ = true;
+    expanded_cells_ = 0;
+    std::vector<Run>().swap(runs_);
+    std::vector<std::uint32_t>().swap(start_);
+  } else {
+    relative_ = false;
+    if (cells != expanded_cells_) {
+      expand(box);
+      expanded_cells_ = cells;
+    }
+  }
+}
+
+template <int D>
+void Tiling<D>::make_relative() {
+  const int nb = static_cast<int>(geom_.basis.size());
+  rel_.assign(static_cast<std::size_t>(nb), {});
+  max_runs_ = 0;
+  for (int b = 0; b < nb; ++b) {
+    // (row displacement, in-row offset) of the half stencil, in memory order
+    std::vector<std::pair<std::array<int, D>, int>> entries;
+    for (const auto& off : offsets_[static_cast<std::size_t>(b)]) {
+      std::array<int, D> row = off.d;
+      row[0] = 0;
+      const int q = off.d[0] * nb + off.basis - b;
+      // memory order: the highest axis is the most significant, the in-row offset the least
+      int sign = 0;
+      for (int k = D - 1; k >= 1 && sign == 0; --k) sign = (row[k] > 0) - (row[k] < 0);
+      if (sign > 0 || (sign == 0 && q >= 0)) entries.push_back({row, q});
+    }
+    std::sort(entries.begin(), entries.end(), [](const auto& x, const auto& y) {
+      for (int k = D - 1; k >= 1; --k)
+        if (x.first[k] != y.first[k]) return x.first[k] < y.first[k];
+      return x.second < y.second;
+    });
+    entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
+    auto& out = rel_[static_cast<std::size_t>(b)];
+    for (const auto& e : entries) {
+      if (!out.empty() && out.back().d == e.first && out.back().hi + 1 == e.second) out.back().hi = e.second;
+      else out.push_back({e.first, e.second, e.second});
+    }
+    // the first range is the own row from the own cell on (offset 0 is always in the stencil)
+    if (out.empty() || out.front().lo != 0)
+      throw std::logic_error("cell tiling: the half stencil does not start at the own cell");
+    max_runs_ = std::max(max_runs_, 2 * out.size());  // a range may wrap around the row once
+  }
+  // interior cells: every range is the own index plus a constant
+  shift_.assign(static_cast<std::size_t>(nb), {});
+  for (int b = 0; b < nb; ++b)
+    for (const RowRange& r : rel_[static_cast<std::size_t>(b)]) {
+      std::int64_t row = 0;
+      for (int k = D - 1; k >= 1; --k) row = row * n_[k] + r.d[k];
+      row *= static_cast<std::int64_t>(n_[0]) * nb;
+      shift_[static_cast<std::size_t>(b)].push_back({row + r.lo, row + r.hi});
+    }
+  shift_grid_ = n_;
+}
+
+template <int D>
+std::size_t Tiling<D>::stencil(std::uint32_t c, Run* out) const {
+  if (!relative_) {
+    const std::size_t n = start_[c + 1] - start_[c];
+    std::copy(runs_.data() + start_[c], runs_.data() + start_[c + 1], out);
+    return n;
+  }
+  // 32-bit divisions (the cell count fits): this runs once per particle and build
+  const std::uint32_t nb = static_cast<std::uint32_t>(geom_.basis.size());
+  const std::uint32_t b = nb == 1 ? 0 : c % nb;
+  std::uint32_t rest = nb == 1 ? c : c / nb;
+  std::array<int, D> cc;
+  for (int k = 0; k < D - 1; ++k) {
+    const std::uint32_t q = rest / static_cast<std::uint32_t>(n_[k]);
+    cc[k] = static_cast<int>(rest - q * static_cast<std::uint32_t>(n_[k]));
+    rest = q;
+  }
+  cc[D - 1] = static_cast<int>(rest);
+  bool interior = true;
+  for (int k = 0; k < D; ++k) interior &= cc[k] >= reach_[k] && cc[k] + reach_[k] < n_[k];
+  if (interior) {
+    const auto& sh = shift_[b];
+    const std::int64_t ci = c;
+    for (std::size_t q = 0; q < sh.size(); ++q)
+      out[q] = {static_cast<std::uint32_t>(ci + sh[q][0]), static_cast<std::uint32_t>(ci + sh[q][1])};
+    return sh.size();
+  }
+  const long W = static_cast<long>(n_[0]) * static_cast<long>(nb);  // cells per row
+  const long own = static_cast<long>(cc[0]) * static_cast<long>(nb) + static_cast<long>(b);
+  std::size_t m = 0;
+  for (const RowRange& r : rel_[b]) {
+    long row = 0;  // index of the row's first cell
+    for (int k = D - 1; k >= 1; --k) {
+      int ck = cc[k] + r.d[k];
+      if (ck < 0) ck += n_[k];
+      else if (ck >= n_[k]) ck -= n_[k];
+      row = row * n_[k] + ck;
+    }
+    row *= W;
+    const long p0 = own + r.lo, p1 = own + r.hi;  // within (-W, 2W): one wrap at most
+    if (p0 >= 0 && p1 < W) {
+      out[m++] = {static_cast<std::uint32_t>(row + p0), static_cast<std::uint32_t>(row + p1)};
+    } else if (p0 < 0) {
+      out[m++] = {static_cast<std::uint32_t>(row + p0 + W), static_cast<std::uint32_t>(row + std::min(p1 + W, W - 1))};
+      if (p1 >= 0) out[m++] = {static_cast<std::uint32_t>(row), static_cast<std::uint32_t>(row + p1)};
+    } else {  // p1 >= W
+      if (p0 < W) out[m++] = {static_cast<std::uint32_t>(row + p0), static_cast<std::uint32_t>(row + W - 1)};
+      out[m++] = {static_cast<std::uint32_t>(row + std::max(p0 - W, 0L)), static_cast<std::uint32_t>(row + p1 - W)};
+    }
+  }
+  return m;
 }
 
 template <int D>
@@ -308,6 +439,8 @@ void Tiling<D>::expand(const Box<D>&) {
     if (c == 0) runs_.reserve(runs_.size() * n_cells_ + n_cells_);  // every cell has about as many runs
   }
   runs_.shrink_to_fit();
+  max_runs_ = 0;
+  for (std::size_t c = 0; c < n_cells_; ++c) max_runs_ = std::max<std::size_t>(max_runs_, start_[c + 1] - start_[c]);
 }
 
 template <int D>
@@ -364,6 +497,11 @@ std::uint32_t Tiling<D>::cell_of(const Vec<D>& x) const {
 template <int D>
 double Tiling<D>::mean_half_stencil() const {
   std::size_t total = 0;
+  if (relative_) {  // the same for every cell of a basis type; the types are equally many
+    for (const auto& rows : rel_)
+      for (const auto& r : rows) total += static_cast<std::size_t>(r.hi - r.lo + 1);
+    return rel_.empty() ? 0.0 : static_cast<double>(total) / static_cast<double>(rel_.size());
+  }
   for (const auto& r : runs_) total += r.last - r.first + 1;
   return n_cells_ ? static_cast<double>(total) / static_cast<double>(n_cells_) : 0.0;
 }

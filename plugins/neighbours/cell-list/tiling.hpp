@@ -46,9 +46,17 @@ class Tiling {
   std::size_t cells() const { return n_cells_; }
   // The cell (nearest site) of a position.
   std::uint32_t cell_of(const Vec<D>& x) const;
-  // Half stencil of cell c as runs of consecutive cell indices; the first run starts at c.
-  const Run* stencil_begin(std::uint32_t c) const { return runs_.data() + start_[c]; }
-  const Run* stencil_end(std::uint32_t c) const { return runs_.data() + start_[c + 1]; }
+  // Half stencil of cell c as runs of consecutive cell indices, written to out (room for
+  // max_runs() runs); the first run starts at c. Returns the number of runs.
+  std::size_t stencil(std::uint32_t c, Run* out) const;
+  std::size_t max_runs() const { return max_runs_; }
+  // true: the stencil is kept once per basis type as offsets and translated to each cell (every
+  // axis periodic and the box at least twice the stencil's reach); false: a table of runs per
+  // cell (boxes with open axes or too few cells for the offsets to be distinct).
+  bool relative() const { return relative_; }
+  // Forces the per-cell table even where the relative stencil applies (tests compare the two).
+  void use_table(bool on) { force_table_ = on; }
+  std::size_t table_bytes() const { return runs_.capacity() * sizeof(Run) + start_.capacity() * sizeof(std::uint32_t); }
   // Volume (area) of one cell, number of cells in the half stencil of each basis type.
   double cell_volume() const { return cell_volume_; }
   double mean_half_stencil() const;  // averaged over cells, own cell included
@@ -63,6 +71,7 @@ class Tiling {
   };
   void derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r);
   void expand(const Box<D>& box);
+  void make_relative();
 
   Geometry<D> geom_;
   Vec<D> A_{};       // actual conventional cell edges
@@ -73,6 +82,19 @@ class Tiling {
   double cell_volume_ = 0, one_ring_ = 0;
   bool simple_ = false;  // one site per conventional cell at its centre: cell_of is a floor
   std::vector<std::vector<Offset>> offsets_;  // per basis type
+  // relative mode: per basis type, the half stencil as ranges of in-row offsets (in memory
+  // order: x-cell * basis count + basis) on rows displaced by d[1..D-1] conventional cells
+  struct RowRange {
+    std::array<int, D> d;  // d[0] unused
+    int lo, hi;            // in-row offsets relative to the own cell, inclusive
+  };
+  std::vector<std::vector<RowRange>> rel_;
+  // the same ranges as cell-index shifts, for cells at least reach_ cells from every face
+  std::vector<std::vector<std::array<std::int64_t, 2>>> shift_;
+  std::array<int, D> reach_{}, shift_grid_{};
+  bool relative_ = false, force_table_ = false;
+  std::size_t max_runs_ = 0;
+  std::size_t expanded_cells_ = 0;  // cell count the table below was expanded for (0: none)
   std::vector<std::uint32_t> start_;
   std::vector<Run> runs_;
   // cache of the derivation

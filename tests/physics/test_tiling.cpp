@@ -1,0 +1,131 @@
+// The cell tiling's translation-invariant ("relative") half stencil against the per-cell table
+// it replaces in periodic boxes, and against an independent reference for cubic / square cells:
+// two cells of a periodic grid of equal boxes are neighbours iff the minimum-image gap between
+// the boxes (per axis max(0, |dk| - 1) cell widths) is below the list radius. Every unordered pair
+// of neighbouring cells must appear exactly once (the own cell once), in both modes, and the
+// first run of every cell must start at the cell itself (the builder relies on it).
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "tiling.hpp"
+
+using namespace modmd;
+using namespace modmd::cells;
+
+namespace {
+
+// every (smaller, larger) cell pair the stencils visit, sorted, with repetitions
+template <int D>
+std::vector<std::uint64_t> cell_pairs(const Tiling<D>& t) {
+  std::vector<std::uint64_t> out;
+  std::vector<Run> runs(t.max_runs());
+  for (std::uint32_t c = 0; c < t.cells(); ++c) {
+    const std::size_t n = t.stencil(c, runs.data());
+    REQUIRE(n >= 1);
+    REQUIRE(n <= t.max_runs());
+    CHECK(runs[0].first == c);
+    for (std::size_t q = 0; q < n; ++q)
+      for (std::uint32_t c2 = runs[q].first; c2 <= runs[q].last; ++c2)
+        out.push_back(std::uint64_t{std::min(c, c2)} << 32 | std::max(c, c2));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// L: box lengths, grown by 3/2 per geometry until its cells are few enough for the relative mode
+template <int D>
+void compare_modes(const std::array<double, D>& L0, double cell_size, double r) {
+  std::array<bool, D> periodic;
+  periodic.fill(true);
+  for (const auto& g : geometries<D>()) {
+    INFO("geometry " << g.name << " cell_size " << cell_size << " r " << r);
+    Tiling<D> rel, table;
+    table.use_table(true);
+    Box<D> box(L0, periodic);
+    for (int grow = 0; grow < 4; ++grow) {
+      rel.setup(g, cell_size, r, box, Vec<D>{}, box.lengths());
+      if (rel.relative()) break;
+      Vec<D> L = box.lengths();
+      for (auto& l : L) l *= 1.5;
+      box = Box<D>(L, periodic);
+    }
+    table.setup(g, cell_size, r, box, Vec<D>{}, box.lengths());
+    REQUIRE(rel.relative());
+    REQUIRE_FALSE(table.relative());
+    CHECK(rel.table_bytes() == 0);
+    CHECK(table.table_bytes() > 0);
+    REQUIRE(rel.cells() == table.cells());
+    const auto a = cell_pairs(rel), b = cell_pairs(table);
+    CHECK(a.size() == b.size());
+    CHECK(a == b);
+    CHECK(std::adjacent_find(a.begin(), a.end()) == a.end());  // no pair twice
+    CHECK(rel.mean_half_stencil() == doctest::Approx(table.mean_half_stencil()).epsilon(1e-12));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("relative stencil = per-cell table, every geometry, periodic boxes") {
+  for (double cs : {1.0 / 3.0, 0.5, 1.0}) {
+    compare_modes<3>({31.0, 29.5, 30.0}, cs, 2.8);
+    compare_modes<2>({41.0, 37.5}, cs, 2.8);
+  }
+}
+
+TEST_CASE("cubic and square cells: the stencil is the set of cells within the list radius") {
+  const double r = 2.8;
+  for (double cs : {1.0 / 3.0, 0.5}) {
+    Box<3> box(Vec<3>{17.0, 15.0, 16.0}, {true, true, true});
+    Tiling<3> t;
+    t.setup(geometries<3>().front(), cs, r, box, Vec<3>{}, box.lengths());
+    REQUIRE(t.relative());
+    const auto got = cell_pairs(t);
+    const auto& n = t.grid();
+    std::array<double, 3> w;
+    for (int k = 0; k < 3; ++k) w[k] = box.length(k) / n[k];
+    std::vector<std::uint64_t> want;
+    const auto idx = [&](int x, int y, int z) { return static_cast<std::uint32_t>((z * n[1] + y) * n[0] + x); };
+    for (int z = 0; z < n[2]; ++z)
+      for (int y = 0; y < n[1]; ++y)
+        for (int x = 0; x < n[0]; ++x)
+          for (int z2 = 0; z2 < n[2]; ++z2)
+            for (int y2 = 0; y2 < n[1]; ++y2)
+              for (int x2 = 0; x2 < n[0]; ++x2) {
+                const std::uint32_t a = idx(x, y, z), b = idx(x2, y2, z2);
+                if (b < a) continue;
+                const int d[3] = {x2 - x, y2 - y, z2 - z};
+                double g2 = 0;
+                for (int k = 0; k < 3; ++k) {
+                  int dk = std::abs(d[k]);
+                  dk = std::min(dk, n[k] - dk);  // minimum image
+                  const double gap = std::max(0, dk - 1) * w[k];
+                  g2 += gap * gap;
+                }
+                if (std::sqrt(g2) < r) want.push_back(std::uint64_t{a} << 32 | b);
+              }
+    INFO("cell_size " << cs << " grid " << n[0] << "x" << n[1] << "x" << n[2]);
+    std::sort(want.begin(), want.end());
+    CHECK(got.size() == want.size());
+    CHECK(got == want);
+  }
+}
+
+TEST_CASE("boxes too small for distinct offsets, and open axes, keep the per-cell table") {
+  const auto cubic = geometries<3>().front();
+  Box<3> small(Vec<3>{6.0, 6.0, 6.0}, {true, true, true});
+  Tiling<3> t;
+  t.setup(cubic, 1.0 / 3.0, 2.8, small, Vec<3>{}, small.lengths());
+  CHECK_FALSE(t.relative());
+  Box<3> open(Vec<3>{30.0, 30.0, 30.0}, {true, true, false});
+  t.setup(cubic, 1.0 / 3.0, 2.8, open, Vec<3>{0, 0, 0}, Vec<3>{30, 30, 30});
+  CHECK_FALSE(t.relative());
+  // and back to a large periodic box: relative again, the table freed
+  Box<3> big(Vec<3>{30.0, 30.0, 30.0}, {true, true, true});
+  t.setup(cubic, 1.0 / 3.0, 2.8, big, Vec<3>{}, big.lengths());
+  CHECK(t.relative());
+  CHECK(t.table_bytes() == 0);
+}
