@@ -2,14 +2,16 @@
 // balls (discs) of radius R. The densities of the union are compared with the analytic formulas
 // of the digest (section 5; h with the pi^2/32 coefficient, see docs/minkowski.md) within 3
 // standard errors of the mean over independent realisations, from small R until the volume
-// fraction exceeds 0.99; the effective functionals of Poisson points must be 0 within 3 standard
-// errors: averaged, then inverted (jackknife errors) where v <= 0.99; inverted per realisation,
-// then averaged, where v <= 0.95. Closer to full coverage the inversion (terms ~ 1/(1-v)^3 that
-// cancel) of noisy densities is biased by more than its standard error (at v = 0.995: vbar_3 =
-// +0.47 +- 0.14 for 100 x 4000 points; docs/minkowski.md); the per-realisation inversion is hit
-// first: the two averaging orders differ, as the thesis found. The inversion itself is exact
-// (round trip of the Boolean densities, first test case). The "long" case uses more and larger
-// realisations.
+// fraction exceeds 0.99 (the last radius of the grid has v = 0.992); the effective functionals of
+// Poisson points must be 0 within 3 standard errors at every radius of the grid: averaged, then
+// inverted (plain and jackknife bias-corrected, jackknife errors); inverted per realisation, then
+// averaged, where v <= 0.95 (beyond, the per-realisation inversion of noisy densities, with terms
+// ~ 1/(1-v)^3 that cancel, is biased by more than its standard error: the two averaging orders
+// differ, as the thesis found). The inversion itself is exact (round trip of the Boolean densities,
+// first test case). The "long" cases use more and larger realisations, and one of them 300
+// realisations of 4000 points at v = 0.99 ... 0.995 in 3D at rho = 1, where an earlier 100-realisation
+// run had vbar_3 3.4 standard errors from 0 (docs/minkowski.md: 600 realisations with fresh seeds
+// gave +0.03 +- 0.11 and -0.10 +- 0.09 there).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -47,13 +49,27 @@ struct Stats {
 // Runs `reps` realisations in D dimensions at intensity rho with <N> = mean_n; checks
 // phi_nu (densities / (rho M_nu(ball))) against the Boolean formulas and vbar_nu against 0.
 // Returns the largest |z| seen.
-double run(int D, double rho, double mean_n, int reps, int nr, std::uint64_t seed, bool print) {
-  const double L = std::pow(mean_n / rho, 1.0 / D), vol = std::pow(L, D);
-  // R from 0.05 eta-equivalent up to the radius where 1 - exp(-eta) = 0.995
-  const double eta_max = -std::log(0.005);
-  const double rmax = D == 3 ? std::cbrt(3 * eta_max / (4 * M_PI * rho)) : std::sqrt(eta_max / (M_PI * rho));
+// The radius at which the Boolean volume fraction 1 - exp(-eta) is v.
+double radius_at(int D, double rho, double v) {
+  const double eta = -std::log(1 - v);
+  return D == 3 ? std::cbrt(3 * eta / (4 * M_PI * rho)) : std::sqrt(eta / (M_PI * rho));
+}
+
+// nr radii from 0.1 R_max to R_max, R_max where the volume fraction is 0.992 (the first grid
+// point beyond 0.99 is the last one)
+std::vector<double> grid(int D, double rho, int nr) {
+  const double rmax = radius_at(D, rho, 0.992);
   std::vector<double> radii;
   for (int i = 0; i < nr; ++i) radii.push_back(rmax * (0.1 + 0.9 * i / (nr - 1.0)));
+  return radii;
+}
+
+// vbar_max: the largest volume fraction where vbar (average, then invert) is checked; beyond it
+// printed only (MINKOWSKI_PRINT=1).
+double run(int D, double rho, double mean_n, int reps, const std::vector<double>& radii, std::uint64_t seed,
+           bool print, double vbar_max = 1.0) {
+  const double L = std::pow(mean_n / rho, 1.0 / D), vol = std::pow(L, D);
+  const int nr = static_cast<int>(radii.size());
   const int F = D + 1;
   Stats phi(nr * F), vbar(nr * F);
   std::vector<std::vector<double>> dens;  // per realisation: the F densities per radius
@@ -98,7 +114,7 @@ double run(int D, double rho, double mean_n, int reps, int nr, std::uint64_t see
       for (int nu = 0; nu < F; ++nu) e[nu] = a[nu] - 1;
     } else {
       const auto a = effective2(rho, radii[r], m[r * F], m[r * F + 1], m[r * F + 2]);
-      for (int nu = 0; nu < F; ++nu) e[nu] = a[nu] - 1;
+      for (int nu = 0; nu < 3; ++nu) e[nu] = a[nu] - 1;
     }
     return e;
   };
@@ -123,19 +139,17 @@ double run(int D, double rho, double mean_n, int reps, int nr, std::uint64_t see
       const double se = std::sqrt(std::max(0.0, js2[nu] - js[nu] * js[nu]) * (reps - 1));
       const double z = se > 0 ? e[nu] / se : 0.0;
       if (print) std::printf("D=%d rho=%g R=%.4f nu=%d average-then-invert vbar=%+.5f +- %.5f z=%+.2f\n", D, rho, radii[r], nu, e[nu], se, z);
-      INFO("average then invert: D=" << D << " rho=" << rho << " R=" << radii[r] << " nu=" << nu << " vbar " << e[nu] << " +- " << se);
-      if (vfrac <= 0.99) {
+      INFO("average then invert: D=" << D << " rho=" << rho << " R=" << radii[r] << " v=" << vfrac << " nu=" << nu << " vbar " << e[nu] << " +- " << se);
+      if (vfrac <= vbar_max) {
         CHECK(std::fabs(z) < 3.0);
         zmax = std::max(zmax, std::fabs(z));
       }
       // jackknife bias correction of average-then-invert (removes the O(1/reps) bias of the
-      // nonlinear inversion of the averaged densities): checked where v <= 0.99 like the plain
-      // estimator; printed (MINKOWSKI_PRINT=1) at v = 0.995, where both are still biased
-      // (docs/minkowski.md, section 3: the correction is small against the deviation there)
+      // nonlinear inversion of the averaged densities), checked like the plain estimator
       const double ejk = reps * e[nu] - (reps - 1) * js[nu], zjk = se > 0 ? ejk / se : 0.0;
       if (print) std::printf("D=%d rho=%g R=%.4f v=%.4f nu=%d jackknife vbar=%+.5f +- %.5f z=%+.2f\n", D, rho, radii[r], vfrac, nu, ejk, se, zjk);
       INFO("jackknife-corrected average then invert: D=" << D << " rho=" << rho << " R=" << radii[r] << " v=" << vfrac << " nu=" << nu << " vbar " << ejk << " +- " << se);
-      if (vfrac <= 0.99) {
+      if (vfrac <= vbar_max) {
         CHECK(std::fabs(zjk) < 3.0);
         zmax = std::max(zmax, std::fabs(zjk));
       }
@@ -178,22 +192,33 @@ TEST_CASE("the inversion of the Boolean formulas is exact (round trip)") {
   CHECK(boolean_phi3(2, 1.0, 1.0) == doctest::Approx((1 - 3 * M_PI * M_PI / 32 * 4 * M_PI / 3) * std::exp(-4 * M_PI / 3)));
 }
 
+// The default (quick) cases: 16 - 20 realisations are too few for vbar beyond v = 0.99, where the
+// inverted combination is carried by a few dozen small cavities per realisation and its mean over
+// 16 is far from Gaussian (3D rho = 1: vbar_3 = +1.5 +- 0.43 at v = 0.991 for this seed); vbar is
+// checked there by the long cases, phi_nu everywhere.
 TEST_CASE("boolean model, 3D, two densities") {
   const bool print = std::getenv("MINKOWSKI_PRINT") != nullptr;
-  run(3, 1.0, 800, 16, 14, 101, print);
-  run(3, 0.2, 800, 16, 14, 202, print);
+  run(3, 1.0, 800, 16, grid(3, 1.0, 14), 101, print, 0.99);
+  run(3, 0.2, 800, 16, grid(3, 0.2, 14), 202, print, 0.99);
 }
 
 TEST_CASE("boolean model, 2D, two densities") {
   const bool print = std::getenv("MINKOWSKI_PRINT") != nullptr;
-  run(2, 1.0, 2000, 20, 16, 303, print);
-  run(2, 0.2, 2000, 20, 16, 404, print);
+  run(2, 1.0, 2000, 20, grid(2, 1.0, 16), 303, print, 0.99);
+  run(2, 0.2, 2000, 20, grid(2, 0.2, 16), 404, print, 0.99);
 }
 
 TEST_CASE("long boolean model, 3D and 2D") {
   const bool print = std::getenv("MINKOWSKI_PRINT") != nullptr;
-  run(3, 1.0, 4000, 100, 24, 505, print);
-  run(3, 0.2, 4000, 100, 24, 606, print);
-  run(2, 1.0, 10000, 100, 24, 707, print);
-  run(2, 0.2, 10000, 100, 24, 808, print);
+  run(3, 1.0, 4000, 100, grid(3, 1.0, 24), 505, print);
+  run(3, 0.2, 4000, 100, grid(3, 0.2, 24), 606, print);
+  run(2, 1.0, 10000, 100, grid(2, 1.0, 24), 707, print);
+  run(2, 0.2, 10000, 100, grid(2, 0.2, 24), 808, print);
+}
+
+TEST_CASE("long boolean model near full coverage: 3D, rho = 1, 300 x 4000 points, v = 0.99 ... 0.995") {
+  const bool print = std::getenv("MINKOWSKI_PRINT") != nullptr;
+  std::vector<double> radii;
+  for (double v : {0.95, 0.99, 0.991, 0.995}) radii.push_back(radius_at(3, 1.0, v));
+  run(3, 1.0, 4000, 300, radii, 7, print);
 }
