@@ -2,7 +2,7 @@
 # bench/packing/sweep.sh [BUILD_DIR] [N] [RATES...]
 # Packing fraction and structure against the growth rate: 3D monodisperse N spheres (default
 # 1000) from random points to Z = 1e12 with the two-rate schedule (the given rate up to Z = 1e3,
-# then 1.0), one seed per rate. Prints one line per rate: rate, phi, Z, Q6 (global), crystalline
+# then 1.0, set here: ls3d.toml itself is plain LS), one seed per rate. Prints one line per rate: rate, phi, Z, Q6 (global), crystalline
 # fraction, contacts per non-rattler (tolerance 1e-6), events, packer seconds.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -20,6 +20,7 @@ printf '%-8s %-9s %-9s %-8s %-8s %-8s %-10s %-8s\n' rate phi Z Q6 cryst z_nr eve
 for g in "${rates[@]}"; do
   "$build/bin/modmd" run "$here/ls3d.toml" -o "$work/s.h5" --set init.count="$n" --set init.growth_rate="$g" \
     --set init.report=s.json --set init.quiet=true \
+    --set init.switch_pressure=1e3 --set init.final_growth_rate=1.0 --set init.check_static=false \
     --set 'analyzer=[{plugin = "packing", every = 1}]' > out.txt 2>&1 || {
     # older CLIs cannot add an analyzer with --set: fall back to a scene file
     cat > s.toml <<EOT

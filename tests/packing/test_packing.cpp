@@ -89,7 +89,8 @@ steps = 0
                      dim, seed, count, extra);
 }
 
-// The fast schedule of examples/packing-3d.toml and bench/packing (see docs/packing.md).
+// The fast two-rate schedule of examples/packing-3d.toml (bench/packing used it until the
+// neighbour lists made plain LS fit the time budget): dense, not jammed (docs/packing.md).
 const char* kFast = "growth_rate = 0.03\nfinal_growth_rate = 1.0\nswitch_pressure = 1e3\n";
 
 template <int D>
@@ -145,23 +146,31 @@ TEST_CASE("ls: 3D N = 500 jams (reduced pressure >= 1e12) near random close pack
   CHECK(packing_fraction<3>(l.p(), l.box()) == doctest::Approx(r.at("packing_fraction")).epsilon(1e-9));
 }
 
-// The issue's benchmark configuration (bench/packing/run.sh times it).
-TEST_CASE("ls: 3D N = 4000 from random points: phi >= 0.635 and reduced pressure >= 1e12") {
-  Loaded<3> l(ls_scene(3, 4000, std::string(kFast) + "report = \"ls4000.json\""));
-  const auto r = read_report("ls4000.json");
-  INFO("phi " << r.at("packing_fraction") << " Z " << r.at("reduced_pressure"));
+// The issue's benchmark configuration (bench/packing/ls3d.toml, timed by bench/packing/run.sh):
+// plain LS at growth rate 0.03 to the end, jammed: it keeps its pressure at fixed radii.
+const char* kBench = "growth_rate = 0.03\ncheck_static = true\n";
+
+void check_jammed_4000(std::uint64_t seed, const std::string& report) {
+  Loaded<3> l(ls_scene(3, 4000, std::string(kBench) + "report = \"" + report + "\"", seed));
+  const auto r = read_report(report);
+  INFO("seed " << seed << ": phi " << r.at("packing_fraction") << " Z " << r.at("reduced_pressure") << " static "
+               << r.at("static_pressure"));
+  MESSAGE("plain LS N = 4000, seed " << seed << ": phi " << r.at("packing_fraction") << ", Z "
+                                     << r.at("reduced_pressure") << ", static " << r.at("static_pressure") << ", "
+                                     << r.at("cpu_seconds") << " CPU s, " << r.at("events") << " events");
   CHECK(r.at("reduced_pressure") >= 1e12);
+  CHECK(r.at("static_pressure") >= 1e11);
   CHECK(r.at("packing_fraction") >= 0.635);
   CHECK(min_relative_gap<3>(l.p(), l.box()) >= -1e-10);
 }
 
-// Plain LS (one growth rate to the end): long.
-TEST_CASE("ls long: 3D N = 4000 at constant growth rate 0.03: phi >= 0.635, Z >= 1e12, isostatic") {
-  Loaded<3> l(ls_scene(3, 4000, "growth_rate = 0.03\nreport = \"ls4000c.json\""));
-  const auto r = read_report("ls4000c.json");
-  CHECK(r.at("reduced_pressure") >= 1e12);
-  CHECK(r.at("packing_fraction") >= 0.635);
-  CHECK(min_relative_gap<3>(l.p(), l.box()) >= -1e-10);
+TEST_CASE("ls: 3D N = 4000 from random points: phi >= 0.635, reduced pressure >= 1e12, jammed") {
+  check_jammed_4000(7, "ls4000.json");
+}
+
+// The benchmark's scene seeds 1, 2, 3 (docs/packing.md): long.
+TEST_CASE("ls long: 3D N = 4000, plain LS, benchmark seeds 1-3: phi >= 0.635, Z >= 1e12, static >= 1e11") {
+  for (std::uint64_t seed : {1, 2, 3}) check_jammed_4000(seed, "ls4000c.json");
 }
 
 TEST_CASE("ls: 2D bidisperse 50:50, ratio 1.4, N = 4000: phi >= 0.82") {
@@ -496,8 +505,8 @@ TEST_CASE("ls long: slow final compression gives an isostatic contact network") 
   const auto fast = measure("growth_rate = 0.03\nmax_pressure = 1e10\n");
   const auto slow =
       measure("growth_rate = 0.03\nfinal_growth_rate = 0.003\nswitch_pressure = 1e3\nmax_pressure = 1e10\n");
-  INFO("0.03: z_nr " << fast.at("contact_number_nr") << " rattlers " << fast.at("rattler_fraction"));
-  INFO("0.003: z_nr " << slow.at("contact_number_nr") << " rattlers " << slow.at("rattler_fraction"));
+  MESSAGE("0.03: z_nr " << fast.at("contact_number_nr") << " rattlers " << fast.at("rattler_fraction"));
+  MESSAGE("0.003: z_nr " << slow.at("contact_number_nr") << " rattlers " << slow.at("rattler_fraction"));
   CHECK(slow.at("contact_number_nr") == doctest::Approx(6.0).epsilon(0.03));  // 6 within 3 %
   CHECK(slow.at("rattler_fraction") < 0.06);
   CHECK(slow.at("contact_number_nr") > fast.at("contact_number_nr") + 0.15);
