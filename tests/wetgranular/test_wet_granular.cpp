@@ -262,9 +262,13 @@ TEST_CASE("bridges survive rebuilds, re-sorting and checkpoint-and-continue: bit
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("solid and fluid: f0 = 0.1 gives no transverse diffusion, f0 = 0.5 a finite one") {
+// The fluid amplitude is well above the onset: the shear study (docs/shear-transition.md) puts the
+// onset of this model at phi = 0.62 near f0 = 0.44 for N = 1000 and higher for smaller N, and at
+// f0 = 0.5 this N = 500 system's transverse D ranged over 4.9e-4 ... 2.9e-3 between packings that
+// differ only in rounding (a change of the packer's event order); at 0.7 it is 3.6e-2, 36 times the bound.
+TEST_CASE("solid and fluid: f0 = 0.1 gives no transverse diffusion, f0 = 0.7 a finite one") {
   std::map<double, std::map<std::string, double>> got;
-  for (double f0 : {0.1, 0.5}) {
+  for (double f0 : {0.1, 0.7}) {
     std::vector<std::string> ov = {fmt::format("force.1.f0={}", f0), "output.checkpoint_every=0",
                                    "output.trajectory_every=0", "run.steps=8000", "neighbours.sort_every=0"};
     auto sc = test::scene_from(std::string(kShear) + "\n[[analyzer]]\nplugin = \"granular-temperature\"\nevery = 10\n",
@@ -277,6 +281,6 @@ TEST_CASE("solid and fluid: f0 = 0.1 gives no transverse diffusion, f0 = 0.5 a f
                         got[f0]["granular_temperature"], got[f0]["bridges_per_particle"]));
   }
   CHECK(std::fabs(got[0.1]["diffusion_msd_transverse"]) < 1e-4);
-  CHECK(got[0.5]["diffusion_msd_transverse"] > 1e-3);
-  CHECK(got[0.5]["granular_temperature"] > 3.0 * got[0.1]["granular_temperature"]);
+  CHECK(got[0.7]["diffusion_msd_transverse"] > 1e-3);
+  CHECK(got[0.7]["granular_temperature"] > 3.0 * got[0.1]["granular_temperature"]);
 }
