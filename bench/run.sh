@@ -10,9 +10,11 @@
 #                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works)
 #   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
 #                  an unsampled step costs the same as in a run that samples nothing
-#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; 2e7 atom-steps, at least 40
-#                  steps, 20 at 1e7; lattice order, no re-sorting): time per atom-step and
-#                  peak memory; LAMMPS at the same size up to --lammps-max-n (default 1e6)
+#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; lattice order, no
+#                  re-sorting), every size the same number of steps (--scaling-steps, default 100:
+#                  the same melting and rebuild schedule per atom) and compared with in.lj's 32000
+#                  atoms over the same steps: time per atom-step and peak memory; LAMMPS at the
+#                  same size up to --lammps-max-n (default 1e6)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
 # atom-steps/s = atoms x steps / step-loop wall time; memory = peak resident set / atoms.
 set -euo pipefail
@@ -23,8 +25,10 @@ shift $(( $# >= 2 ? 2 : $# )) || true
 max_n=11000000
 lammps_max_n=1100000
 granular=1
+scaling_steps=100
 while [ $# -gt 0 ]; do
   case $1 in
+    --scaling-steps) scaling_steps=$2; shift 2 ;;
     --max-n) max_n=$2; shift 2 ;;
     --lammps-max-n) lammps_max_n=$2; shift 2 ;;
     --no-granular) granular=0; shift ;;
@@ -112,13 +116,20 @@ printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled st
   "$(echo "100 * ($tc - $ta) / $ta" | bc -l)"
 
 # ---- LJ from 10^3 to 10^7 atoms ----
-per32=$(echo "$t1 / (32000 * 500)" | bc -l)
+# Every size runs the same steps from the same kind of start (fcc melting at T = 1.44), so the
+# rebuilds per atom-step are the same; the reference is in.lj (32000 atoms) over those steps.
+steps=$scaling_steps
+m=()
+for r in $(seq $((reps + 2))); do
+  m+=("$(modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d' ' -f1)")
+done
+per32=$(echo "$(med "${m[@]}") / (32000 * $steps)" | bc -l)
+printf '%-34s %s s per atom-step (in.lj, %d steps, median of %d)\n' "scaling reference" "$per32" "$steps" $((reps + 2))
 for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
   [ "$n" -le "$max_n" ] || continue
-  steps=$(( 20000000 / n )); [ $steps -lt 40 ] && steps=40; [ "$n" -gt 2000000 ] && steps=20
   m=(); mk=(); l=()
-  nrep=$reps; [ "$n" -gt 2000000 ] && nrep=1
+  nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4)); [ "$n" -gt 2000000 ] && nrep=1
   for r in $(seq "$nrep"); do
     read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
     m+=("$t"); mk+=("$kb")
@@ -129,7 +140,7 @@ for c in 7 14 29 63 136; do
   lt=""; [ ${#l[@]} -gt 0 ] && lt=$(med "${l[@]}")
   tm=$(med "${m[@]}")
   row "lj N=$n, $steps steps" "$n" "$steps" "$tm" "$(med "${mk[@]}")" "$lt"
-  printf '  time per atom-step / in.lj value: %.3f\n' "$(echo "$tm / ($n * $steps) / $per32" | bc -l)"
+  printf '  time per atom-step / in.lj value (same steps): %.3f\n' "$(echo "$tm / ($n * $steps) / $per32" | bc -l)"
 done
 
 # ---- granular ----

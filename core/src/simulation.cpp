@@ -888,8 +888,8 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   } eval(st);
 
   // The per-step copies of the state get their memory now, not in the first timed step.
-  st.good_x.resize(st.p.size());
-  st.good_v.resize(st.p.size());
+  resize_large(st.good_x, st.p.size());  // huge pages for large systems (modmd/memory.hpp)
+  resize_large(st.good_v, st.p.size());
   if (st.checkpointing()) st.good_f.resize(st.p.size());
   if (st.p.has_image()) st.good_image.resize(st.p.size());
   const bool tty = opts.progress && isatty(STDERR_FILENO);

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "modmd/memory.hpp"
 #include "modmd/vec.hpp"
 
 namespace modmd {
@@ -46,14 +47,15 @@ class Particles {
   }
   void resize(std::size_t n) {
     const std::size_t old = size();
-    x.resize(n);
-    v.resize(n);
-    f.resize(n);
-    inv_mass.resize(n, 1.0);
-    id.resize(n);
+    // large arrays on huge pages (modmd/memory.hpp)
+    resize_large(x, n);
+    resize_large(v, n);
+    resize_large(f, n);
+    resize_large(inv_mass, n, 1.0);
+    resize_large(id, n);
     for (std::size_t i = old; i < n; ++i) id[i] = next_id_++;
-    if (image_enabled_) image.resize(n);
-    for (auto& [name, fld] : fields_) fld.data.resize(n * static_cast<std::size_t>(fld.components));
+    if (image_enabled_) resize_large(image, n);
+    for (auto& [name, fld] : fields_) resize_large(fld.data, n * static_cast<std::size_t>(fld.components));
     ++generation_;
   }
   void clear() {
@@ -65,7 +67,7 @@ class Particles {
 
   void enable_image() {
     image_enabled_ = true;
-    image.resize(size());
+    resize_large(image, size());
   }
   bool has_image() const { return image_enabled_; }
 
@@ -80,7 +82,7 @@ class Particles {
     }
     Field fld;
     fld.components = components;
-    fld.data.assign(size() * static_cast<std::size_t>(components), 0.0);
+    resize_large(fld.data, size() * static_cast<std::size_t>(components), 0.0);
     return fields_.emplace(name, std::move(fld)).first->second.data;
   }
   bool has_field(const std::string& name) const { return fields_.count(name) != 0; }
@@ -106,7 +108,8 @@ class Particles {
     permute(id, order);
     if (image_enabled_) permute(image, order);
     for (auto& [name, fld] : fields_) {
-      std::vector<double> out(fld.data.size());
+      std::vector<double> out;
+      resize_large(out, fld.data.size());
       const std::size_t c = static_cast<std::size_t>(fld.components);
       for (std::size_t i = 0; i < order.size(); ++i)
         for (std::size_t k = 0; k < c; ++k) out[i * c + k] = fld.data[order[i] * c + k];
@@ -130,7 +133,8 @@ class Particles {
   }
   template <class T>
   static void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order) {
-    std::vector<T> out(a.size());
+    std::vector<T> out;
+    resize_large(out, a.size());
     for (std::size_t i = 0; i < order.size(); ++i) out[i] = a[order[i]];
     a.swap(out);
   }

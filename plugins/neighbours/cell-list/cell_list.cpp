@@ -8,6 +8,7 @@
 #include <limits>
 #include <array>
 #include <cstring>
+#include <modmd/memory.hpp>
 #include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
 
@@ -91,7 +92,7 @@ class CellList final : public NeighbourFinder<D> {
     const std::size_t ncell = tiling_.cells();
     const bool split = n >= 8192;  // the O(N) passes below split over the threads from here on
     // Counting sort of particles into cells (stable: ascending index within a cell).
-    cell_of_.resize(n);
+    resize_large(cell_of_, n);  // large arrays on huge pages (modmd/memory.hpp)
     start_.assign(ncell + 1, 0);
     {
       const Vec<D>* x = p.x.data();
@@ -101,15 +102,15 @@ class CellList final : public NeighbourFinder<D> {
     }
     for (std::size_t i = 0; i < n; ++i) ++start_[cell_of_[i] + 1];
     for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
-    members_.resize(n);
+    resize_large(members_, n);
     fill_.assign(start_.begin(), start_.end() - 1);
-    position_.resize(n);
+    resize_large(position_, n);
     for (std::size_t i = 0; i < n; ++i) {
       position_[i] = fill_[cell_of_[i]]++;
       members_[position_[i]] = static_cast<std::uint32_t>(i);
     }
     // Positions in cell order, one array per axis: the candidate loop streams through memory.
-    for (int k = 0; k < D; ++k) xs_[k].resize(n);
+    for (int k = 0; k < D; ++k) resize_large(xs_[k], n);
     {
       const Vec<D>* x = p.x.data();
       const std::uint32_t* mem = members_.data();
@@ -127,8 +128,8 @@ class CellList final : public NeighbourFinder<D> {
     // Threads: thread t makes the rows of particles [lo_t, hi_t) into its own region of j
     // (capacity from the last build); the regions are then moved together. A region that
     // overflows (the first build, or a much denser state) grows and the build is repeated.
-    list_.offset.resize(n + 1);
-    list_.image.resize(n);
+    resize_large(list_.offset, n + 1);
+    resize_large(list_.image, n);
     const int T = n >= 4096 ? thread_count() : 1;
     if (caps_.size() != static_cast<std::size_t>(T)) caps_.assign(static_cast<std::size_t>(T), 0);
     used_.assign(static_cast<std::size_t>(T), 0);
@@ -156,7 +157,10 @@ class CellList final : public NeighbourFinder<D> {
     for (int attempt = 0;; ++attempt) {
       base_[0] = 0;
       for (int t = 0; t < T; ++t) base_[t + 1] = base_[t] + caps_[t];
-      if (list_.j.size() < base_[T]) list_.j.resize(base_[T]);
+      if (list_.j.size() < base_[T]) {
+        if (base_[T] > list_.j.capacity()) reserve_large(list_.j, base_[T]);  // exactly: no geometric growth
+        list_.j.resize(base_[T]);
+      }
       bool over = false;
 #pragma omp parallel num_threads(T) if (T > 1) reduction(|| : over)
       {
