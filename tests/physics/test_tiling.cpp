@@ -24,12 +24,13 @@ std::vector<std::uint64_t> cell_pairs(const Tiling<D>& t) {
   std::vector<std::uint64_t> out;
   std::vector<Run> runs(t.max_runs());
   for (std::uint32_t c = 0; c < t.cells(); ++c) {
-    const std::size_t n = t.stencil(c, runs.data());
+    std::size_t n = 0;
+    const Run* run = t.stencil(c, runs.data(), n);
     REQUIRE(n >= 1);
     REQUIRE(n <= t.max_runs());
-    CHECK(runs[0].first == c);
+    CHECK(run[0].first == c);
     for (std::size_t q = 0; q < n; ++q)
-      for (std::uint32_t c2 = runs[q].first; c2 <= runs[q].last; ++c2)
+      for (std::uint32_t c2 = run[q].first; c2 <= run[q].last; ++c2)
         out.push_back(std::uint64_t{std::min(c, c2)} << 32 | std::max(c, c2));
   }
   std::sort(out.begin(), out.end());

@@ -158,7 +158,7 @@ class CellList final : public NeighbourFinder<D> {
       base_[0] = 0;
       for (int t = 0; t < T; ++t) base_[t + 1] = base_[t] + caps_[t];
       if (list_.j.size() < base_[T]) {
-        if (base_[T] > list_.j.capacity()) reserve_large(list_.j, base_[T]);  // exactly: no geometric growth
+        reserve_large(list_.j, base_[T]);  // exactly: no geometric growth
         list_.j.resize(base_[T]);
       }
       bool over = false;
@@ -230,15 +230,15 @@ class CellList final : public NeighbourFinder<D> {
     if (runs.size() < tiling_.max_runs()) runs.resize(tiling_.max_runs());
     std::uint32_t run_cell = std::numeric_limits<std::uint32_t>::max();
     std::size_t nruns = 0;
+    const cells::Run* rb = nullptr;
     for (std::size_t i = lo; i < hi; ++i) {
       const std::uint32_t c = cell_of_[i];
       const std::uint32_t own = position_[i];
       std::size_t candidates = 0;
       if (c != run_cell) {  // the stencil's runs for this cell (consecutive rows often share it)
-        nruns = tiling_.stencil(c, runs.data());
+        rb = tiling_.stencil(c, runs.data(), nruns);
         run_cell = c;
       }
-      const cells::Run* rb = runs.data();
       const cells::Run* re = rb + nruns;
       for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
       if (used + candidates + 16 > cap) {  // estimate what the region needs: the rows so far, extrapolated

@@ -342,11 +342,10 @@ void Tiling<D>::make_relative() {
 }
 
 template <int D>
-std::size_t Tiling<D>::stencil(std::uint32_t c, Run* out) const {
+const Run* Tiling<D>::stencil(std::uint32_t c, Run* out, std::size_t& n) const {
   if (!relative_) {
-    const std::size_t n = start_[c + 1] - start_[c];
-    std::copy(runs_.data() + start_[c], runs_.data() + start_[c + 1], out);
-    return n;
+    n = start_[c + 1] - start_[c];
+    return runs_.data() + start_[c];
   }
   // 32-bit divisions (the cell count fits): this runs once per particle and build
   const std::uint32_t nb = static_cast<std::uint32_t>(geom_.basis.size());
@@ -366,7 +365,8 @@ std::size_t Tiling<D>::stencil(std::uint32_t c, Run* out) const {
     const std::int64_t ci = c;
     for (std::size_t q = 0; q < sh.size(); ++q)
       out[q] = {static_cast<std::uint32_t>(ci + sh[q][0]), static_cast<std::uint32_t>(ci + sh[q][1])};
-    return sh.size();
+    n = sh.size();
+    return out;
   }
   const long W = static_cast<long>(n_[0]) * static_cast<long>(nb);  // cells per row
   const long own = static_cast<long>(cc[0]) * static_cast<long>(nb) + static_cast<long>(b);
@@ -391,7 +391,8 @@ std::size_t Tiling<D>::stencil(std::uint32_t c, Run* out) const {
       out[m++] = {static_cast<std::uint32_t>(row + std::max(p0 - W, 0L)), static_cast<std::uint32_t>(row + p1 - W)};
     }
   }
-  return m;
+  n = m;
+  return out;
 }
 
 template <int D>

@@ -46,9 +46,9 @@ class Tiling {
   std::size_t cells() const { return n_cells_; }
   // The cell (nearest site) of a position.
   std::uint32_t cell_of(const Vec<D>& x) const;
-  // Half stencil of cell c as runs of consecutive cell indices, written to out (room for
-  // max_runs() runs); the first run starts at c. Returns the number of runs.
-  std::size_t stencil(std::uint32_t c, Run* out) const;
+  // Half stencil of cell c as n runs of consecutive cell indices; the first run starts at c.
+  // Points into the per-cell table, or (relative mode) into buf, which has room for max_runs().
+  const Run* stencil(std::uint32_t c, Run* buf, std::size_t& n) const;
   std::size_t max_runs() const { return max_runs_; }
   // true: the stencil is kept once per basis type as offsets and translated to each cell (every
   // axis periodic and the box at least twice the stencil's reach); false: a table of runs per
