@@ -103,7 +103,6 @@ class Packer {
     for (std::size_t i = 0; i < n; ++i)
       for (int k = 0; k < D; ++k) p_[i].v[k] -= mom[k] / static_cast<double>(n);
     rescale_velocities();
-    ev_time_.assign(n, 0);
     ev_kind_.assign(n, 0);
     ev_count_.assign(n, 0);
     heap_.resize(n);
@@ -609,12 +608,12 @@ class Packer {
       ev_count_[i] = count_[partner];
     }
     ev_kind_[i] = kind;
+    // the event time lives in i's heap entry (entry i itself while predict_all fills the heap)
     const double tnew = tn + best;
-    const double told = ev_time_[i];
-    ev_time_[i] = tnew;
+    const std::uint32_t k = hpos_[i];
+    const double told = heap_[k].t;
+    heap_[k].t = tnew;
     if (in_heap_) {
-      const std::uint32_t k = hpos_[i];
-      heap_[k].t = tnew;
       if (tnew < told) sift_up(k);
       else sift_down(k);
     }
@@ -622,11 +621,11 @@ class Packer {
 
   void predict_all() {
     in_heap_ = false;
-    for (std::size_t i = 0; i < n_; ++i) predict(static_cast<std::uint32_t>(i));
     for (std::size_t i = 0; i < n_; ++i) {
-      heap_[i] = {ev_time_[i], static_cast<std::uint32_t>(i)};
+      heap_[i] = {0.0, static_cast<std::uint32_t>(i)};
       hpos_[i] = static_cast<std::uint32_t>(i);
     }
+    for (std::size_t i = 0; i < n_; ++i) predict(static_cast<std::uint32_t>(i));
     for (std::size_t k = n_ / 2 + 1; k-- > 0;) sift_down(k);
     in_heap_ = true;
   }
@@ -668,8 +667,8 @@ class Packer {
   double G0_ = 0, tnow_ = 0, virial_ = 0;
   std::vector<State> p_;
   std::vector<std::uint64_t> count_;
-  // events: kind >= 0: collision with that particle; kExit: leaves its bounding sphere
-  std::vector<double> ev_time_;
+  // events: kind >= 0: collision with that particle; kExit: leaves its bounding sphere; the
+  // time of i's event is heap_[hpos_[i]].t
   std::vector<std::int64_t> ev_kind_;
   std::vector<std::uint64_t> ev_count_;
   struct HeapEntry {
