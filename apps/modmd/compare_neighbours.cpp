@@ -46,11 +46,10 @@ std::set<std::pair<std::int64_t, std::int64_t>> pairs_within(Simulation<D>& sim,
   const auto& p = sim.particles();
   const PairList& L = *sim.pairs();
   for (std::size_t i = 0; i < p.size(); ++i)
-    for (auto q = L.offset[i]; q < L.offset[i + 1]; ++q) {
-      const auto j = L.j[q];
+    L.partners(i, [&](std::uint32_t j, bool) {  // either list form
       const Vec<D> d = sim.box().displacement_exact(p.x[i], p.x[j]);
       if (dot<D>(d, d) < rc * rc) s.insert({std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j])});
-    }
+    });
   return s;
 }
 
@@ -111,7 +110,8 @@ std::vector<Row> compare(const std::vector<std::string>& base_overrides) {
         } else {
           row.expected = 0.5 * static_cast<double>(n - 1);
         }
-        row.mem = L.j.capacity() * sizeof(std::uint32_t) + (L.offset.capacity() + L.image.capacity()) * sizeof(std::uint32_t);
+        row.mem = L.j.capacity() * sizeof(std::uint32_t) + L.code.capacity() * sizeof(std::uint16_t) +
+                  (L.offset.capacity() + L.image.capacity()) * sizeof(std::uint32_t);
       }
       const RunSummary s = sim.run();
       const double steps = static_cast<double>(std::max<std::uint64_t>(s.steps, 1));

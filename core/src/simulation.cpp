@@ -169,7 +169,6 @@ struct Simulation<D>::State {
   std::function<void(const std::string&, std::uint64_t, double, double)> on_scalar;
   std::vector<Vec<D>> good_x, good_v;  // state at the start of the current step
   std::vector<IVec<D>> good_image;
-  std::vector<Vec<D>> good_f;  // with checkpoints: forces at the start of the step
 
   std::optional<CheckpointData> restored;  // set by restore(): run() goes on from there
   std::filesystem::path restored_from;
@@ -256,7 +255,9 @@ struct Simulation<D>::State {
     try {
       p.x = good_x;
       p.v = good_v;
-      if (good_f.size() == p.size()) p.f = good_f;
+      // No forces: keeping them would cost a third copy per step (24 bytes per particle); a
+      // restart from a failure checkpoint computes them at its positions (restore()).
+      std::fill(p.f.begin(), p.f.end(), Vec<D>{});
       if (p.has_image() && good_image.size() == p.size()) p.image = good_image;
       step = s - 1;
       time = static_cast<double>(s - 1) * dt;
@@ -681,6 +682,9 @@ void Simulation<D>::State::setup_components() {
     auto& e = *finder;
     auto ctx = setup_ctx(e);
     guard(*e.spec, [&] { e.obj->setup(ctx, cutoff > 0 ? cutoff : 0.0); });
+    bool compact = !pair_forces.empty();
+    for (const auto* f : pair_forces) compact &= f->reads_compact_pairs();
+    e.obj->allow_compact(compact);
     const double need = e.obj->min_box_length();
     for (int k = 0; k < D; ++k)
       if (box.periodic(k) && box.length(k) < need)
@@ -869,6 +873,12 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   std::uint64_t first = 1;
   if (resumed) {
     first = st.step + 1;
+    // a failure checkpoint holds no forces: they are computed at its state (no sampling: the
+    // failed run's output has step st.step already)
+    if (!st.restored->exact) {
+      st.request = ForceRequest{};
+      st.compute_forces(Stage::Final);
+    }
     st.restored.reset();  // the particle arrays are in place; free the copy
   } else {
     // Step 0: forces (and on request energy/virial) at the initial state, then sampling.
@@ -890,7 +900,6 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   // The per-step copies of the state get their memory now, not in the first timed step.
   resize_large(st.good_x, st.p.size());  // huge pages for large systems (modmd/memory.hpp)
   resize_large(st.good_v, st.p.size());
-  if (st.checkpointing()) st.good_f.resize(st.p.size());
   if (st.p.has_image()) st.good_image.resize(st.p.size());
   const bool tty = opts.progress && isatty(STDERR_FILENO);
   const auto t0 = Clock::now();
@@ -904,7 +913,6 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
         if (order.size() == st.p.size()) st.p.reorder(order);
       }
       parallel_copy2(st.good_x, st.p.x, st.good_v, st.p.v);
-      if (st.checkpointing()) parallel_copy(st.good_f, st.p.f);
       if (st.p.has_image()) parallel_copy(st.good_image, st.p.image);
       const bool sampled = st.any_sample(s);
       st.request = sampled ? st.request_for(s) : ForceRequest{};

@@ -23,6 +23,9 @@ add_test(NAME physics.threads.portable COMMAND test_threads)
 set_tests_properties(physics.threads.portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
 add_test(NAME physics.lj-forces.portable COMMAND test_lj_forces)
 set_tests_properties(physics.lj-forces.portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
+# the compact list form's portable decoding (against the plain form)
+add_test(NAME physics.cell-list.compact-portable COMMAND test_cell_list --test-case=compact*)
+set_tests_properties(physics.cell-list.compact-portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
 
 # the cell tiling's translation-invariant stencil against its per-cell table (plugin sources)
 add_executable(test_tiling test_tiling.cpp ${PROJECT_SOURCE_DIR}/plugins/neighbours/cell-list/tiling.cpp

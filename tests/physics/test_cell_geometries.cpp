@@ -21,13 +21,12 @@ template <int D>
 PairSet listed(const PairList& L, const Particles<D>& p, const Box<D>& box, double r) {
   PairSet s;
   for (std::size_t i = 0; i < p.size(); ++i)
-    for (auto q = L.offset[i]; q < L.offset[i + 1]; ++q) {
-      const auto j = L.j[q];
+    L.partners(i, [&](std::uint32_t j, bool) {  // either list form
       const Vec<D> d = box.displacement_exact(p.x[i], p.x[j]);
-      if (dot<D>(d, d) >= r * r) continue;  // the list may hold more (skin); compare within r
+      if (dot<D>(d, d) >= r * r) return;  // the list may hold more (skin); compare within r
       const bool fresh = s.insert({std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j])}).second;
       REQUIRE(fresh);
-    }
+    });
   return s;
 }
 template <int D>

@@ -16,11 +16,11 @@ std::set<std::pair<std::int64_t, std::int64_t>> listed(const Simulation<D>& sim,
   std::set<std::pair<std::int64_t, std::int64_t>> s;
   const PairList& L = *sim.pairs();
   for (std::size_t i = 0; i < p.size(); ++i)
-    for (auto q = L.offset[i]; q < L.offset[i + 1]; ++q) {
-      auto a = p.id[i], b = p.id[L.j[q]];
+    L.partners(i, [&](std::uint32_t j, bool) {  // either list form
+      auto a = p.id[i], b = p.id[j];
       const bool fresh = s.insert({std::min(a, b), std::max(a, b)}).second;
       REQUIRE(fresh);  // every pair once
-    }
+    });
   return s;
 }
 template <int D>
@@ -169,4 +169,131 @@ steps = 60
   for (std::size_t i = 0; i < plain.size(); ++i)
     for (int k = 0; k < 3; ++k) err = std::max(err, std::fabs(plain[i][k] - sorted[i][k]));
   CHECK(err < 1e-9);
+}
+
+// The compact list form (PairList: 16-bit differences, escapes for the rest) against the plain
+// form of the same build. Reference: the plain list, entry by entry; the encoding must be
+// lossless and keep the order, so the forces are bit-identical.
+namespace {
+std::string compact_scene(int count, double L, const char* compact, const char* extra = "") {
+  return fmt::format(R"(
+[system]
+dimension = 3
+seed = 5
+[box]
+lengths = [{L}, {L}, {L}]
+[[init]]
+plugin = "random"
+count = {count}
+[neighbours]
+plugin = "cell-list"
+compact = {compact}
+[[force]]
+plugin = "lennard-jones"
+cutoff = 1.2
+{extra}
+[run]
+steps = 0
+)",
+                     fmt::arg("L", L), fmt::arg("count", count), fmt::arg("compact", compact), fmt::arg("extra", extra));
+}
+}  // namespace
+
+TEST_CASE("compact list form: the plain form's pairs in its order, escapes included; forces bit-identical") {
+  // 40000 particles in random order: differences between successive partners often exceed
+  // 16 bits, so the escape words are exercised as well as the plain words.
+  Simulation<3> a(test::scene_from(compact_scene(40000, 40.0, "true")));
+  Simulation<3> b(test::scene_from(compact_scene(40000, 40.0, "false")));
+  a.initialize();
+  b.initialize();
+  a.evaluate(false, false);
+  b.evaluate(false, false);
+  const PairList& la = *a.pairs();
+  const PairList& lb = *b.pairs();
+  REQUIRE(la.compact);
+  REQUIRE_FALSE(lb.compact);
+  CHECK(la.j.empty());
+  CHECK(la.pairs() == lb.pairs());
+  CHECK(lb.pairs() > 100000);
+  std::size_t escapes = 0, words = 0;
+  for (std::size_t q = 0; q + 8 < la.code.size();) {
+    const bool esc = la.code[q] == PairList::escape;
+    escapes += esc;
+    q += esc ? 3 : 1;
+    ++words;
+  }
+  CHECK(escapes > 1000);              // the escape path is used ...
+  CHECK(escapes < lb.pairs() / 2);    // ... and the 16-bit words are the rule
+  CHECK(words == la.pairs());
+  bool same = true;
+  std::size_t seen = 0;
+  for (std::size_t i = 0; i < a.particles().size() && same; ++i) {
+    std::vector<std::pair<std::uint32_t, bool>> ra, rb;
+    la.partners(i, [&](std::uint32_t j, bool across) { ra.emplace_back(j, across); });
+    lb.partners(i, [&](std::uint32_t j, bool across) { rb.emplace_back(j, across); });
+    same = ra == rb;
+    seen += ra.size();
+  }
+  CHECK(same);
+  CHECK(seen == lb.pairs());
+  CHECK(a.particles().f == b.particles().f);  // bit for bit
+  // (compact list: 2-byte words plus escapes; the plain list: 4 bytes per pair)
+  CHECK(la.code.size() * 2 < lb.j.size() * 4 * 3 / 4);
+}
+
+TEST_CASE("compact list form: the same trajectory as the plain form, 1 and 2 threads") {
+  // Reference: the plain list. Same pairs in the same order: bit-identical positions.
+  auto run = [](const char* compact, int threads) {
+    const std::string scene = fmt::format(R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [10, 10, 10]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.44
+[neighbours]
+plugin = "cell-list"
+compact = {}
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[run]
+steps = 200
+threads = {}
+)",
+                                          compact, threads);
+    Simulation<3> sim(test::scene_from(scene));
+    sim.initialize();
+    const auto sum = sim.run();
+    CHECK(sum.neighbour_builds > 10);
+    CHECK(sim.pairs()->compact == (std::string(compact) == "true"));
+    return sim.particles().x;
+  };
+  for (int t : {1, 2}) {
+    CAPTURE(t);
+    CHECK(run("true", t) == run("false", t));
+  }
+}
+
+TEST_CASE("compact list form only when every pair force reads it") {
+  // capillary-bridge keeps per-pair history by list slot and reads the plain form only
+  const char* bridge = R"(
+[[init]]
+plugin = "radii"
+mean_radius = 0.5
+[[force]]
+plugin = "capillary-bridge")";
+  Simulation<3> a(test::scene_from(compact_scene(500, 12.0, "true")));
+  Simulation<3> b(test::scene_from(compact_scene(500, 12.0, "true", bridge)));
+  a.initialize();
+  b.initialize();
+  a.evaluate(false, false);
+  b.evaluate(false, false);
+  CHECK(a.pairs()->compact);
+  CHECK_FALSE(b.pairs()->compact);
+  CHECK(b.pairs()->code.empty());
 }

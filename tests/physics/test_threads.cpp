@@ -115,6 +115,8 @@ TEST_CASE("the neighbour list of 2 threads is the list of 1 thread, entry by ent
     CHECK(la.offset == lb.offset);
     CHECK(la.image == lb.image);
     CHECK(la.j == lb.j);
+    CHECK(la.compact == lb.compact);
+    CHECK(la.code == lb.code);
   }
 }
 

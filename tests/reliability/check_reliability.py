@@ -15,7 +15,8 @@ same final state (the final checkpoints compared entry by entry).
                message naming the file, output not complete, last checkpoint readable and usable
   no-overwrite an existing output is not replaced without --overwrite
   failing      a plugin throws in step 150: the failure checkpoint holds the state before it
-               (step 149, exact = 0), the regular one (step 100) restarts the fixed scene
+               (step 149, exact = 0), the regular one (step 100) restarts the fixed scene; a
+               restart from the failure checkpoint computes the forces it does not hold
 """
 import argparse, os, random, resource, shutil, signal, subprocess, sys, time
 import h5py, numpy as np
@@ -262,6 +263,19 @@ if args.plugin_root:
     _, complete = datasets("bad.h5") if r.returncode == 0 else (None, None)
     check(r.returncode == 0 and complete == 1, f"failing plugin: the fixed scene goes on from the regular checkpoint "
           f"{r.stderr.strip()[:200]}")
+    # a failure checkpoint holds no forces; a restart from it computes them at its positions.
+    # Reference: the uninterrupted run's positions after step 150, which velocity Verlet makes
+    # from x, v and f at step 149 alone (the thermostat acts on v after the position update).
+    r = run("bad.toml", "--restart", "bad.failed.ckpt.h5", "-o", "fromfail.h5", "-q", "--set", "run.steps=150",
+            "--set", "output.checkpoint_every=150", env=env)
+    r2 = run("lj.toml", "-q", "-o", "to150.h5", "--set", "run.steps=150", "--set", "output.checkpoint_every=150")
+    ok = r.returncode == 0 and r2.returncode == 0 and "written after a failure" in r.stderr
+    if ok:
+        with h5py.File("fromfail.ckpt.h5", "r") as a, h5py.File("to150.ckpt.h5", "r") as b:
+            dx = np.max(np.abs(a["particles/x"][()] - b["particles/x"][()]))
+            ok = int(a.attrs["step"]) == 150 and dx < 1e-12
+    check(ok, f"failing plugin: a restart from the failure checkpoint (forces computed at its state) reaches the "
+          f"uninterrupted run's positions at step 150: {r.stderr.strip()[:200]}")
 
 print(f"\n{len(failures)} check(s) failed" if failures else "\nall checks passed")
 sys.exit(1 if failures else 0)

@@ -79,16 +79,55 @@ class Initializer : public Component {
 // Box::minimum_image. This stays true until the next build because positions are wrapped only
 // right before a build and the periodic box is at least 2 * radius long: a pair whose image
 // would change is then farther apart than the cutoff either way.
+//
+// Compact form (compact == true; only when every pair force of the scene reads it, see
+// Force::reads_compact_pairs): j is empty, offset and image count 16-bit words of `code`, and
+// each part of a row (plain, then across a face) holds its partners, in the same order as the
+// plain form would, as differences: a word w != 0x8000, read as a signed 16-bit number, means
+// j = previous + w; the word 0x8000 (escape) is followed by two words with j itself (low half
+// first). "previous" starts at i in each part. Partners close in memory to i and to each other
+// (particles in lattice or cell order) mostly fit in one word: 2 bytes per pair instead of 4.
+// Hot loops decode inline; other readers call partners().
 struct PairList {
   std::vector<std::uint32_t> offset;  // size N+1
   std::vector<std::uint32_t> image;   // size N: start of the partners that need minimum_image
   std::vector<std::uint32_t> j;
+  bool compact = false;
+  std::vector<std::uint16_t> code;  // compact form: the rows' words, then 8 spare zero words
+  std::size_t count = 0;            // compact form: number of pairs
   double radius = 0;
   std::uint64_t builds = 0;      // incremented at each rebuild
   std::uint64_t candidates = 0;  // candidate pairs the last build examined (0 if not counted)
   std::size_t cells = 0;         // cells of the last build (0 if the finder has none)
   double stencil = 0;            // mean number of cells in a half stencil, the own cell included
-  std::size_t pairs() const { return j.size(); }
+  std::size_t pairs() const { return compact ? count : j.size(); }
+  // Calls f(j, across_face) for the partners of row i, in list order (either form).
+  template <class F>
+  void partners(std::size_t i, F&& f) const {
+    if (!compact) {
+      for (std::uint32_t q = offset[i]; q < offset[i + 1]; ++q) f(j[q], q >= image[i]);
+      return;
+    }
+    std::uint32_t prev = static_cast<std::uint32_t>(i);
+    for (std::uint32_t q = offset[i]; q < offset[i + 1];) {
+      if (q == image[i]) prev = static_cast<std::uint32_t>(i);
+      const bool across = q >= image[i];
+      prev = decode(code.data(), q, prev);
+      f(prev, across);
+    }
+  }
+  static constexpr std::uint16_t escape = 0x8000;
+  // One partner from word q on (q advances by 1 or 3), given the previous partner.
+  static std::uint32_t decode(const std::uint16_t* c, std::uint32_t& q, std::uint32_t prev) {
+    const std::uint16_t w = c[q];
+    if (w != escape) {
+      ++q;
+      return prev + static_cast<std::uint32_t>(static_cast<std::int32_t>(static_cast<std::int16_t>(w)));
+    }
+    const std::uint32_t j = static_cast<std::uint32_t>(c[q + 1]) | (static_cast<std::uint32_t>(c[q + 2]) << 16);
+    q += 3;
+    return j;
+  }
 };
 
 template <int D>
@@ -109,6 +148,9 @@ class NeighbourFinder : public Component {
   // (Particles::reorder; ids stay). Components that keep per-index arrays across steps must
   // watch Particles::generation().
   virtual bool sort_due() const { return false; }
+  // Called once after setup(): true when every pair force reads the compact list form, so the
+  // finder may build it (PairList::compact).
+  virtual void allow_compact(bool) {}
   virtual void sort_order(const Particles<D>&, std::vector<std::uint32_t>& order) { order.clear(); }
 };
 
@@ -141,6 +183,9 @@ class Force : public Component {
   // > 0: a pair force over the neighbour list with this cutoff. 0: external/single-particle.
   // Asked after setup() (a cutoff may depend on the particles, e.g. their largest radius).
   virtual double cutoff() const { return 0; }
+  // true: the force's pair loops read the compact form of the list as well (PairList). The
+  // finder builds the compact form only when every pair force of the scene says so.
+  virtual bool reads_compact_pairs() const { return false; }
   virtual void setup(const SetupContext<D>&) {}
   // Adds forces (and on request energy and virial) at the current positions. Must not change
   // any internal history: it may be called at trial states.

@@ -5,6 +5,7 @@
 // J. Chem. Phys. 134, 081102 (2011)). The standard tail corrections for energy and pressure of the
 // truncated potential are optional (not for force-shifted, whose difference from the full
 // potential is not confined to r > r_c).
+#include <algorithm>
 #include <cmath>
 #include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
@@ -46,6 +47,7 @@ class LennardJones final : public Force<D> {
     fc_ = fshift_ ? 24.0 * eps_ * sr6 * (2.0 * sr6 - 1.0) / rc_ : 0.0;  // |F(r_c)|
   }
   double cutoff() const override { return rc_; }
+  bool reads_compact_pairs() const override { return true; }
 
   void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
     // Dispatch once per evaluation on what is asked (and on the variant); the pair loop itself
@@ -71,12 +73,18 @@ class LennardJones final : public Force<D> {
  private:
   template <bool FS>
   void dispatch(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
-    if (req.per_particle_energy) return pairs<true, true, FS>(ctx, out);
-    if (req.energy || req.virial) return pairs<true, false, FS>(ctx, out);
-    pairs<false, false, FS>(ctx, out);
+    if (ctx.pairs->compact) return dispatch2<FS, true>(ctx, req, out);
+    dispatch2<FS, false>(ctx, req, out);
+  }
+  template <bool FS, bool C>
+  void dispatch2(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
+    if (req.per_particle_energy) return pairs<true, true, FS, C>(ctx, out);
+    if (req.energy || req.virial) return pairs<true, false, FS, C>(ctx, out);
+    pairs<false, false, FS, C>(ctx, out);
   }
 
-  template <bool EV, bool PerParticle, bool FS>
+  // C: the list is in compact form (PairList), decoded as the rows are walked.
+  template <bool EV, bool PerParticle, bool FS, bool C>
   void pairs(const ForceContext<D>& ctx, ForceResult& out) {
     auto& P = ctx.particles;
     const PairList& L = *ctx.pairs;
@@ -88,6 +96,9 @@ class LennardJones final : public Force<D> {
     k.off = L.offset.data();
     k.img = L.image.data();
     k.nb = L.j.data();
+    k.code = L.code.data();
+    k.rowbuf = nullptr;
+    k.rowcap = 0;
     k.rc2 = rc2_, k.sig2 = sig2_, k.e4 = 4.0 * eps_, k.e24 = 24.0 * eps_, k.us = ushift_, k.fc = fc_, k.rc = rc_;
     for (int a = 0; a < D; ++a) {
       k.Lp[a] = box.periodic(a) ? box.length(a) : 0.0;
@@ -101,6 +112,16 @@ class LennardJones final : public Force<D> {
     scratch_.prepare(n, T);
     part_.assign(2 * static_cast<std::size_t>(T), 0.0);
     const bool simd = D == 3 && !PerParticle && cpu_has_avx512();
+    if (C && simd) {  // row buffers: the longest row (in words, at least its partners) + 16
+      if (L.builds != scanned_ || rowbuf_.size() != static_cast<std::size_t>(T)) {
+        std::uint32_t longest = 0;
+        for (std::size_t i = 0; i < n; ++i) longest = std::max(longest, L.offset[i + 1] - L.offset[i]);
+        rowbuf_.resize(static_cast<std::size_t>(T));
+        rowcap_ = longest + 16;
+        for (auto& b : rowbuf_) b.assign(2 * rowcap_, 0u);  // offsets of particle 0 until written
+        scanned_ = L.builds;
+      }
+    }
     Vec<D>* f = P.f.data();
 #pragma omp parallel num_threads(T) if (T > 1)
     {
@@ -108,11 +129,13 @@ class LennardJones final : public Force<D> {
       Vec<D>* ft = scratch_.target(t, f);
       double e = 0, w = 0;
       const std::size_t lo = bounds_[t], hi = bounds_[t + 1];
+      Kernel kt = k;
+      if (C && simd) kt.rowbuf = rowbuf_[static_cast<std::size_t>(t)].data(), kt.rowcap = rowcap_;
       if constexpr (D == 3) {
-        if (simd) rows_avx512<EV, FS>(k, &ft->front(), lo, hi, e, w);
-        else rows<EV, PerParticle, FS>(k, ft, pe, lo, hi, e, w);
+        if (simd) rows_avx512<EV, FS, C>(kt, &ft->front(), lo, hi, e, w);
+        else rows<EV, PerParticle, FS, C>(k, ft, pe, lo, hi, e, w);
       } else {
-        rows<EV, PerParticle, FS>(k, ft, pe, lo, hi, e, w);
+        rows<EV, PerParticle, FS, C>(k, ft, pe, lo, hi, e, w);
       }
       part_[2 * t] = e;
       part_[2 * t + 1] = w;
@@ -146,12 +169,15 @@ class LennardJones final : public Force<D> {
     const Box<D>* box;
     const double* x;
     const std::uint32_t *off, *img, *nb;
+    const std::uint16_t* code;  // compact form
+    std::uint32_t* rowbuf;      // compact form, AVX-512 kernel: this thread's two row buffers
+    std::size_t rowcap;         // ... of this many entries each
     double rc2, sig2, e4, e24, us, fc, rc;
     double Lp[3] = {0, 0, 0}, invL[3] = {0, 0, 0};  // box length and 1/L on periodic axes, else 0
   };
 
   // Portable kernel: rows [lo, hi), forces into f (this thread's array).
-  template <bool EV, bool PerParticle, bool FS>
+  template <bool EV, bool PerParticle, bool FS, bool C>
   static void rows(const Kernel& k, Vec<D>* f, double* pe, std::size_t lo, std::size_t hi, double& energy,
                    double& virial) {
     const Vec<D>* x = reinterpret_cast<const Vec<D>*>(k.x);
@@ -187,14 +213,20 @@ class LennardJones final : public Force<D> {
     for (std::size_t i = lo; i < hi; ++i) {
       const Vec<D> xi = x[i];
       Vec<D> fi{};
-      for (std::uint32_t q = k.off[i]; q < k.img[i]; ++q) {  // plain differences
-        const std::uint32_t j = k.nb[q];
+      std::uint32_t prev = static_cast<std::uint32_t>(i);  // compact form: the previous partner
+      for (std::uint32_t q = k.off[i]; q < k.img[i];) {  // plain differences
+        std::uint32_t j;
+        if constexpr (C) j = prev = PairList::decode(k.code, q, prev);
+        else j = k.nb[q++];
         Vec<D> d;
         for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
         pair(i, j, d, fi);
       }
-      for (std::uint32_t q = k.img[i]; q < k.off[i + 1]; ++q) {  // across a periodic face
-        const std::uint32_t j = k.nb[q];
+      prev = static_cast<std::uint32_t>(i);
+      for (std::uint32_t q = k.img[i]; q < k.off[i + 1];) {  // across a periodic face
+        std::uint32_t j;
+        if constexpr (C) j = prev = PairList::decode(k.code, q, prev);
+        else j = k.nb[q++];
         Vec<D> d;
         for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
         k.box->minimum_image(d);
@@ -210,7 +242,10 @@ class LennardJones final : public Force<D> {
   // 8 indices of a chunk are distinct: one row of a half list). Lanes beyond the cutoff are
   // masked, so there is no branch per pair. Measured alternatives: gathers + scatters, and
   // scalar updates of the partners through a stack buffer (docs/performance.md).
-  template <bool EV, bool FS>
+  // Compact form: each row is first decoded into a buffer of offsets 3j (decode_part), then
+  // the same chunk loop runs over it. (Decoding chunk by chunk inside the loop put the running
+  // sum on the path of every chunk's loads: in.lj +17 % against the plain list; this way +x %.)
+  template <bool EV, bool FS, bool C>
   __attribute__((target("avx512f,avx512dq,avx512vl"))) static void rows_avx512(const Kernel& k, double* F,
                                                                                std::size_t lo, std::size_t hi,
                                                                                double& energy, double& virial) {
@@ -222,21 +257,44 @@ class LennardJones final : public Force<D> {
     const __m512d Lx = _mm512_set1_pd(k.Lp[0]), Ly = _mm512_set1_pd(k.Lp[1]), Lz = _mm512_set1_pd(k.Lp[2]);
     const __m512d ix = _mm512_set1_pd(k.invL[0]), iy = _mm512_set1_pd(k.invL[1]), iz = _mm512_set1_pd(k.invL[2]);
     __m512d en = zero, vir = zero;
+    // compact form: two row buffers of this thread (longest row + 16 each); row i + 1 is
+    // decoded before row i is computed, so that the vector stores of the decoding are done
+    // before the chunk loop reads their lanes as scalars (a read right after them waits for
+    // store forwarding; decoding each row just before its loop cost in.lj +20 %)
+    std::uint32_t* const buf[2] = {k.rowbuf, k.rowbuf + k.rowcap};
+    std::uint32_t split[2] = {0, 0}, total[2] = {0, 0};
+    auto decode_row = [&](std::size_t r) {
+      std::uint32_t* b = buf[r & 1];
+      split[r & 1] = decode_part(k.code, k.off[r], k.img[r], static_cast<std::uint32_t>(r), b);
+      total[r & 1] = split[r & 1] + decode_part(k.code, k.img[r], k.off[r + 1], static_cast<std::uint32_t>(r), b + split[r & 1]);
+    };
+    if constexpr (C) {
+      if (lo < hi) decode_row(lo);
+    }
     for (std::size_t i = lo; i < hi; ++i) {
       const __m512d xi = _mm512_set1_pd(X[3 * i]), yi = _mm512_set1_pd(X[3 * i + 1]), zi = _mm512_set1_pd(X[3 * i + 2]);
       __m512d fx = zero, fy = zero, fz = zero;
-      const std::uint32_t q0 = k.off[i], qi = k.img[i], q1 = k.off[i + 1];
+      std::uint32_t q0 = k.off[i], qi = k.img[i], q1 = k.off[i + 1];
+      if constexpr (C) {  // from here on q counts decoded partners in the row's buffer
+        if (i + 1 < hi) decode_row(i + 1);
+        q0 = 0, qi = split[i & 1], q1 = total[i & 1];
+      }
+      const std::uint32_t* const nb = C ? buf[i & 1] : k.nb;
       for (std::uint32_t q = q0; q < q1; q += 8) {
         const std::uint32_t rem = q1 - q;
         const __mmask8 m = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
-        std::uint32_t jl[8];
-        avx512::partner_offsets(k.nb + q, rem, jl);
+        // the compact form's buffer holds offsets already, and every entry of it (also past
+        // the row) is the offset of some particle: the chunk is read in place
+        std::uint32_t jb[8];
+        if constexpr (!C) avx512::partner_offsets(nb + q, rem, jb);
+        const std::uint32_t(&jl)[8] = C ? *reinterpret_cast<const std::uint32_t(*)[8]>(nb + q) : jb;
+        const bool across = q + 8 > qi;
         __m512d dx, dy, dz;
         avx512::load_xyz(X, jl, dx, dy, dz);
         dx = _mm512_sub_pd(xi, dx);
         dy = _mm512_sub_pd(yi, dy);
         dz = _mm512_sub_pd(zi, dz);
-        if (q + 8 > qi) {  // the chunk reaches the partners across a periodic face
+        if (across) {  // the chunk reaches the partners across a periodic face
           constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
           dx = _mm512_fnmadd_pd(Lx, _mm512_roundscale_pd(_mm512_mul_pd(dx, ix), rnd), dx);
           dy = _mm512_fnmadd_pd(Ly, _mm512_roundscale_pd(_mm512_mul_pd(dy, iy), rnd), dy);
@@ -275,14 +333,54 @@ class LennardJones final : public Force<D> {
       virial += _mm512_reduce_add_pd(vir);
     }
   }
+  // Partners of words [q, q1) of one part of row i, as offsets 3j into out (which has 8
+  // spare entries); returns their number. 8 words at a time: without an escape among them the
+  // partners are i plus a prefix sum of the words; a chunk with an escape goes one by one.
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) static std::uint32_t decode_part(const std::uint16_t* code,
+                                                                                        std::uint32_t q,
+                                                                                        std::uint32_t q1,
+                                                                                        std::uint32_t i,
+                                                                                        std::uint32_t* out) {
+    const __m256i z = _mm256_setzero_si256(),
+                  esc = _mm256_set1_epi32(static_cast<std::int16_t>(PairList::escape));
+    std::uint32_t prev = i, n = 0;
+    // (the lanes past the last partner repeat it: the buffer never holds anything but offsets
+    // of particles, which the chunk loop relies on)
+    while (q < q1) {
+      const std::uint32_t cnt = q1 - q < 8 ? q1 - q : 8;
+      const __mmask8 live = static_cast<__mmask8>((1u << cnt) - 1u);
+      // (the list keeps 8 spare words at its end, so the load never leaves it)
+      const __m256i w = _mm256_maskz_mov_epi32(
+          live, _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(code + q))));
+      if (_mm256_mask_cmpeq_epi32_mask(live, w, esc) == 0) {
+        __m256i ps = _mm256_add_epi32(w, _mm256_alignr_epi32(w, z, 7));
+        ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 6));
+        ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 4));
+        const __m256i j = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(prev)), ps);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_add_epi32(_mm256_slli_epi32(j, 1), j));
+        prev += avx512::lane_u32(ps, cnt - 1);
+        q += cnt;
+        n += cnt;
+      } else {
+        for (std::uint32_t l = 0; l < 8 && q < q1; ++l) {
+          prev = PairList::decode(code, q, prev);
+          out[n++] = 3 * prev;
+        }
+      }
+    }
+    return n;
+  }
 #else
-  template <bool EV, bool FS>
+  template <bool EV, bool FS, bool C>
   static void rows_avx512(const Kernel& k, double* F, std::size_t lo, std::size_t hi, double& e, double& w) {
-    rows<EV, false, FS>(k, reinterpret_cast<Vec<D>*>(F), nullptr, lo, hi, e, w);
+    rows<EV, false, FS, C>(k, reinterpret_cast<Vec<D>*>(F), nullptr, lo, hi, e, w);
   }
 #endif
 
   std::vector<std::size_t> bounds_;
+  std::vector<std::vector<std::uint32_t>> rowbuf_;  // per thread (compact form, AVX-512)
+  std::uint64_t scanned_ = ~std::uint64_t{0};        // the list build rowbuf_ was sized for
+  std::size_t rowcap_ = 0;
   ForceScratch<D> scratch_;
   std::vector<double> part_;
   double eps_, sigma_, rc_;

@@ -31,6 +31,7 @@ class CellList final : public NeighbourFinder<D> {
       : skin_(p.number("skin")),
         cell_size_(p.number("cell_size")),
         cells_mode_(p.string("mode") == "cells"),
+        compact_param_(p.boolean("compact")),
         sort_every_(p.integer("sort_every")) {
     const std::string name = p.has("geometry") ? p.string("geometry") : cells::geometries<D>().front().name;
     std::string known;
@@ -47,6 +48,7 @@ class CellList final : public NeighbourFinder<D> {
     list_.radius = cutoff + skin_;
     return list_.radius;
   }
+  void allow_compact(bool yes) override { list_.compact = yes && compact_param_; }
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
     if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
@@ -100,13 +102,15 @@ class CellList final : public NeighbourFinder<D> {
 #pragma omp parallel for schedule(static) if (split)
       for (std::size_t i = 0; i < n; ++i) co[i] = tiling_.cell_of(x[i]);
     }
-    for (std::size_t i = 0; i < n; ++i) ++start_[cell_of_[i] + 1];
-    for (std::size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
+    // (start_[c] counts cell c, then holds its end; filling from the last particle down moves
+    // it to the cell's start and keeps ascending indices within a cell: no second array)
+    for (std::size_t i = 0; i < n; ++i) ++start_[cell_of_[i]];
+    for (std::size_t c = 1; c < ncell; ++c) start_[c] += start_[c - 1];
+    start_[ncell] = static_cast<std::uint32_t>(n);
     resize_large(members_, n);
-    fill_.assign(start_.begin(), start_.end() - 1);
     resize_large(position_, n);
-    for (std::size_t i = 0; i < n; ++i) {
-      position_[i] = fill_[cell_of_[i]]++;
+    for (std::size_t i = n; i-- > 0;) {
+      position_[i] = --start_[cell_of_[i]];
       members_[position_[i]] = static_cast<std::uint32_t>(i);
     }
     // Positions in cell order, one array per axis: the candidate loop streams through memory.
@@ -136,6 +140,8 @@ class CellList final : public NeighbourFinder<D> {
     need_.assign(static_cast<std::size_t>(T), 0);
     examined_.assign(static_cast<std::size_t>(T), 0);
     wrapped_.resize(static_cast<std::size_t>(T));
+    rowbuf_.resize(static_cast<std::size_t>(T));
+    words_.resize(static_cast<std::size_t>(T));
     runs_.resize(static_cast<std::size_t>(T));
     base_.resize(static_cast<std::size_t>(T) + 1);
     Geometry g{&box, r2, {}, {}, {}};
@@ -144,7 +150,9 @@ class CellList final : public NeighbourFinder<D> {
       g.Lp[k] = box.periodic(k) ? box.length(k) : 0.0;
       g.invL[k] = box.periodic(k) ? 1.0 / box.length(k) : 0.0;
     }
+    counts_.assign(static_cast<std::size_t>(T), 0);
     const bool simd = D == 3 && cpu_has_avx512();
+    const bool compact = list_.compact;
     if (caps_[0] == 0) {  // first build: the expected number of partners (uniform density) plus a margin
       double volume = 1;
       for (int k = 0; k < D; ++k) volume *= box.periodic(k) ? box.length(k) : std::max(hi[k] - lo[k], r);
@@ -152,23 +160,23 @@ class CellList final : public NeighbourFinder<D> {
       const double per_row = 0.5 * ball * static_cast<double>(n) / volume;
       // (7 % over: the count of a liquid or a lattice is within a few per cent of it; a shortfall
       // costs one more build, a surplus stays allocated: peak memory)
-      for (int t = 0; t < T; ++t) caps_[t] = static_cast<std::size_t>(1.07 * per_row * static_cast<double>(n) / T) + 8192;
+      // (compact form: words, about one per pair and a few escapes per row)
+      const double words = compact ? 1.07 * per_row + 2.0 : 1.07 * per_row;
+      for (int t = 0; t < T; ++t) caps_[t] = static_cast<std::size_t>(words * static_cast<double>(n) / T) + 8192;
     }
     for (int attempt = 0;; ++attempt) {
       base_[0] = 0;
       for (int t = 0; t < T; ++t) base_[t + 1] = base_[t] + caps_[t];
-      if (list_.j.size() < base_[T]) {
-        reserve_large(list_.j, base_[T]);  // exactly: no geometric growth
-        list_.j.resize(base_[T]);
-      }
+      if (compact) grow(list_.code, base_[T] + 8);
+      else grow(list_.j, base_[T]);
       bool over = false;
 #pragma omp parallel num_threads(T) if (T > 1) reduction(|| : over)
       {
         const int t = T > 1 ? thread_index() : 0;
         std::size_t i0, i1;
         thread_range(n, t, T, i0, i1);
-        if (simd) over = !rows<true>(g, i0, i1, t);
-        else over = !rows<false>(g, i0, i1, t);
+        if (compact) over = simd ? !rows<true, true>(g, i0, i1, t) : !rows<false, true>(g, i0, i1, t);
+        else over = simd ? !rows<true, false>(g, i0, i1, t) : !rows<false, false>(g, i0, i1, t);
       }
       if (!over) break;
       for (int t = 0; t < T; ++t) caps_[t] = std::max(caps_[t], need_[t]);
@@ -176,7 +184,8 @@ class CellList final : public NeighbourFinder<D> {
     // Move the regions together and shift their rows' offsets.
     std::size_t np = used_[0];
     for (int t = 1; t < T; ++t) {
-      std::memmove(list_.j.data() + np, list_.j.data() + base_[t], used_[t] * sizeof(std::uint32_t));
+      if (compact) std::memmove(list_.code.data() + np, list_.code.data() + base_[t], used_[t] * sizeof(std::uint16_t));
+      else std::memmove(list_.j.data() + np, list_.j.data() + base_[t], used_[t] * sizeof(std::uint32_t));
       const std::uint32_t shift = static_cast<std::uint32_t>(base_[t] - np);
       std::size_t i0, i1;
       thread_range(n, t, T, i0, i1);
@@ -188,13 +197,22 @@ class CellList final : public NeighbourFinder<D> {
     }
     std::uint64_t examined = 0;
     std::size_t total_cap = 0;
+    list_.count = 0;
     for (int t = 0; t < T; ++t) {
       examined += examined_[t];
+      list_.count += counts_[t];
       caps_[t] = used_[t] + used_[t] / 16 + 4096;  // room to grow before the next build (else: one more try)
       total_cap += caps_[t];
     }
-    list_.j.resize(np);
-    if (list_.j.capacity() > 2 * total_cap) list_.j.shrink_to_fit();  // after an overestimate or a dilution
+    if (compact) {
+      list_.code.resize(np + 8);  // 8 spare zero words: a kernel may load a whole chunk at a row's end
+      std::fill(list_.code.end() - 8, list_.code.end(), std::uint16_t{0});
+      if (list_.code.capacity() > 2 * total_cap) list_.code.shrink_to_fit();  // after an overestimate or a dilution
+    } else {
+      list_.j.resize(np);
+      if (list_.j.capacity() > 2 * total_cap) list_.j.shrink_to_fit();
+      list_.count = np;
+    }
     list_.offset[n] = static_cast<std::uint32_t>(np);
     list_.candidates = examined;
     list_.cells = tiling_.cells();
@@ -219,11 +237,19 @@ class CellList final : public NeighbourFinder<D> {
 
   // Rows [lo, hi) into thread t's region. false: the region is too small (need_[t] says how
   // large it should be).
-  template <bool Simd>
+  // Compact: the row is made in a buffer, encoded into 16-bit words (PairList), then copied
+  // into the region. (Its order stays the candidate order: sorting the partners makes
+  // neighbouring lanes of the force kernel write overlapping 32-byte windows, which defeats
+  // store forwarding: in.lj 3.0 -> 4.4 s.)
+  template <bool Simd, bool Compact>
   bool rows(const Geometry& g, std::size_t lo, std::size_t hi, int t) {
-    std::uint32_t* const region = list_.j.data() + base_[t];
+    std::uint32_t* const region = Compact ? nullptr : list_.j.data() + base_[t];
+    std::uint16_t* const wregion = Compact ? list_.code.data() + base_[t] : nullptr;
     const std::size_t cap = caps_[t];
     auto& wrapped = wrapped_[t];
+    auto& rowbuf = rowbuf_[t];
+    auto& words = words_[t];
+    std::size_t count = 0;
     std::size_t used = 0;
     std::uint64_t examined = 0;
     auto& runs = runs_[t];
@@ -241,15 +267,17 @@ class CellList final : public NeighbourFinder<D> {
       }
       const cells::Run* re = rb + nruns;
       for (const cells::Run* run = rb; run != re; ++run) candidates += start_[run->last + 1] - start_[run->first];
-      if (used + candidates + 16 > cap) {  // estimate what the region needs: the rows so far, extrapolated
-        const double per_row = i > lo ? static_cast<double>(used) / static_cast<double>(i - lo)
-                                      : static_cast<double>(candidates);
+      // estimate what the region needs: the rows so far, extrapolated
+      auto short_of_room = [&](std::size_t row) {
+        const double per_row = i > lo ? static_cast<double>(used) / static_cast<double>(i - lo) : static_cast<double>(row);
         need_[t] = std::max(cap + cap / 16, static_cast<std::size_t>(per_row * static_cast<double>(hi - lo) * 1.07) +
-                                                candidates + 4096);
+                                                3 * row + 4096);
         return false;
-      }
+      };
+      if (!Compact && used + candidates + 16 > cap) return short_of_room(candidates);
       if (wrapped.size() < candidates + 16) wrapped.resize(2 * (candidates + 16));
-      std::uint32_t* out = region + used;
+      if (Compact && rowbuf.size() < candidates + 16) rowbuf.resize(2 * (candidates + 16));
+      std::uint32_t* out = Compact ? rowbuf.data() : region + used;
       std::uint32_t* wout = wrapped.data();
       const std::size_t begin = base_[t] + used;
       list_.offset[i] = static_cast<std::uint32_t>(begin);
@@ -279,13 +307,52 @@ class CellList final : public NeighbourFinder<D> {
         }
       }
       examined += candidates - (own + 1 - start_[c]);
-      list_.image[i] = static_cast<std::uint32_t>(begin + a);
       std::copy(wout, wout + w, out + a);
-      used += a + w;
+      if constexpr (Compact) {
+        if (words.size() < 3 * (a + w) + 8) words.resize(2 * (3 * (a + w) + 8));
+        const std::size_t wa = encode(out, a, static_cast<std::uint32_t>(i), words.data());
+        const std::size_t ww = encode(out + a, w, static_cast<std::uint32_t>(i), words.data() + wa);
+        if (used + wa + ww > cap) return short_of_room(wa + ww);
+        std::copy(words.data(), words.data() + wa + ww, wregion + used);
+        list_.image[i] = static_cast<std::uint32_t>(begin + wa);
+        used += wa + ww;
+      } else {
+        list_.image[i] = static_cast<std::uint32_t>(begin + a);
+        used += a + w;
+      }
+      count += a + w;
     }
     used_[t] = used;
     examined_[t] = examined;
+    counts_[t] = count;
     return true;
+  }
+
+  // The compact form of partners p[0..n) of row `prev` (PairList): returns the words written.
+  static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t prev, std::uint16_t* w) {
+    std::size_t k = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+      const std::uint32_t j = p[q];
+      const std::int64_t d = static_cast<std::int64_t>(j) - static_cast<std::int64_t>(prev);
+      if (d >= -32767 && d <= 32767) {
+        w[k++] = static_cast<std::uint16_t>(static_cast<std::int16_t>(d));
+      } else {
+        w[k++] = PairList::escape;
+        w[k++] = static_cast<std::uint16_t>(j & 0xFFFFu);
+        w[k++] = static_cast<std::uint16_t>(j >> 16);
+      }
+      prev = j;
+    }
+    return k;
+  }
+  // Makes v at least `size` long without geometric growth; the old contents are not kept (the
+  // build overwrites them), so the old block is freed before the new one is touched.
+  template <class T>
+  static void grow(std::vector<T>& v, std::size_t size) {
+    if (v.size() >= size) return;
+    std::vector<T>().swap(v);
+    reserve_large(v, size);
+    v.resize(size);
   }
 
 #if MODMD_CELLS_AVX512
@@ -339,9 +406,10 @@ class CellList final : public NeighbourFinder<D> {
     a.put("offset", widen(list_.offset));
     a.put("image", widen(list_.image));
     a.put("j", widen(list_.j));
+    a.put("code", std::vector<std::uint64_t>(list_.code.begin(), list_.code.end()));
     a.put("members", widen(members_));
     a.put("counters", std::vector<std::uint64_t>{list_.builds, list_.candidates, list_.cells, sorted_at_, generation_,
-                                                 built_ ? 1u : 0u});
+                                                 built_ ? 1u : 0u, list_.compact ? 1u : 0u, list_.count});
     a.put("stencil", std::vector<double>{list_.stencil});
     std::vector<double> x0(position_.size() * D), L(D);  // positions at the last build, by particle
     for (std::size_t i = 0; i < position_.size(); ++i)
@@ -356,7 +424,19 @@ class CellList final : public NeighbourFinder<D> {
     list_.j = narrow(a.u64("j"));
     members_ = narrow(a.u64("members"));
     const auto& c = a.u64("counters");
-    if (c.size() != 6) throw std::runtime_error("cell-list: malformed counters");
+    if (c.size() != 6 && c.size() != 8) throw std::runtime_error("cell-list: malformed counters");
+    const bool compact = c.size() == 8 && c[6] != 0;
+    if (compact != list_.compact)
+      throw std::runtime_error(std::string("cell-list: the checkpoint holds the ") + (compact ? "compact" : "plain") +
+                               " list form, this scene builds the " + (list_.compact ? "compact" : "plain") +
+                               " one (key 'compact' or the pair forces differ)");
+    if (compact) {
+      const auto& w = a.u64("code");
+      list_.code.assign(w.begin(), w.end());
+      list_.count = static_cast<std::size_t>(c[7]);
+    } else {
+      list_.count = list_.j.size();
+    }
     list_.builds = c[0];
     list_.candidates = c[1];
     list_.cells = static_cast<std::size_t>(c[2]);
@@ -403,7 +483,7 @@ class CellList final : public NeighbourFinder<D> {
     return out;
   }
   double skin_, cell_size_;
-  bool cells_mode_;
+  bool cells_mode_, compact_param_;
   std::int64_t sort_every_ = 0;
   std::uint64_t sorted_at_ = 0;
   cells::Geometry<D> geometry_;
@@ -412,12 +492,14 @@ class CellList final : public NeighbourFinder<D> {
   bool built_ = false;
   std::uint64_t generation_ = 0;
   Vec<D> box_lengths_{};
-  std::vector<std::uint32_t> cell_of_, start_, members_, fill_, position_;
+  std::vector<std::uint32_t> cell_of_, start_, members_, position_;
   std::array<std::vector<double>, D> xs_;                // positions in cell order, per axis
   std::vector<std::vector<std::uint32_t>> wrapped_;       // per thread: a row's partners across a face
   std::vector<std::vector<cells::Run>> runs_;             // per thread: the stencil runs of the current cell
   std::vector<std::size_t> caps_, used_, need_, base_;   // per thread: region capacity, use, need, start
-  std::vector<std::uint64_t> examined_;
+  std::vector<std::uint64_t> examined_, counts_;
+  std::vector<std::vector<std::uint32_t>> rowbuf_;  // per thread (compact form): the current row
+  std::vector<std::vector<std::uint16_t>> words_;   // per thread (compact form): its words
   std::size_t stencil_cells_ = 0;
   double mean_stencil_ = 0;
 };
@@ -438,5 +520,7 @@ MODMD_PLUGIN(modmd::PluginManifest{
                          "verlet: half Verlet list with skin, rebuilt on need; cells: pairs from the cells at "
                          "every evaluation (no skin)",
                          {"verlet", "cells"}),
+     modmd::param_bool("compact", true,
+                       "store the list as 16-bit differences (2 bytes per pair) when every pair force reads that form"),
      modmd::param_int("sort_every", 0, "re-sort the particles by cell after the first list build and then every N builds (0: never)", 0)},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})
