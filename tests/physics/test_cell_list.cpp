@@ -202,8 +202,8 @@ steps = 0
 TEST_CASE("compact list form: the plain form's pairs in its order, escapes included; forces bit-identical") {
   // 40000 particles in random order: differences between successive partners often exceed
   // 16 bits, so the escape words are exercised as well as the plain words.
-  Simulation<3> a(test::scene_from(compact_scene(40000, 40.0, "true")));
-  Simulation<3> b(test::scene_from(compact_scene(40000, 40.0, "false")));
+  Simulation<3> a(test::scene_from(compact_scene(40000, 40.0, "\"always\"")));
+  Simulation<3> b(test::scene_from(compact_scene(40000, 40.0, "\"never\"")));
   a.initialize();
   b.initialize();
   a.evaluate(false, false);
@@ -270,12 +270,12 @@ threads = {}
     sim.initialize();
     const auto sum = sim.run();
     CHECK(sum.neighbour_builds > 10);
-    CHECK(sim.pairs()->compact == (std::string(compact) == "true"));
+    CHECK(sim.pairs()->compact == (std::string(compact) == "\"always\""));
     return sim.particles().x;
   };
   for (int t : {1, 2}) {
     CAPTURE(t);
-    CHECK(run("true", t) == run("false", t));
+    CHECK(run("\"always\"", t) == run("\"never\"", t));
   }
 }
 
@@ -287,8 +287,8 @@ plugin = "radii"
 mean_radius = 0.5
 [[force]]
 plugin = "capillary-bridge")";
-  Simulation<3> a(test::scene_from(compact_scene(500, 12.0, "true")));
-  Simulation<3> b(test::scene_from(compact_scene(500, 12.0, "true", bridge)));
+  Simulation<3> a(test::scene_from(compact_scene(500, 12.0, "\"always\"")));
+  Simulation<3> b(test::scene_from(compact_scene(500, 12.0, "\"always\"", bridge)));
   a.initialize();
   b.initialize();
   a.evaluate(false, false);
@@ -296,4 +296,72 @@ plugin = "capillary-bridge")";
   CHECK(a.pairs()->compact);
   CHECK_FALSE(b.pairs()->compact);
   CHECK(b.pairs()->code.empty());
+}
+
+TEST_CASE("compact list form: 'auto' chooses it from 100000 particles on") {
+  // (the threshold of CellList::compact_from; docs/performance.md has the measurements behind it)
+  for (int count : {99999, 100000}) {
+    Simulation<3> sim(test::scene_from(compact_scene(count, 60.0, "\"auto\"")));
+    sim.initialize();
+    sim.evaluate(false, false);
+    CAPTURE(count);
+    CHECK(sim.pairs()->compact == (count >= 100000));
+  }
+}
+
+TEST_CASE("compact list form through a checkpoint: the continued run is bit-identical") {
+  // Reference: the uninterrupted run. The checkpoint holds the list in its compact form; the
+  // continued run must use the very same pairs in the same order.
+  auto scene = [](int steps) {
+    return fmt::format(R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [6, 6, 6]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.44
+[neighbours]
+plugin = "cell-list"
+compact = "always"
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[output]
+file = "compact-restart.h5"
+checkpoint = "compact-restart.ckpt.h5"
+checkpoint_every = 1000
+[run]
+steps = {}
+)",
+                       steps);
+  };
+  std::vector<Vec<3>> whole, continued;
+  {
+    Simulation<3> sim(test::scene_from(scene(300)));
+    sim.initialize();
+    RunOptions o;
+    o.overwrite = true;
+    sim.run(o);
+    REQUIRE(sim.pairs()->compact);
+    whole = sim.particles().x;
+  }
+  {
+    Simulation<3> sim(test::scene_from(scene(150)));
+    sim.initialize();
+    RunOptions o;
+    o.overwrite = true;
+    REQUIRE(sim.run(o).last_checkpoint == "compact-restart.ckpt.h5");
+  }
+  {
+    Simulation<3> sim(test::scene_from(scene(300)));
+    sim.restore("compact-restart.ckpt.h5");
+    REQUIRE(sim.pairs()->compact);
+    CHECK(sim.run().first_step == 151);
+    continued = sim.particles().x;
+  }
+  CHECK(whole == continued);
 }

@@ -263,20 +263,15 @@ class LennardJones final : public Force<D> {
     // store forwarding; decoding each row just before its loop cost in.lj +20 %)
     std::uint32_t* const buf[2] = {k.rowbuf, k.rowbuf + k.rowcap};
     std::uint32_t split[2] = {0, 0}, total[2] = {0, 0};
-    auto decode_row = [&](std::size_t r) {
-      std::uint32_t* b = buf[r & 1];
-      split[r & 1] = decode_part(k.code, k.off[r], k.img[r], static_cast<std::uint32_t>(r), b);
-      total[r & 1] = split[r & 1] + decode_part(k.code, k.img[r], k.off[r + 1], static_cast<std::uint32_t>(r), b + split[r & 1]);
-    };
     if constexpr (C) {
-      if (lo < hi) decode_row(lo);
+      if (lo < hi) decode_row(k, lo, buf[lo & 1], split[lo & 1], total[lo & 1]);
     }
     for (std::size_t i = lo; i < hi; ++i) {
       const __m512d xi = _mm512_set1_pd(X[3 * i]), yi = _mm512_set1_pd(X[3 * i + 1]), zi = _mm512_set1_pd(X[3 * i + 2]);
       __m512d fx = zero, fy = zero, fz = zero;
       std::uint32_t q0 = k.off[i], qi = k.img[i], q1 = k.off[i + 1];
       if constexpr (C) {  // from here on q counts decoded partners in the row's buffer
-        if (i + 1 < hi) decode_row(i + 1);
+        if (i + 1 < hi) decode_row(k, i + 1, buf[(i + 1) & 1], split[(i + 1) & 1], total[(i + 1) & 1]);
         q0 = 0, qi = split[i & 1], q1 = total[i & 1];
       }
       const std::uint32_t* const nb = C ? buf[i & 1] : k.nb;
@@ -336,11 +331,14 @@ class LennardJones final : public Force<D> {
   // Partners of words [q, q1) of one part of row i, as offsets 3j into out (which has 8
   // spare entries); returns their number. 8 words at a time: without an escape among them the
   // partners are i plus a prefix sum of the words; a chunk with an escape goes one by one.
-  __attribute__((target("avx512f,avx512dq,avx512vl"))) static std::uint32_t decode_part(const std::uint16_t* code,
-                                                                                        std::uint32_t q,
-                                                                                        std::uint32_t q1,
-                                                                                        std::uint32_t i,
-                                                                                        std::uint32_t* out) {
+  // Row r into b: its plain part, then the part across a face from `split` on.
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline void decode_row(
+      const Kernel& k, std::size_t r, std::uint32_t* b, std::uint32_t& split, std::uint32_t& total) {
+    split = decode_part(k.code, k.off[r], k.img[r], static_cast<std::uint32_t>(r), b);
+    total = split + decode_part(k.code, k.img[r], k.off[r + 1], static_cast<std::uint32_t>(r), b + split);
+  }
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline std::uint32_t decode_part(
+      const std::uint16_t* code, std::uint32_t q, std::uint32_t q1, std::uint32_t i, std::uint32_t* out) {
     const __m256i z = _mm256_setzero_si256(),
                   esc = _mm256_set1_epi32(static_cast<std::int16_t>(PairList::escape));
     std::uint32_t prev = i, n = 0;
@@ -348,11 +346,11 @@ class LennardJones final : public Force<D> {
     // of particles, which the chunk loop relies on)
     while (q < q1) {
       const std::uint32_t cnt = q1 - q < 8 ? q1 - q : 8;
-      const __mmask8 live = static_cast<__mmask8>((1u << cnt) - 1u);
-      // (the list keeps 8 spare words at its end, so the load never leaves it)
-      const __m256i w = _mm256_maskz_mov_epi32(
-          live, _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(code + q))));
-      if (_mm256_mask_cmpeq_epi32_mask(live, w, esc) == 0) {
+      // a plain load (the list keeps 8 spare words at its end, so it never leaves the list),
+      // then the lanes past the part zeroed (a masked load here measured slower)
+      __m256i w = _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(code + q)));
+      if (cnt < 8) w = _mm256_maskz_mov_epi32(static_cast<__mmask8>((1u << cnt) - 1u), w);
+      if (_mm256_cmpeq_epi32_mask(w, esc) == 0) {
         __m256i ps = _mm256_add_epi32(w, _mm256_alignr_epi32(w, z, 7));
         ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 6));
         ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 4));

@@ -31,7 +31,7 @@ class CellList final : public NeighbourFinder<D> {
       : skin_(p.number("skin")),
         cell_size_(p.number("cell_size")),
         cells_mode_(p.string("mode") == "cells"),
-        compact_param_(p.boolean("compact")),
+        compact_mode_(p.string("compact")),
         sort_every_(p.integer("sort_every")) {
     const std::string name = p.has("geometry") ? p.string("geometry") : cells::geometries<D>().front().name;
     std::string known;
@@ -48,7 +48,14 @@ class CellList final : public NeighbourFinder<D> {
     list_.radius = cutoff + skin_;
     return list_.radius;
   }
-  void allow_compact(bool yes) override { list_.compact = yes && compact_param_; }
+  // "auto": the compact form from compact_from particles on. Measured (docs/performance.md): it
+  // costs in.lj (32,000 atoms) 8 % and 2.56e5 atoms 2 %, and saves 80 bytes per atom, which
+  // matters only for large systems.
+  static constexpr std::size_t compact_from = 100000;
+  void allow_compact(bool yes) override { compact_allowed_ = yes; }
+  bool want_compact(std::size_t n) const {
+    return compact_allowed_ && (compact_mode_ == "always" || (compact_mode_ == "auto" && n >= compact_from));
+  }
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
     if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
@@ -152,7 +159,13 @@ class CellList final : public NeighbourFinder<D> {
     }
     counts_.assign(static_cast<std::size_t>(T), 0);
     const bool simd = D == 3 && cpu_has_avx512();
-    const bool compact = list_.compact;
+    const bool compact = want_compact(n);
+    if (compact != list_.compact || !built_) {  // the form changed (or the first build): fresh capacities
+      std::vector<std::uint32_t>().swap(list_.j);
+      std::vector<std::uint16_t>().swap(list_.code);
+      std::fill(caps_.begin(), caps_.end(), std::size_t{0});
+      list_.compact = compact;
+    }
     if (caps_[0] == 0) {  // first build: the expected number of partners (uniform density) plus a margin
       double volume = 1;
       for (int k = 0; k < D; ++k) volume *= box.periodic(k) ? box.length(k) : std::max(hi[k] - lo[k], r);
@@ -309,11 +322,16 @@ class CellList final : public NeighbourFinder<D> {
       examined += candidates - (own + 1 - start_[c]);
       std::copy(wout, wout + w, out + a);
       if constexpr (Compact) {
-        if (words.size() < 3 * (a + w) + 8) words.resize(2 * (3 * (a + w) + 8));
-        const std::size_t wa = encode(out, a, static_cast<std::uint32_t>(i), words.data());
-        const std::size_t ww = encode(out + a, w, static_cast<std::uint32_t>(i), words.data() + wa);
-        if (used + wa + ww > cap) return short_of_room(wa + ww);
-        std::copy(words.data(), words.data() + wa + ww, wregion + used);
+        // straight into the region when even all-escape words fit, else through the buffer
+        const bool room = used + 3 * (a + w) + 8 <= cap;
+        if (!room && words.size() < 3 * (a + w) + 8) words.resize(2 * (3 * (a + w) + 8));
+        std::uint16_t* dst = room ? wregion + used : words.data();
+        const std::size_t wa = encode<Simd>(out, a, static_cast<std::uint32_t>(i), dst);
+        const std::size_t ww = encode<Simd>(out + a, w, static_cast<std::uint32_t>(i), dst + wa);
+        if (!room) {
+          if (used + wa + ww > cap) return short_of_room(wa + ww);
+          std::copy(words.data(), words.data() + wa + ww, wregion + used);
+        }
         list_.image[i] = static_cast<std::uint32_t>(begin + wa);
         used += wa + ww;
       } else {
@@ -328,10 +346,13 @@ class CellList final : public NeighbourFinder<D> {
     return true;
   }
 
-  // The compact form of partners p[0..n) of row `prev` (PairList): returns the words written.
+  // The compact form of partners p[0..n) of row `prev` (PairList): returns the words written
+  // (w has room for 3 n + 8: the vector path stores whole chunks).
+  template <bool Simd>
   static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t prev, std::uint16_t* w) {
-    std::size_t k = 0;
-    for (std::size_t q = 0; q < n; ++q) {
+    std::size_t k = 0, q = 0;
+    if constexpr (Simd && D == 3) q = encode_avx512(p, n, prev, w, k);
+    for (; q < n; ++q) {
       const std::uint32_t j = p[q];
       const std::int64_t d = static_cast<std::int64_t>(j) - static_cast<std::int64_t>(prev);
       if (d >= -32767 && d <= 32767) {
@@ -345,6 +366,32 @@ class CellList final : public NeighbourFinder<D> {
     }
     return k;
   }
+#if MODMD_CELLS_AVX512
+  // 8 partners at a time while their differences all fit in a word; returns where it stopped
+  // (the scalar loop goes on from there), with k words written and prev the last partner.
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) static std::size_t encode_avx512(
+      const std::uint32_t* p, std::size_t n, std::uint32_t& prev, std::uint16_t* w, std::size_t& k) {
+    const __m256i lo = _mm256_set1_epi32(-32767), hi = _mm256_set1_epi32(32767);
+    std::size_t q = 0;
+    for (; q < n; q += 8) {
+      const std::size_t cnt = n - q < 8 ? n - q : 8;
+      const __mmask8 live = static_cast<__mmask8>((1u << cnt) - 1u);
+      const __m256i j = _mm256_maskz_loadu_epi32(live, p + q);
+      const __m256i before = _mm256_alignr_epi32(j, _mm256_set1_epi32(static_cast<int>(prev)), 7);  // prev, j0 .. j6
+      const __m256i d = _mm256_sub_epi32(j, before);  // modulo 2^32 (the decoding adds modulo 2^32 too)
+      const __mmask8 fits = _mm256_mask_cmpge_epi32_mask(live, d, lo) & _mm256_mask_cmple_epi32_mask(live, d, hi);
+      if (fits != live) break;
+      _mm256_mask_cvtepi32_storeu_epi16(w + k, live, d);
+      k += cnt;
+      prev = p[q + cnt - 1];
+    }
+    return q;
+  }
+#else
+  static std::size_t encode_avx512(const std::uint32_t*, std::size_t, std::uint32_t&, std::uint16_t*, std::size_t&) {
+    return 0;
+  }
+#endif
   // Makes v at least `size` long without geometric growth; the old contents are not kept (the
   // build overwrites them), so the old block is freed before the new one is touched.
   template <class T>
@@ -425,11 +472,13 @@ class CellList final : public NeighbourFinder<D> {
     members_ = narrow(a.u64("members"));
     const auto& c = a.u64("counters");
     if (c.size() != 6 && c.size() != 8) throw std::runtime_error("cell-list: malformed counters");
+    // the list in the form it was saved in (both forms are read by every force that reads the
+    // compact one); the next build chooses the form anew
     const bool compact = c.size() == 8 && c[6] != 0;
-    if (compact != list_.compact)
-      throw std::runtime_error(std::string("cell-list: the checkpoint holds the ") + (compact ? "compact" : "plain") +
-                               " list form, this scene builds the " + (list_.compact ? "compact" : "plain") +
-                               " one (key 'compact' or the pair forces differ)");
+    if (compact && !compact_allowed_)
+      throw std::runtime_error("cell-list: the checkpoint holds the compact list form, but a pair force of this scene "
+                               "reads only the plain one (the pair forces differ from the checkpointed run's)");
+    list_.compact = compact;
     if (compact) {
       const auto& w = a.u64("code");
       list_.code.assign(w.begin(), w.end());
@@ -483,7 +532,9 @@ class CellList final : public NeighbourFinder<D> {
     return out;
   }
   double skin_, cell_size_;
-  bool cells_mode_, compact_param_;
+  bool cells_mode_;
+  std::string compact_mode_;
+  bool compact_allowed_ = false;
   std::int64_t sort_every_ = 0;
   std::uint64_t sorted_at_ = 0;
   cells::Geometry<D> geometry_;
@@ -520,7 +571,9 @@ MODMD_PLUGIN(modmd::PluginManifest{
                          "verlet: half Verlet list with skin, rebuilt on need; cells: pairs from the cells at "
                          "every evaluation (no skin)",
                          {"verlet", "cells"}),
-     modmd::param_bool("compact", true,
-                       "store the list as 16-bit differences (2 bytes per pair) when every pair force reads that form"),
+     modmd::param_string("compact", "auto",
+                         "store the list as 16-bit differences (2 bytes per pair instead of 4) when every pair force "
+                         "reads that form: always, never, or auto (from 100000 particles on)",
+                         {"auto", "always", "never"}),
      modmd::param_int("sort_every", 0, "re-sort the particles by cell after the first list build and then every N builds (0: never)", 0)},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})
