@@ -242,9 +242,10 @@ class LennardJones final : public Force<D> {
   // 8 indices of a chunk are distinct: one row of a half list). Lanes beyond the cutoff are
   // masked, so there is no branch per pair. Measured alternatives: gathers + scatters, and
   // scalar updates of the partners through a stack buffer (docs/performance.md).
-  // Compact form: each row is first decoded into a buffer of offsets 3j (decode_part), then
-  // the same chunk loop runs over it. (Decoding chunk by chunk inside the loop put the running
-  // sum on the path of every chunk's loads: in.lj +17 % against the plain list; this way +x %.)
+  // Compact form: each row is first decoded into a buffer of offsets 3j (decode_row), then the
+  // same chunk loop runs over it (docs/performance.md: in.lj +8 %, 2.56e5 atoms +2 % against
+  // the plain list; decoding chunk by chunk inside the loop put the running sum on the path of
+  // every chunk's loads, +17 %).
   template <bool EV, bool FS, bool C>
   __attribute__((target("avx512f,avx512dq,avx512vl"))) static void rows_avx512(const Kernel& k, double* F,
                                                                                std::size_t lo, std::size_t hi,
