@@ -197,6 +197,33 @@ steps = 0
 )",
                      fmt::arg("L", L), fmt::arg("count", count), fmt::arg("compact", compact), fmt::arg("extra", extra));
 }
+// An LJ melt from an fcc lattice (in.lj's state) with the given list form; `extra` goes before [run].
+std::string lj_melt_scene(int cells, const char* compact, int steps, int threads, const std::string& extra = "") {
+  return fmt::format(R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [{cells}, {cells}, {cells}]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.44
+[neighbours]
+plugin = "cell-list"
+compact = {compact}
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+{extra}
+[run]
+steps = {steps}
+threads = {threads}
+)",
+                     fmt::arg("cells", cells), fmt::arg("compact", compact), fmt::arg("extra", extra),
+                     fmt::arg("steps", steps), fmt::arg("threads", threads));
+}
 }  // namespace
 
 TEST_CASE("compact list form: the plain form's pairs in its order, escapes included; forces bit-identical") {
@@ -244,28 +271,7 @@ TEST_CASE("compact list form: the plain form's pairs in its order, escapes inclu
 TEST_CASE("compact list form: the same trajectory as the plain form, 1 and 2 threads") {
   // Reference: the plain list. Same pairs in the same order: bit-identical positions.
   auto run = [](const char* compact, int threads) {
-    const std::string scene = fmt::format(R"(
-[[init]]
-plugin = "lattice"
-lattice = "fcc"
-cells = [10, 10, 10]
-density = 0.8442
-[[init]]
-plugin = "maxwell-boltzmann"
-temperature = 1.44
-[neighbours]
-plugin = "cell-list"
-compact = {}
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-[run]
-steps = 200
-threads = {}
-)",
-                                          compact, threads);
+    const std::string scene = lj_melt_scene(10, compact, 200, threads);
     Simulation<3> sim(test::scene_from(scene));
     sim.initialize();
     const auto sum = sim.run();
@@ -313,31 +319,10 @@ TEST_CASE("compact list form through a checkpoint: the continued run is bit-iden
   // Reference: the uninterrupted run. The checkpoint holds the list in its compact form; the
   // continued run must use the very same pairs in the same order.
   auto scene = [](int steps) {
-    return fmt::format(R"(
-[[init]]
-plugin = "lattice"
-lattice = "fcc"
-cells = [6, 6, 6]
-density = 0.8442
-[[init]]
-plugin = "maxwell-boltzmann"
-temperature = 1.44
-[neighbours]
-plugin = "cell-list"
-compact = "always"
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-[output]
+    return lj_melt_scene(6, "\"always\"", steps, 1, R"([output]
 file = "compact-restart.h5"
 checkpoint = "compact-restart.ckpt.h5"
-checkpoint_every = 1000
-[run]
-steps = {}
-)",
-                       steps);
+checkpoint_every = 1000)");
   };
   std::vector<Vec<3>> whole, continued;
   {

@@ -117,6 +117,24 @@ struct PairList {
     }
   }
   static constexpr std::uint16_t escape = 0x8000;
+  // The words of one part of a row: partners p[0..n) after `prev` (i for the part's first);
+  // w needs room for 3 n. Returns the words written.
+  static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t prev, std::uint16_t* w) {
+    std::size_t k = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+      const std::uint32_t jq = p[q];
+      const std::int64_t d = static_cast<std::int64_t>(jq) - static_cast<std::int64_t>(prev);
+      if (d >= -32767 && d <= 32767) {
+        w[k++] = static_cast<std::uint16_t>(static_cast<std::int16_t>(d));
+      } else {
+        w[k++] = escape;
+        w[k++] = static_cast<std::uint16_t>(jq & 0xFFFFu);
+        w[k++] = static_cast<std::uint16_t>(jq >> 16);
+      }
+      prev = jq;
+    }
+    return k;
+  }
   // One partner from word q on (q advances by 1 or 3), given the previous partner.
   static std::uint32_t decode(const std::uint16_t* c, std::uint32_t& q, std::uint32_t prev) {
     const std::uint16_t w = c[q];

@@ -224,7 +224,6 @@ class CellList final : public NeighbourFinder<D> {
     } else {
       list_.j.resize(np);
       if (list_.j.capacity() > 2 * total_cap) list_.j.shrink_to_fit();
-      list_.count = np;
     }
     list_.offset[n] = static_cast<std::uint32_t>(np);
     list_.candidates = examined;
@@ -346,25 +345,14 @@ class CellList final : public NeighbourFinder<D> {
     return true;
   }
 
-  // The compact form of partners p[0..n) of row `prev` (PairList): returns the words written
-  // (w has room for 3 n + 8: the vector path stores whole chunks).
+  // The compact form of partners p[0..n) of row `prev` (PairList::encode, with a vector fast
+  // path while the differences fit): returns the words written (w has room for 3 n + 8: the
+  // vector path stores whole chunks).
   template <bool Simd>
   static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t prev, std::uint16_t* w) {
     std::size_t k = 0, q = 0;
     if constexpr (Simd && D == 3) q = encode_avx512(p, n, prev, w, k);
-    for (; q < n; ++q) {
-      const std::uint32_t j = p[q];
-      const std::int64_t d = static_cast<std::int64_t>(j) - static_cast<std::int64_t>(prev);
-      if (d >= -32767 && d <= 32767) {
-        w[k++] = static_cast<std::uint16_t>(static_cast<std::int16_t>(d));
-      } else {
-        w[k++] = PairList::escape;
-        w[k++] = static_cast<std::uint16_t>(j & 0xFFFFu);
-        w[k++] = static_cast<std::uint16_t>(j >> 16);
-      }
-      prev = j;
-    }
-    return k;
+    return k + PairList::encode(p + q, n - q, prev, w + k);
   }
 #if MODMD_CELLS_AVX512
   // 8 partners at a time while their differences all fit in a word; returns where it stopped
@@ -385,7 +373,7 @@ class CellList final : public NeighbourFinder<D> {
       k += cnt;
       prev = p[q + cnt - 1];
     }
-    return q;
+    return q < n ? q : n;
   }
 #else
   static std::size_t encode_avx512(const std::uint32_t*, std::size_t, std::uint32_t&, std::uint16_t*, std::size_t&) {
@@ -398,8 +386,7 @@ class CellList final : public NeighbourFinder<D> {
   static void grow(std::vector<T>& v, std::size_t size) {
     if (v.size() >= size) return;
     std::vector<T>().swap(v);
-    reserve_large(v, size);
-    v.resize(size);
+    resize_large(v, size);  // (empty: exactly `size`, no geometric growth)
   }
 
 #if MODMD_CELLS_AVX512
