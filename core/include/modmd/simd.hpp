@@ -53,10 +53,16 @@ MODMD_AVX512_TARGET void load_xyz(const double* X, const std::uint32_t (&jl)[8],
   z = _mm512_permutex2var_pd(t0, sel_b(), t2);
 }
 
-// F[jl[l] .. + 2] -= (gx, gy, gz)[l] for the lanes l in c: the reverse transpose, then one masked
-// 256-bit load-subtract-store per partner (the 8 offsets must be distinct: one row of a half list).
-MODMD_AVX512_TARGET void subtract_xyz(double* F, const std::uint32_t (&jl)[8], __m512d gx, __m512d gy, __m512d gz,
-                                      __mmask8 c) {
+// F[jl[l] .. + 2] -= (gx, gy, gz)[l] for every lane: the reverse transpose, then per partner a
+// 128-bit load-subtract-store of (x, y) and a 64-bit one of z (the 8 offsets must be distinct:
+// one row of a half list; spare lanes may repeat one, with g = 0 there). Lanes outside c carry
+// g = 0 (the kernels zero their force) and are written back unchanged: no mask. Exact-size
+// accesses, because a partner's 32-byte window (one masked 256-bit load and store per
+// partner, the first version) covers the next particle's x: with neighbouring particles in
+// neighbouring lanes, as in a list of cell-sorted particles, every such load waited for the
+// previous lane's store to retire (10^6 atoms re-sorted by cell: 26 s against 22 unsorted,
+// now equal; docs/performance.md).
+MODMD_AVX512_TARGET void subtract_xyz(double* F, const std::uint32_t (&jl)[8], __m512d gx, __m512d gy, __m512d gz) {
   const __m512d zero = _mm512_setzero_pd();
   const __m512d u0 = _mm512_permutex2var_pd(gx, sel_a(), gz), u2 = _mm512_permutex2var_pd(gx, sel_b(), gz);
   const __m512d v1 = _mm512_permutex2var_pd(gy, sel_a(), zero), v3 = _mm512_permutex2var_pd(gy, sel_b(), zero);
@@ -66,8 +72,9 @@ MODMD_AVX512_TARGET void subtract_xyz(double* F, const std::uint32_t (&jl)[8], _
                         _mm512_castpd512_pd256(b3),    _mm512_extractf64x4_pd(b0, 1), _mm512_extractf64x4_pd(b1, 1),
                         _mm512_extractf64x4_pd(b2, 1), _mm512_extractf64x4_pd(b3, 1)};
   for (int l = 0; l < 8; ++l) {
-    const __mmask8 m = static_cast<__mmask8>(((c >> l) & 1) * 0x7);
-    _mm256_mask_storeu_pd(F + jl[l], m, _mm256_sub_pd(_mm256_maskz_loadu_pd(0x7, F + jl[l]), g[l]));
+    double* p = F + jl[l];
+    _mm_storeu_pd(p, _mm_sub_pd(_mm_loadu_pd(p), _mm256_castpd256_pd128(g[l])));
+    _mm_store_sd(p + 2, _mm_sub_sd(_mm_load_sd(p + 2), _mm256_extractf128_pd(g[l], 1)));
   }
 }
 

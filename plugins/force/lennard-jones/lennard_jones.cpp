@@ -308,11 +308,12 @@ class LennardJones final : public Force<D> {
           r = _mm512_maskz_sqrt_pd(c, r2);
           fr = _mm512_mask_sub_pd(fr, c, fr, _mm512_maskz_div_pd(c, fc, r));
         }
-        const __m512d gx = _mm512_mul_pd(fr, dx), gy = _mm512_mul_pd(fr, dy), gz = _mm512_mul_pd(fr, dz);
+        // (zero outside c, exactly: subtract_xyz writes every lane)
+        const __m512d gx = _mm512_maskz_mul_pd(c, fr, dx), gy = _mm512_maskz_mul_pd(c, fr, dy), gz = _mm512_maskz_mul_pd(c, fr, dz);
         fx = _mm512_add_pd(fx, gx);
         fy = _mm512_add_pd(fy, gy);
         fz = _mm512_add_pd(fz, gz);
-        avx512::subtract_xyz(F, jl, gx, gy, gz, c);  // Newton's third law
+        avx512::subtract_xyz(F, jl, gx, gy, gz);  // Newton's third law (g = 0 outside c)
         if constexpr (EV) {
           __m512d u = _mm512_maskz_sub_pd(c, _mm512_mul_pd(_mm512_mul_pd(e4, s6), _mm512_sub_pd(s6, one)), us);
           if constexpr (FS) u = _mm512_mask3_fmadd_pd(_mm512_sub_pd(r, rc), fc, u, c);  // lanes beyond r_c keep u = 0
