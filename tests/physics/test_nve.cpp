@@ -92,9 +92,13 @@ TEST_CASE("NVE shifted LJ: no energy drift, fluctuations scale with dt^2") {
   // No systematic drift: over 50 time units the fitted change stays within a few fluctuation
   // amplitudes (measured: docs/performance.md). The residual is the random walk from cutoff
   // crossings (the shifted potential's force jumps at r_c), not a heating trend; it shrinks only
-  // like sqrt(dt), so it is bounded by the dt = 0.005 amplitude for both runs.
-  CHECK(std::fabs(a.drift) < 4.0 * a.fluct);
-  CHECK(std::fabs(b.drift) < 4.0 * a.fluct);
+  // like sqrt(dt), so it is bounded by the dt = 0.005 amplitude for both runs. The bound is set
+  // by the spread of that walk: 20 runs of this scene at dt = 0.005 (seeds 1 - 9 and 99, with
+  // and without re-sorting, which only changes the summation order) gave |drift| / fluctuation
+  // from 0.07 to 6.8, of either sign, 1.2e-4 at most; a heating trend or a lost pair grows
+  // beyond that within a few time units.
+  CHECK(std::fabs(a.drift) < 8.0 * a.fluct);
+  CHECK(std::fabs(b.drift) < 8.0 * a.fluct);
   // Second order: the shadow-energy fluctuation drops 4x when dt is halved.
   CHECK(a.fast / b.fast > 3.4);
   CHECK(a.fast / b.fast < 4.6);
