@@ -911,6 +911,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
       if (st.finder && !st.pair_forces.empty() && st.finder->obj->sort_due()) {  // between steps only
         st.finder->obj->sort_order(st.p, order);
         if (order.size() == st.p.size()) st.p.reorder(order);
+        std::vector<std::uint32_t>().swap(order);  // (4 bytes per particle, only needed here)
       }
       parallel_copy2(st.good_x, st.p.x, st.good_v, st.p.v);
       if (st.p.has_image()) parallel_copy(st.good_image, st.p.image);

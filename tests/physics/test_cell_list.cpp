@@ -165,10 +165,79 @@ steps = 60
   const auto [plain, ids_plain] = final_state("0");
   const auto [sorted, ids_sorted] = final_state("1");
   CHECK(ids_plain != ids_sorted);  // the sort did reorder the particles
+  // (positions are wrapped into the box at list builds, which the sort moves by a step or two:
+  // compared as nearest images)
+  const double L = std::cbrt(500 / 0.8442);
   double err = 0;
   for (std::size_t i = 0; i < plain.size(); ++i)
-    for (int k = 0; k < 3; ++k) err = std::max(err, std::fabs(plain[i][k] - sorted[i][k]));
+    for (int k = 0; k < 3; ++k) {
+      const double d = plain[i][k] - sorted[i][k];
+      err = std::max(err, std::fabs(d - L * std::round(d / L)));
+    }
   CHECK(err < 1e-9);
+}
+
+// Pencil order with several pencils (pencil_particles small: 3 x 3 pencils in a box of 16.8
+// sigma). References: the unsorted run (the same trajectory up to summation order, compared by
+// id as nearest images) and the all-pairs search (every pair within r_c listed once, after
+// rebuilds in the sorted order, in both list forms).
+TEST_CASE("re-sorting into several pencils keeps every pair and the trajectory") {
+  const std::string scene = R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [10, 10, 10]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.44
+[neighbours]
+plugin = "cell-list"
+pencil_particles = 100
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[run]
+steps = 80
+)";
+  const double L = std::cbrt(4000 / 0.8442);
+  auto final_state = [&](const char* sort, const char* compact) {
+    Simulation<3> sim(test::scene_from(
+        scene, {std::string("neighbours.sort_every=") + sort, std::string("neighbours.compact=") + compact}));
+    sim.initialize();
+    const auto sum = sim.run();
+    auto& p = sim.particles();
+    const auto got = listed(sim, p);
+    std::size_t missing = 0;
+    for (const auto& pr : all_pairs(p, sim.box(), 2.5)) missing += got.count(pr) != 1;
+    CHECK(missing == 0);
+    CHECK(sum.neighbour_builds > 3);
+    std::vector<Vec<3>> by_id(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) by_id[static_cast<std::size_t>(p.id[i])] = p.x[i];
+    // pencil order: the first particles are those of the first pencil (x and y below a third of
+    // L; a particle may have moved up to skin/2 since the sort, also across the periodic face)
+    std::size_t first_pencil = 0;
+    auto low = [&](double x) { return (x > L - 1.0 ? x - L : x) < L / 3 + 1.0; };
+    for (std::size_t i = 0; i < 200; ++i) first_pencil += low(p.x[i][0]) && low(p.x[i][1]);
+    return std::make_tuple(by_id, p.id, first_pencil);
+  };
+  const auto [plain, ids_plain, fp_plain] = final_state("0", "never");
+  for (const std::string compact : {"never", "always"}) {
+    CAPTURE(compact);
+    const auto [sorted, ids_sorted, fp_sorted] = final_state("2", compact.c_str());
+    CHECK(ids_plain != ids_sorted);
+    CHECK(fp_sorted == 200);  // (the unsorted lattice order starts with a whole row in x)
+    CHECK(fp_plain < 100);
+    double err = 0;
+    for (std::size_t i = 0; i < plain.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const double d = plain[i][k] - sorted[i][k];
+        err = std::max(err, std::fabs(d - L * std::round(d / L)));
+      }
+    CHECK(err < 1e-8);
+  }
 }
 
 // The compact list form (PairList: 16-bit differences, escapes for the rest) against the plain

@@ -32,7 +32,8 @@ class CellList final : public NeighbourFinder<D> {
         cell_size_(p.number("cell_size")),
         cells_mode_(p.string("mode") == "cells"),
         compact_mode_(p.string("compact")),
-        sort_every_(p.integer("sort_every")) {
+        sort_every_(p.integer("sort_every")),
+        pencil_particles_(p.number("pencil_particles")) {
     const std::string name = p.has("geometry") ? p.string("geometry") : cells::geometries<D>().front().name;
     std::string known;
     for (const auto& g : cells::geometries<D>()) {
@@ -59,7 +60,11 @@ class CellList final : public NeighbourFinder<D> {
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
     if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
-    const double lim2 = 0.25 * skin_ * skin_;
+    return moved_too_far(p, box, 0.5 * skin_);
+  }
+  // Some particle moved more than `limit` since the last build.
+  bool moved_too_far(const Particles<D>& p, const Box<D>& box, double limit) const {
+    const double lim2 = limit * limit;
     const std::size_t n = p.size();
     if (position_.size() != n) return true;
     // the positions at the last build are the builder's cell-ordered copy: xs_[k][position_[i]]
@@ -236,6 +241,7 @@ class CellList final : public NeighbourFinder<D> {
     ++list_.builds;
     generation_ = p.generation();
     box_lengths_ = box.lengths();
+    box_ = box;
     built_ = true;
   }
 
@@ -451,10 +457,14 @@ class CellList final : public NeighbourFinder<D> {
     for (int k = 0; k < D; ++k) L[k] = box_lengths_[k];
     a.put("x0", std::move(x0));
     a.put("box_lengths", std::move(L));
+    std::vector<std::uint64_t> per(D);  // (with the lengths and x0: the last build's cells again)
+    for (int k = 0; k < D; ++k) per[k] = box_.periodic(k) ? 1 : 0;
+    a.put("periodic", std::move(per));
   }
   void load_state(const StateArchive& a) override {
     list_.offset = narrow(a.u64("offset"));
     list_.image = narrow(a.u64("image"));
+    start_.clear();  // (the cells come with the next build; no sort before it)
     list_.j = narrow(a.u64("j"));
     members_ = narrow(a.u64("members"));
     const auto& c = a.u64("counters");
@@ -495,20 +505,130 @@ class CellList final : public NeighbourFinder<D> {
       for (std::size_t m = 0; m < n; ++m) xs_[k][m] = x0[members_[m] * D + k];
     }
     for (int k = 0; k < D; ++k) box_lengths_[k] = L[k];
+    restore_cells(a);
+  }
+  // The last build's tiling and cell starts from its box and positions (x0), so that a sort
+  // after a restart is the uninterrupted run's (bit-identical continuation). Checkpoints
+  // without "periodic" (before session 6): no sort until the next build.
+  void restore_cells(const StateArchive& a) {
+    start_.clear();
+    const std::size_t n = members_.size();
+    if (!a.has("periodic") || !built_ || n == 0 || !(list_.radius > 0)) return;
+    const auto& per = a.u64("periodic");
+    if (per.size() != D) throw std::runtime_error("cell-list: malformed periodic flags");
+    std::array<bool, D> pf;
+    Vec<D> lo, hi;
+    bool all_periodic = true;
+    for (int k = 0; k < D; ++k) {
+      pf[k] = per[k] != 0;
+      all_periodic &= pf[k];
+      lo[k] = std::numeric_limits<double>::infinity();
+      hi[k] = -lo[k];
+    }
+    box_.set(box_lengths_, pf);
+    if (!all_periodic)
+      for (std::size_t m = 0; m < n; ++m)
+        for (int k = 0; k < D; ++k) {
+          lo[k] = std::min(lo[k], xs_[k][m]);
+          hi[k] = std::max(hi[k], xs_[k][m]);
+        }
+    tiling_.setup(geometry_, cell_size_, list_.radius, box_, lo, hi);
+    const std::size_t ncell = tiling_.cells();
+    std::vector<std::uint32_t> st(ncell + 1, 0);
+    std::uint32_t prev = 0;
+    for (std::size_t m = 0; m < n; ++m) {
+      Vec<D> x;
+      for (int k = 0; k < D; ++k) x[k] = xs_[k][m];
+      const std::uint32_t c = tiling_.cell_of(x);
+      if (c < prev) return;  // not in cell order: not this tiling's (no sort until the next build)
+      prev = c;
+      ++st[c + 1];
+    }
+    for (std::size_t c = 0; c < ncell; ++c) st[c + 1] += st[c];
+    start_.swap(st);
   }
 
-  // Re-sorting by cell every `sort_every` builds (and once after the first build): the order of
-  // the last build's counting sort.
+  // Re-sorting into pencil order every `sort_every` builds (the first time at the first
+  // rebuild), from the last build's cells. Why pencils: in the cells' own order (axis 0
+  // fastest) a partner in the next cell layers is touched again a whole layer of the box later,
+  // beyond the cache at 10^7 atoms; within a pencil a layer is a pencil's cross-section
+  // (docs/performance.md).
   bool sort_due() const override {
-    // the first time right after the first build (an initial state in any order is then in cell
-    // order from the start), then every sort_every builds
+    // the first time from the first build on (an initial state in any order is then in pencil
+    // order from the first rebuild), then every sort_every builds; sort_order decides the step
     const std::uint64_t due = sorted_at_ == 0 ? 1 : static_cast<std::uint64_t>(sort_every_);
     return sort_every_ > 0 && built_ && list_.builds - sorted_at_ >= due && members_.size() == position_.size();
   }
   void sort_order(const Particles<D>& p, std::vector<std::uint32_t>& order) override {
-    order.assign(members_.begin(), members_.end());
-    if (order.size() != p.size()) order.clear();
-    sorted_at_ = list_.builds + 1;  // the reorder itself forces the next build
+    order.clear();
+    // Only shortly before the list needs rebuilding anyway: the reorder forces a build, which
+    // then replaces the one that was due. The rebuild comes when some particle has moved skin/2
+    // (checked after the drift of a step, this check is before it): the sort waits until some
+    // particle has moved 3/4 of that, a step or two before the rebuild on a liquid's
+    // schedule. Until then nothing is sorted.
+    // (the cells of the last build must be at hand: not so after a restart, until its first build)
+    const std::size_t ncell = tiling_.cells();
+    if (members_.size() != p.size() || p.generation() != generation_ || ncell == 0 || start_.size() != ncell + 1 ||
+        start_[ncell] != p.size())
+      return;
+    if (!moved_too_far(p, box_, 0.375 * skin_)) return;
+    sorted_at_ = list_.builds + 1;
+    // The list is stale after the reorder: its memory goes before the particle arrays are
+    // permuted (each through a temporary as large as itself), so a sort does not raise the
+    // peak. The next build allocates it again at the capacity it had.
+    std::vector<std::uint32_t>().swap(list_.j);
+    std::vector<std::uint16_t>().swap(list_.code);
+    list_.offset.clear();
+    list_.image.clear();
+    list_.count = 0;
+    // Pencils: blocks of cells across axes 0 .. D-2 that run the whole length of axis D-1.
+    // Within a pencil the cells go in the tiling's own order (axis 0 fastest), so a list row's
+    // partners lie within a few cell layers of the pencil, not of the whole box.
+    const auto& g = tiling_.grid();
+    const std::size_t nb = tiling_.basis_count();
+    const Vec<D>& A = tiling_.conventional_cell();
+    double volume = tiling_.cell_volume() * static_cast<double>(tiling_.cells());
+    const double rho = static_cast<double>(p.size()) / volume;
+    const double slab = 2.0 * list_.radius;  // a pencil's slab of this thickness holds ~pencil_particles
+    const double width = D == 3 ? std::sqrt(pencil_particles_ / (slab * rho)) : pencil_particles_ / (slab * rho);
+    std::array<int, D> parts;
+    parts[D - 1] = 1;
+    std::size_t npencils = 1;
+    for (int k = 0; k < D - 1; ++k) {
+      parts[k] = static_cast<int>(std::clamp(std::floor(g[k] * A[k] / width), 1.0, static_cast<double>(g[k])));
+      npencils *= static_cast<std::size_t>(parts[k]);
+    }
+    order.reserve(p.size());
+    for (std::size_t P = 0; P < npencils; ++P) {
+      std::array<int, D> lo{}, hi{};
+      std::size_t rest = P;
+      for (int k = 0; k < D - 1; ++k) {
+        const int q = static_cast<int>(rest % static_cast<std::size_t>(parts[k]));
+        rest /= static_cast<std::size_t>(parts[k]);
+        lo[k] = static_cast<int>(static_cast<long>(q) * g[k] / parts[k]);
+        hi[k] = static_cast<int>(static_cast<long>(q + 1) * g[k] / parts[k]);
+      }
+      lo[D - 1] = 0;
+      hi[D - 1] = g[D - 1];
+      bool empty = false;
+      for (int k = 0; k < D; ++k) empty |= hi[k] <= lo[k];
+      if (empty) continue;
+      std::array<int, D> cc = lo;
+      while (true) {
+        std::size_t idx = 0;
+        for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(g[k]) + static_cast<std::size_t>(cc[k]);
+        for (std::size_t b = 0; b < nb; ++b) {
+          const std::size_t c = idx * nb + b;
+          order.insert(order.end(), members_.begin() + start_[c], members_.begin() + start_[c + 1]);
+        }
+        int k = 0;
+        while (k < D && ++cc[k] == hi[k]) {
+          cc[k] = lo[k];
+          ++k;
+        }
+        if (k == D) break;
+      }
+    }
   }
 
  private:
@@ -523,7 +643,9 @@ class CellList final : public NeighbourFinder<D> {
   std::string compact_mode_;
   bool compact_allowed_ = false;
   std::int64_t sort_every_ = 0;
+  double pencil_particles_ = 16384;
   std::uint64_t sorted_at_ = 0;
+  Box<D> box_;  // at the last build
   cells::Geometry<D> geometry_;
   cells::Tiling<D> tiling_;
   PairList list_;
@@ -562,5 +684,12 @@ MODMD_PLUGIN(modmd::PluginManifest{
                          "store the list as 16-bit differences (2 bytes per pair instead of 4) when every pair force "
                          "reads that form: always, never, or auto (from 100000 particles on)",
                          {"auto", "always", "never"}),
-     modmd::param_int("sort_every", 0, "re-sort the particles by cell after the first list build and then every N builds (0: never)", 0)},
+     modmd::param_int("sort_every", 20,
+                      "re-sort the particles into pencil order at the first list rebuild and then every N builds "
+                      "(at a build that was due anyway; 0: never)",
+                      0),
+     modmd::positive(modmd::param_float(
+         "pencil_particles", 16384, "",
+         "sort order: pencils (blocks of cells across all axes but the last) as wide as a slab of them two list "
+         "radii thick holds this many particles on average"))},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})

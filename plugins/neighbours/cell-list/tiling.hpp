@@ -61,6 +61,8 @@ class Tiling {
   double cell_volume() const { return cell_volume_; }
   double mean_half_stencil() const;  // averaged over cells, own cell included
   const std::array<int, D>& grid() const { return n_; }
+  std::size_t basis_count() const { return geom_.basis.size(); }
+  const Vec<D>& conventional_cell() const { return A_; }  // actual edge lengths
   // Scale at which the one ring suffices, in units of the list radius (for docs and tests).
   double one_ring_scale() const { return one_ring_; }
 
