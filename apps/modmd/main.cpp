@@ -1,6 +1,9 @@
 // modmd: the command line. Exit status: 0 success, 1 the run failed, 2 bad input (scene,
 // options, plugins), 75 a run stopped by SIGINT/SIGTERM after writing its checkpoint.
 #include <CLI/CLI.hpp>
+#if defined(__GLIBC__) || defined(__linux__)
+#include <malloc.h>
+#endif
 
 #include "commands.hpp"
 
@@ -27,6 +30,15 @@ int run_compare_command();
 }  // namespace modmd::app
 
 int main(int argc, char** argv) {
+#if defined(M_MMAP_THRESHOLD)
+  // Blocks from 1 MB on always straight from the system (mmap) and back to it when freed.
+  // glibc's default threshold is dynamic: after the first large block is freed it rises to
+  // 32 MB, and arrays below that (10^6 particles: 8 - 24 MB each) then come from the heap,
+  // which keeps memory resident after they are freed. Re-sorting replaces every particle
+  // array: 10^6 LJ atoms had 306 bytes per atom of peak memory with the default, 293 with
+  // this (296 with 2 MB, 296 with 4 MB).
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#endif
   CLI::App app{"modmd: molecular dynamics of wet granular media and simple fluids, built from plugins"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("modmd ") + modmd::version_string());
