@@ -10,8 +10,8 @@
 #                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works)
 #   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
 #                  an unsampled step costs the same as in a run that samples nothing
-#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; lattice order, no
-#                  re-sorting), every size the same number of steps (--scaling-steps, default 100:
+#   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; from lattice order, with
+#                  the cell list's default re-sorting into pencils), every size the same number of steps (--scaling-steps, default 100:
 #                  the same melting and rebuild schedule per atom) and compared with in.lj's 32000
 #                  atoms over the same steps: time per atom-step and peak memory; LAMMPS at the
 #                  same size up to --lammps-max-n (default 1e6)
