@@ -572,15 +572,6 @@ class CellList final : public NeighbourFinder<D> {
         start_[ncell] != p.size())
       return;
     if (!moved_too_far(p, box_, 0.375 * skin_)) return;
-    sorted_at_ = list_.builds + 1;
-    // The list is stale after the reorder: its memory goes before the particle arrays are
-    // permuted (each through a temporary as large as itself), so a sort does not raise the
-    // peak. The next build allocates it again at the capacity it had.
-    std::vector<std::uint32_t>().swap(list_.j);
-    std::vector<std::uint16_t>().swap(list_.code);
-    list_.offset.clear();
-    list_.image.clear();
-    list_.count = 0;
     // Pencils: blocks of cells across axes 0 .. D-2 that run the whole length of axis D-1.
     // Within a pencil the cells go in the tiling's own order (axis 0 fastest), so a list row's
     // partners lie within a few cell layers of the pencil, not of the whole box.
@@ -629,6 +620,19 @@ class CellList final : public NeighbourFinder<D> {
         if (k == D) break;
       }
     }
+    if (order.size() != p.size()) {  // (cannot happen: the cells partition the members)
+      order.clear();
+      return;
+    }
+    sorted_at_ = list_.builds + 1;
+    // The list is stale after the reorder: its memory goes before the particle arrays are
+    // permuted (each through a temporary as large as itself), so a sort does not raise the
+    // peak. The next build allocates it again at the capacity it had.
+    std::vector<std::uint32_t>().swap(list_.j);
+    std::vector<std::uint16_t>().swap(list_.code);
+    list_.offset.clear();
+    list_.image.clear();
+    list_.count = 0;
   }
 
  private:
