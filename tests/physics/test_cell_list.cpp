@@ -38,6 +38,50 @@ std::set<std::pair<std::int64_t, std::int64_t>> all_pairs(const Particles<D>& p,
     }
   return s;
 }
+// An LJ melt from an fcc lattice (in.lj's state) with the given list form; `extra` goes before [run].
+std::string lj_melt_scene(int cells, const char* compact, int steps, int threads, const std::string& extra = "") {
+  return fmt::format(R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [{cells}, {cells}, {cells}]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 1.44
+[neighbours]
+plugin = "cell-list"
+compact = {compact}
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+{extra}
+[run]
+steps = {steps}
+threads = {threads}
+)",
+                     fmt::arg("cells", cells), fmt::arg("compact", compact), fmt::arg("extra", extra),
+                     fmt::arg("steps", steps), fmt::arg("threads", threads));
+}
+// Positions indexed by particle id (the order the particles had at the start).
+std::vector<Vec<3>> positions_by_id(const Particles<3>& p) {
+  std::vector<Vec<3>> by_id(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) by_id[static_cast<std::size_t>(p.id[i])] = p.x[i];
+  return by_id;
+}
+// Largest coordinate difference of a and b as nearest images in a periodic cube of side L
+// (positions are wrapped into the box at list builds, whose steps a re-sort moves).
+double max_image_difference(const std::vector<Vec<3>>& a, const std::vector<Vec<3>>& b, double L) {
+  double err = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double d = a[i][k] - b[i][k];
+      err = std::max(err, std::fabs(d - L * std::round(d / L)));
+    }
+  return err;
+}
 
 template <int D>
 void check(double cells_wide, bool periodic, int count, std::uint64_t seed, bool on_faces) {
@@ -158,23 +202,12 @@ steps = 60
     sim.initialize();
     sim.run();
     const auto& p = sim.particles();
-    std::vector<Vec<3>> by_id(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i) by_id[static_cast<std::size_t>(p.id[i])] = p.x[i];
-    return std::make_pair(by_id, p.id);
+    return std::make_pair(positions_by_id(p), p.id);
   };
   const auto [plain, ids_plain] = final_state("0");
   const auto [sorted, ids_sorted] = final_state("1");
   CHECK(ids_plain != ids_sorted);  // the sort did reorder the particles
-  // (positions are wrapped into the box at list builds, which the sort moves by a step or two:
-  // compared as nearest images)
-  const double L = std::cbrt(500 / 0.8442);
-  double err = 0;
-  for (std::size_t i = 0; i < plain.size(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      const double d = plain[i][k] - sorted[i][k];
-      err = std::max(err, std::fabs(d - L * std::round(d / L)));
-    }
-  CHECK(err < 1e-9);
+  CHECK(max_image_difference(plain, sorted, std::cbrt(500 / 0.8442)) < 1e-9);
 }
 
 // Pencil order with several pencils (pencil_particles small: 3 x 3 pencils in a box of 16.8
@@ -182,30 +215,10 @@ steps = 60
 // id as nearest images) and the all-pairs search (every pair within r_c listed once, after
 // rebuilds in the sorted order, in both list forms).
 TEST_CASE("re-sorting into several pencils keeps every pair and the trajectory") {
-  const std::string scene = R"(
-[[init]]
-plugin = "lattice"
-lattice = "fcc"
-cells = [10, 10, 10]
-density = 0.8442
-[[init]]
-plugin = "maxwell-boltzmann"
-temperature = 1.44
-[neighbours]
-plugin = "cell-list"
-pencil_particles = 100
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-[run]
-steps = 80
-)";
   const double L = std::cbrt(4000 / 0.8442);
   auto final_state = [&](const char* sort, const char* compact) {
-    Simulation<3> sim(test::scene_from(
-        scene, {std::string("neighbours.sort_every=") + sort, std::string("neighbours.compact=") + compact}));
+    Simulation<3> sim(test::scene_from(lj_melt_scene(10, compact, 80, 1),
+                                       {std::string("neighbours.sort_every=") + sort, "neighbours.pencil_particles=100"}));
     sim.initialize();
     const auto sum = sim.run();
     auto& p = sim.particles();
@@ -214,29 +227,21 @@ steps = 80
     for (const auto& pr : all_pairs(p, sim.box(), 2.5)) missing += got.count(pr) != 1;
     CHECK(missing == 0);
     CHECK(sum.neighbour_builds > 3);
-    std::vector<Vec<3>> by_id(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i) by_id[static_cast<std::size_t>(p.id[i])] = p.x[i];
     // pencil order: the first particles are those of the first pencil (x and y below a third of
     // L; a particle may have moved up to skin/2 since the sort, also across the periodic face)
     std::size_t first_pencil = 0;
     auto low = [&](double x) { return (x > L - 1.0 ? x - L : x) < L / 3 + 1.0; };
     for (std::size_t i = 0; i < 200; ++i) first_pencil += low(p.x[i][0]) && low(p.x[i][1]);
-    return std::make_tuple(by_id, p.id, first_pencil);
+    return std::make_tuple(positions_by_id(p), p.id, first_pencil);
   };
-  const auto [plain, ids_plain, fp_plain] = final_state("0", "never");
-  for (const std::string compact : {"never", "always"}) {
+  const auto [plain, ids_plain, fp_plain] = final_state("0", "\"never\"");
+  for (const std::string compact : {"\"never\"", "\"always\""}) {
     CAPTURE(compact);
     const auto [sorted, ids_sorted, fp_sorted] = final_state("2", compact.c_str());
     CHECK(ids_plain != ids_sorted);
     CHECK(fp_sorted == 200);  // (the unsorted lattice order starts with a whole row in x)
     CHECK(fp_plain < 100);
-    double err = 0;
-    for (std::size_t i = 0; i < plain.size(); ++i)
-      for (int k = 0; k < 3; ++k) {
-        const double d = plain[i][k] - sorted[i][k];
-        err = std::max(err, std::fabs(d - L * std::round(d / L)));
-      }
-    CHECK(err < 1e-8);
+    CHECK(max_image_difference(plain, sorted, L) < 1e-8);
   }
 }
 
@@ -265,33 +270,6 @@ cutoff = 1.2
 steps = 0
 )",
                      fmt::arg("L", L), fmt::arg("count", count), fmt::arg("compact", compact), fmt::arg("extra", extra));
-}
-// An LJ melt from an fcc lattice (in.lj's state) with the given list form; `extra` goes before [run].
-std::string lj_melt_scene(int cells, const char* compact, int steps, int threads, const std::string& extra = "") {
-  return fmt::format(R"(
-[[init]]
-plugin = "lattice"
-lattice = "fcc"
-cells = [{cells}, {cells}, {cells}]
-density = 0.8442
-[[init]]
-plugin = "maxwell-boltzmann"
-temperature = 1.44
-[neighbours]
-plugin = "cell-list"
-compact = {compact}
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-{extra}
-[run]
-steps = {steps}
-threads = {threads}
-)",
-                     fmt::arg("cells", cells), fmt::arg("compact", compact), fmt::arg("extra", extra),
-                     fmt::arg("steps", steps), fmt::arg("threads", threads));
 }
 }  // namespace
 

@@ -59,7 +59,7 @@ class CellList final : public NeighbourFinder<D> {
   }
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
-    if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_lengths_) return true;
+    if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_.lengths()) return true;
     return moved_too_far(p, box, 0.5 * skin_);
   }
   // Some particle moved more than `limit` since the last build.
@@ -83,25 +83,33 @@ class CellList final : public NeighbourFinder<D> {
     return moved != 0;
   }
 
+  // The bounding box of n positions (x(i, k): coordinate k of position i) on the open axes of
+  // box; infinite bounds on periodic ones, where the tiling does not use them.
+  template <class X>
+  static void extent(const Box<D>& box, std::size_t n, X x, Vec<D>& lo, Vec<D>& hi) {
+    bool all_periodic = true;
+    for (int k = 0; k < D; ++k) {
+      lo[k] = std::numeric_limits<double>::infinity();
+      hi[k] = -lo[k];
+      all_periodic &= box.periodic(k);
+    }
+    if (all_periodic) return;
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k) {
+        lo[k] = std::min(lo[k], x(i, k));
+        hi[k] = std::max(hi[k], x(i, k));
+      }
+  }
+
   void build(const Particles<D>& p, const Box<D>& box) override {
     const std::size_t n = p.size();
     const double r = list_.radius, r2 = r * r;
     Vec<D> half_L;
+    for (int k = 0; k < D; ++k)
+      half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
     // The tiling: for non-periodic axes it covers the particles' current extent.
     Vec<D> lo, hi;
-    for (int k = 0; k < D; ++k) {
-      lo[k] = std::numeric_limits<double>::infinity();
-      hi[k] = -lo[k];
-      half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
-    }
-    bool all_periodic = true;
-    for (int k = 0; k < D; ++k) all_periodic &= box.periodic(k);
-    if (!all_periodic)  // the extent matters only on open axes
-      for (std::size_t i = 0; i < n; ++i)
-        for (int k = 0; k < D; ++k) {
-          lo[k] = std::min(lo[k], p.x[i][k]);
-          hi[k] = std::max(hi[k], p.x[i][k]);
-        }
+    extent(box, n, [&](std::size_t i, int k) { return p.x[i][k]; }, lo, hi);
     tiling_.setup(geometry_, cell_size_, r, box, lo, hi);
     const std::size_t ncell = tiling_.cells();
     const bool split = n >= 8192;  // the O(N) passes below split over the threads from here on
@@ -240,7 +248,6 @@ class CellList final : public NeighbourFinder<D> {
     list_.stencil = mean_stencil_;
     ++list_.builds;
     generation_ = p.generation();
-    box_lengths_ = box.lengths();
     box_ = box;
     built_ = true;
   }
@@ -454,7 +461,7 @@ class CellList final : public NeighbourFinder<D> {
     std::vector<double> x0(position_.size() * D), L(D);  // positions at the last build, by particle
     for (std::size_t i = 0; i < position_.size(); ++i)
       for (int k = 0; k < D; ++k) x0[i * D + k] = xs_[k][position_[i]];
-    for (int k = 0; k < D; ++k) L[k] = box_lengths_[k];
+    for (int k = 0; k < D; ++k) L[k] = box_.length(k);
     a.put("x0", std::move(x0));
     a.put("box_lengths", std::move(L));
     std::vector<std::uint64_t> per(D);  // (with the lengths and x0: the last build's cells again)
@@ -464,7 +471,6 @@ class CellList final : public NeighbourFinder<D> {
   void load_state(const StateArchive& a) override {
     list_.offset = narrow(a.u64("offset"));
     list_.image = narrow(a.u64("image"));
-    start_.clear();  // (the cells come with the next build; no sort before it)
     list_.j = narrow(a.u64("j"));
     members_ = narrow(a.u64("members"));
     const auto& c = a.u64("counters");
@@ -504,7 +510,9 @@ class CellList final : public NeighbourFinder<D> {
       xs_[k].resize(n);
       for (std::size_t m = 0; m < n; ++m) xs_[k][m] = x0[members_[m] * D + k];
     }
-    for (int k = 0; k < D; ++k) box_lengths_[k] = L[k];
+    Vec<D> lengths;
+    for (int k = 0; k < D; ++k) lengths[k] = L[k];
+    box_.set(lengths, box_.periodic());  // (the periodic flags with the cells, if recorded)
     restore_cells(a);
   }
   // The last build's tiling and cell starts from its box and positions (x0), so that a sort
@@ -517,21 +525,10 @@ class CellList final : public NeighbourFinder<D> {
     const auto& per = a.u64("periodic");
     if (per.size() != D) throw std::runtime_error("cell-list: malformed periodic flags");
     std::array<bool, D> pf;
+    for (int k = 0; k < D; ++k) pf[k] = per[k] != 0;
+    box_.set(box_.lengths(), pf);
     Vec<D> lo, hi;
-    bool all_periodic = true;
-    for (int k = 0; k < D; ++k) {
-      pf[k] = per[k] != 0;
-      all_periodic &= pf[k];
-      lo[k] = std::numeric_limits<double>::infinity();
-      hi[k] = -lo[k];
-    }
-    box_.set(box_lengths_, pf);
-    if (!all_periodic)
-      for (std::size_t m = 0; m < n; ++m)
-        for (int k = 0; k < D; ++k) {
-          lo[k] = std::min(lo[k], xs_[k][m]);
-          hi[k] = std::max(hi[k], xs_[k][m]);
-        }
+    extent(box_, n, [&](std::size_t m, int k) { return xs_[k][m]; }, lo, hi);
     tiling_.setup(geometry_, cell_size_, list_.radius, box_, lo, hi);
     const std::size_t ncell = tiling_.cells();
     std::vector<std::uint32_t> st(ncell + 1, 0);
@@ -578,8 +575,7 @@ class CellList final : public NeighbourFinder<D> {
     const auto& g = tiling_.grid();
     const std::size_t nb = tiling_.basis_count();
     const Vec<D>& A = tiling_.conventional_cell();
-    double volume = tiling_.cell_volume() * static_cast<double>(tiling_.cells());
-    const double rho = static_cast<double>(p.size()) / volume;
+    const double rho = static_cast<double>(p.size()) / (tiling_.cell_volume() * static_cast<double>(ncell));
     const double slab = 2.0 * list_.radius;  // a pencil's slab of this thickness holds ~pencil_particles
     const double width = D == 3 ? std::sqrt(pencil_particles_ / (slab * rho)) : pencil_particles_ / (slab * rho);
     std::array<int, D> parts;
@@ -649,13 +645,12 @@ class CellList final : public NeighbourFinder<D> {
   std::int64_t sort_every_ = 0;
   double pencil_particles_ = 16384;
   std::uint64_t sorted_at_ = 0;
-  Box<D> box_;  // at the last build
+  Box<D> box_;  // at the last build (its lengths: a changed box means a rebuild)
   cells::Geometry<D> geometry_;
   cells::Tiling<D> tiling_;
   PairList list_;
   bool built_ = false;
   std::uint64_t generation_ = 0;
-  Vec<D> box_lengths_{};
   std::vector<std::uint32_t> cell_of_, start_, members_, position_;
   std::array<std::vector<double>, D> xs_;                // positions in cell order, per axis
   std::vector<std::vector<std::uint32_t>> wrapped_;       // per thread: a row's partners across a face
