@@ -4,6 +4,12 @@
 #include <doctest/doctest.h>
 
 #include <fmt/format.h>
+#include <modmd/parallel.hpp>
+#include <modmd/state.hpp>
+
+#include <algorithm>
+#include <array>
+#include <memory>
 #include <set>
 
 #include "scene_helpers.hpp"
@@ -245,6 +251,121 @@ TEST_CASE("re-sorting into several pencils keeps every pair and the trajectory")
   }
 }
 
+// Rows grouped by pencil. Reference: a second cell list built on the same particles without a
+// sort, whose rows hold the same partners in the stencil's order (ungrouped).
+TEST_CASE("after a sort into pencils every row's partners come pencil by pencil, its own first") {
+  // 2 x 2 pencils of ~47,000 particles: a neighbouring pencil is more than 2^15 indices away,
+  // so each switch between pencils within a row costs an escape in the compact form
+  const std::size_t n = 186624;
+  const double L = std::cbrt(n / 0.8442);
+  std::vector<Scene> scenes;  // (they hold the plugin libraries: alive as long as the finders)
+  scenes.reserve(2);
+  auto make = [&](const char* pencil_particles) {
+    scenes.push_back(test::scene_from(fmt::format(R"(
+[box]
+lengths = [{L}, {L}, {L}]
+[neighbours]
+plugin = "cell-list"
+compact = "always"
+sort_every = 1
+pencil_particles = {pp}
+[[force]]
+plugin = "lennard-jones"
+[run]
+steps = 0
+)",
+                                                  fmt::arg("L", L), fmt::arg("pp", pencil_particles))));
+    const ComponentSpec* spec = scenes.back().find(Kind::NeighbourFinder);
+    REQUIRE(spec);
+    auto* f = dynamic_cast<NeighbourFinder<3>*>(spec->plugin->manifest->make3(spec->params));
+    REQUIRE(f);
+    return std::unique_ptr<NeighbourFinder<3>>(f);
+  };
+  Box<3> box({L, L, L}, {true, true, true});
+  Particles<3> P;
+  P.resize(n);
+  Rng rng(17);
+  for (auto& x : P.x)
+    for (int k = 0; k < 3; ++k) x[k] = rng.uniform(0.0, L);
+  SetupContext<3> ctx{P, box, rng, 0.005};
+  auto grouped = make("3000");
+  grouped->setup(ctx, 2.5);
+  grouped->allow_compact(true);
+  grouped->build(P, box);
+  for (auto& x : P.x) x[0] = std::fmod(x[0] + 0.2, L);  // beyond 3/4 of skin / 2: the sort is due
+  REQUIRE(grouped->sort_due());
+  std::vector<std::uint32_t> order;
+  grouped->sort_order(P, order);
+  REQUIRE(order.size() == n);
+  P.reorder(order);
+  grouped->build(P, box);
+  StateArchive a;
+  grouped->save_state(a);
+  const auto& bounds = a.u64("pencils");
+  REQUIRE(bounds.size() == 5);  // 2 x 2 pencils
+  auto pencil = [&](std::uint32_t j) {
+    return static_cast<int>(std::upper_bound(bounds.begin(), bounds.end(), j) - bounds.begin()) - 1;
+  };
+  auto plain = make("1e9");
+  plain->setup(ctx, 2.5);
+  plain->allow_compact(true);
+  plain->build(P, box);
+  const PairList& lg = grouped->pairs();
+  const PairList& lp = plain->pairs();
+  REQUIRE(lg.compact);
+  REQUIRE(lp.compact);
+  std::size_t rows_across = 0, bad_rows = 0, lost = 0, blocks = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::array<std::vector<std::uint32_t>, 2> g, u;  // (plain part, part across a periodic face)
+    lg.partners(i, [&](std::uint32_t j, bool across) { g[across].push_back(j); });
+    lp.partners(i, [&](std::uint32_t j, bool across) { u[across].push_back(j); });
+    bool several = false, ok = true;
+    for (int part = 0; part < 2; ++part) {
+      // each pencil in one block; in the plain part the row's own pencil first
+      std::vector<int> seen;
+      for (const std::uint32_t j : g[part])
+        if (seen.empty() || seen.back() != pencil(j)) seen.push_back(pencil(j));
+      auto sorted = seen;
+      std::sort(sorted.begin(), sorted.end());
+      ok &= std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end();
+      if (part == 0 && !seen.empty() && std::count(seen.begin(), seen.end(), pencil(static_cast<std::uint32_t>(i))))
+        ok &= seen.front() == pencil(static_cast<std::uint32_t>(i));
+      several |= seen.size() > 1;
+      blocks += seen.size();
+      // the same partners as the ungrouped build
+      auto gs = g[part], us = u[part];
+      std::sort(gs.begin(), gs.end());
+      std::sort(us.begin(), us.end());
+      lost += gs != us;
+    }
+    rows_across += several;
+    bad_rows += !ok;
+  }
+  CHECK(lost == 0);
+  CHECK(bad_rows == 0);
+  CHECK(rows_across > n / 10);  // (rows within the list radius of a pencil face: about a third)
+  CHECK(lg.pairs() == lp.pairs());
+  auto escapes = [](const PairList& l) {
+    std::size_t e = 0;
+    for (std::size_t q = 0; q + 8 < l.code.size();) {
+      const bool esc = l.code[q] == PairList::escape;
+      e += esc;
+      q += esc ? 3 : 1;
+    }
+    return e;
+  };
+  // grouped: at most one escape per block (the own pencil's block begins near i: none there)
+  CHECK(escapes(lg) <= blocks);
+  CHECK(escapes(lg) * 2 < escapes(lp));
+  MESSAGE("escapes per row: grouped ", double(escapes(lg)) / n, ", in the stencil's order ", double(escapes(lp)) / n);
+  // on 2 threads (each starts its rows in its own pencil): the same rows, word for word
+  const std::vector<std::uint16_t> one = lg.code;
+  REQUIRE(resolve_threads(2) == 2);
+  grouped->build(P, box);
+  resolve_threads(1);
+  CHECK(grouped->pairs().code == one);
+}
+
 // The compact list form (PairList: 16-bit differences, escapes for the rest) against the plain
 // form of the same build. Reference: the plain list, entry by entry; the encoding must be
 // lossless and keep the order, so the forces are bit-identical.
@@ -364,36 +485,41 @@ TEST_CASE("compact list form: 'auto' chooses it from 100000 particles on") {
 
 TEST_CASE("compact list form through a checkpoint: the continued run is bit-identical") {
   // Reference: the uninterrupted run. The checkpoint holds the list in its compact form; the
-  // continued run must use the very same pairs in the same order.
-  auto scene = [](int steps) {
-    return lj_melt_scene(6, "\"always\"", steps, 1, R"([output]
+  // continued run must use the very same pairs in the same order (with 2 x 2 pencils: the rows
+  // of later builds grouped by the pencils of the sort before the checkpoint).
+  for (const std::string pencils : {"neighbours.pencil_particles=16384", "neighbours.pencil_particles=100"}) {
+    CAPTURE(pencils);
+    auto scene = [&](int steps) {
+      return test::scene_from(lj_melt_scene(6, "\"always\"", steps, 1, R"([output]
 file = "compact-restart.h5"
 checkpoint = "compact-restart.ckpt.h5"
-checkpoint_every = 1000)");
-  };
-  std::vector<Vec<3>> whole, continued;
-  {
-    Simulation<3> sim(test::scene_from(scene(300)));
-    sim.initialize();
-    RunOptions o;
-    o.overwrite = true;
-    sim.run(o);
-    REQUIRE(sim.pairs()->compact);
-    whole = sim.particles().x;
+checkpoint_every = 1000)"),
+                              {pencils});
+    };
+    std::vector<Vec<3>> whole, continued;
+    {
+      Simulation<3> sim(scene(300));
+      sim.initialize();
+      RunOptions o;
+      o.overwrite = true;
+      sim.run(o);
+      REQUIRE(sim.pairs()->compact);
+      whole = sim.particles().x;
+    }
+    {
+      Simulation<3> sim(scene(150));
+      sim.initialize();
+      RunOptions o;
+      o.overwrite = true;
+      REQUIRE(sim.run(o).last_checkpoint == "compact-restart.ckpt.h5");
+    }
+    {
+      Simulation<3> sim(scene(300));
+      sim.restore("compact-restart.ckpt.h5");
+      REQUIRE(sim.pairs()->compact);
+      CHECK(sim.run().first_step == 151);
+      continued = sim.particles().x;
+    }
+    CHECK(whole == continued);
   }
-  {
-    Simulation<3> sim(test::scene_from(scene(150)));
-    sim.initialize();
-    RunOptions o;
-    o.overwrite = true;
-    REQUIRE(sim.run(o).last_checkpoint == "compact-restart.ckpt.h5");
-  }
-  {
-    Simulation<3> sim(test::scene_from(scene(300)));
-    sim.restore("compact-restart.ckpt.h5");
-    REQUIRE(sim.pairs()->compact);
-    CHECK(sim.run().first_step == 151);
-    continued = sim.particles().x;
-  }
-  CHECK(whole == continued);
 }

@@ -37,25 +37,44 @@ std::vector<std::uint64_t> cell_pairs(const Tiling<D>& t) {
   return out;
 }
 
-// L: box lengths, grown by 3/2 per geometry until its cells are few enough for the relative mode
+// L: box lengths, grown by 3/2 per geometry until its cells are few enough for the relative mode;
+// pencil_particles > 0: the cells numbered in pencils (at unit density)
 template <int D>
-void compare_modes(const std::array<double, D>& L0, double cell_size, double r) {
+void compare_modes(const std::array<double, D>& L0, double cell_size, double r, double pencil_particles = 0) {
   std::array<bool, D> periodic;
   periodic.fill(true);
   for (const auto& g : geometries<D>()) {
-    INFO("geometry " << g.name << " cell_size " << cell_size << " r " << r);
+    INFO("geometry " << g.name << " cell_size " << cell_size << " r " << r << " pencil_particles " << pencil_particles);
     Tiling<D> rel, table;
     table.use_table(true);
     Box<D> box(L0, periodic);
+    auto volume = [](const Box<D>& b) {
+      double v = 1;
+      for (int k = 0; k < D; ++k) v *= b.length(k);
+      return static_cast<std::size_t>(v);
+    };
     for (int grow = 0; grow < 4; ++grow) {
-      rel.setup(g, cell_size, r, box, Vec<D>{}, box.lengths());
+      rel.setup(g, cell_size, r, box, Vec<D>{}, box.lengths(), pencil_particles, volume(box));
       if (rel.relative()) break;
       Vec<D> L = box.lengths();
       for (auto& l : L) l *= 1.5;
       box = Box<D>(L, periodic);
     }
-    table.setup(g, cell_size, r, box, Vec<D>{}, box.lengths());
+    table.setup(g, cell_size, r, box, Vec<D>{}, box.lengths(), pencil_particles, volume(box));
     REQUIRE(rel.relative());
+    CHECK(rel.pencils() == table.pencils());
+    if (pencil_particles > 0) CHECK(rel.pencils() > 1);
+    // every cell index once: index() is a bijection of (grid coordinates, basis site)
+    std::vector<int> hit(rel.cells(), 0);
+    std::array<int, D> cc{};
+    const int nb = static_cast<int>(g.basis.size());
+    for (bool more = true; more;) {
+      for (int b = 0; b < nb; ++b) ++hit.at(rel.index(cc, b));
+      int k = 0;
+      while (k < D && ++cc[k] == rel.grid()[k]) cc[k++] = 0;
+      more = k < D;
+    }
+    CHECK(std::count(hit.begin(), hit.end(), 1) == static_cast<long>(rel.cells()));
     REQUIRE_FALSE(table.relative());
     CHECK(rel.table_bytes() == 0);
     CHECK(table.table_bytes() > 0);
@@ -75,21 +94,29 @@ TEST_CASE("relative stencil = per-cell table, every geometry, periodic boxes") {
     compare_modes<3>({31.0, 29.5, 30.0}, cs, 2.8);
     compare_modes<2>({41.0, 37.5}, cs, 2.8);
   }
+  // cells numbered in pencils: 2 x 2 (mostly interior cells) and ~10 x 10 pencils (about as
+  // wide as the stencil's reach: the rows split at pencil faces)
+  for (double pp : {1000.0, 50.0}) {
+    compare_modes<3>({31.0, 29.5, 30.0}, 1.0 / 3.0, 2.8, pp);
+    compare_modes<2>({41.0, 37.5}, 1.0 / 3.0, 2.8, pp / 10);
+  }
 }
 
 TEST_CASE("cubic and square cells: the stencil is the set of cells within the list radius") {
   const double r = 2.8;
+  for (double pp : {0.0, 300.0})
   for (double cs : {1.0 / 3.0, 0.5}) {
     Box<3> box(Vec<3>{17.0, 15.0, 16.0}, {true, true, true});
     Tiling<3> t;
-    t.setup(geometries<3>().front(), cs, r, box, Vec<3>{}, box.lengths());
+    t.setup(geometries<3>().front(), cs, r, box, Vec<3>{}, box.lengths(), pp, 17 * 15 * 16);
     REQUIRE(t.relative());
+    CHECK((t.pencils() > 1) == (pp > 0));
     const auto got = cell_pairs(t);
     const auto& n = t.grid();
     std::array<double, 3> w;
     for (int k = 0; k < 3; ++k) w[k] = box.length(k) / n[k];
     std::vector<std::uint64_t> want;
-    const auto idx = [&](int x, int y, int z) { return static_cast<std::uint32_t>((z * n[1] + y) * n[0] + x); };
+    const auto idx = [&](int x, int y, int z) { return t.index({x, y, z}, 0); };
     for (int z = 0; z < n[2]; ++z)
       for (int y = 0; y < n[1]; ++y)
         for (int x = 0; x < n[0]; ++x)
@@ -108,7 +135,8 @@ TEST_CASE("cubic and square cells: the stencil is the set of cells within the li
                 }
                 if (std::sqrt(g2) < r) want.push_back(std::uint64_t{a} << 32 | b);
               }
-    INFO("cell_size " << cs << " grid " << n[0] << "x" << n[1] << "x" << n[2]);
+    INFO("cell_size " << cs << " grid " << n[0] << "x" << n[1] << "x" << n[2] << " pencils " << t.pencils());
+    if (pp == 0) CHECK(idx(1, 2, 3) == static_cast<std::uint32_t>((3 * n[1] + 2) * n[0] + 1));  // the grid order
     std::sort(want.begin(), want.end());
     CHECK(got.size() == want.size());
     CHECK(got == want);

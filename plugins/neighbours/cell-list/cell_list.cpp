@@ -110,7 +110,7 @@ class CellList final : public NeighbourFinder<D> {
     // The tiling: for non-periodic axes it covers the particles' current extent.
     Vec<D> lo, hi;
     extent(box, n, [&](std::size_t i, int k) { return p.x[i][k]; }, lo, hi);
-    tiling_.setup(geometry_, cell_size_, r, box, lo, hi);
+    tiling_.setup(geometry_, cell_size_, r, box, lo, hi, pencil_particles_, n);
     const std::size_t ncell = tiling_.cells();
     const bool split = n >= 8192;  // the O(N) passes below split over the threads from here on
     // Counting sort of particles into cells (stable: ascending index within a cell).
@@ -173,6 +173,9 @@ class CellList final : public NeighbourFinder<D> {
     counts_.assign(static_cast<std::size_t>(T), 0);
     const bool simd = D == 3 && cpu_has_avx512();
     const bool compact = want_compact(n);
+    // The pencils of the last sort hold for the particle order it made (until indices change)
+    if (!pencil_start_.empty() && (pencil_gen_ != p.generation() || pencil_start_.back() != n)) pencil_start_.clear();
+    spare_.resize(static_cast<std::size_t>(T));
     if (compact != list_.compact || !built_) {  // the form changed (or the first build): fresh capacities
       std::vector<std::uint32_t>().swap(list_.j);
       std::vector<std::uint16_t>().swap(list_.code);
@@ -282,6 +285,14 @@ class CellList final : public NeighbourFinder<D> {
     std::uint32_t run_cell = std::numeric_limits<std::uint32_t>::max();
     std::size_t nruns = 0;
     const cells::Run* rb = nullptr;
+    auto& spare = spare_[t];
+    const bool group = !pencil_start_.empty();
+    std::size_t pencil = 0;  // the own pencil of row i (rows come in ascending order)
+    if (group)
+      pencil = static_cast<std::size_t>(std::upper_bound(pencil_start_.begin(), pencil_start_.end(),
+                                                         static_cast<std::uint32_t>(lo)) -
+                                        pencil_start_.begin()) -
+               1;
     for (std::size_t i = lo; i < hi; ++i) {
       const std::uint32_t c = cell_of_[i];
       const std::uint32_t own = position_[i];
@@ -302,6 +313,7 @@ class CellList final : public NeighbourFinder<D> {
       if (!Compact && used + candidates + 16 > cap) return short_of_room(candidates);
       if (wrapped.size() < candidates + 16) wrapped.resize(2 * (candidates + 16));
       if (Compact && rowbuf.size() < candidates + 16) rowbuf.resize(2 * (candidates + 16));
+      if (group && spare.size() < candidates + 16) spare.resize(2 * (candidates + 16));
       std::uint32_t* out = Compact ? rowbuf.data() : region + used;
       std::uint32_t* wout = wrapped.data();
       const std::size_t begin = base_[t] + used;
@@ -333,6 +345,11 @@ class CellList final : public NeighbourFinder<D> {
       }
       examined += candidates - (own + 1 - start_[c]);
       std::copy(wout, wout + w, out + a);
+      if (group) {  // each part's partners by pencil, the own pencil first
+        while (i >= pencil_start_[pencil + 1]) ++pencil;
+        group_by_pencil(out, a, pencil, spare.data());
+        group_by_pencil(out + a, w, pencil, spare.data());
+      }
       if constexpr (Compact) {
         // straight into the region when even all-escape words fit, else through the buffer
         const bool room = used + 3 * (a + w) + 8 <= cap;
@@ -356,6 +373,35 @@ class CellList final : public NeighbourFinder<D> {
     examined_[t] = examined;
     counts_[t] = count;
     return true;
+  }
+
+  // Orders a row's partners p[0..n) by pencil (pencil_start_), stably: those of pencil P (the
+  // row's own) first, then those of the pencil of the first one left, and so on. In the
+  // stencil's order a row near a pencil face alternates between its own and the neighbouring
+  // pencils, far apart in memory: each switch is an escape in the compact form (6 bytes).
+  // Grouped, a row pays one escape per neighbouring pencil. Both list forms get the same order.
+  void group_by_pencil(std::uint32_t* p, std::size_t n, std::size_t P, std::uint32_t* spare) const {
+    std::uint32_t lo = pencil_start_[P], width = pencil_start_[P + 1] - lo;
+    bool own = true;  // (most rows: every partner in the own pencil; a read-only, vectorised check)
+    for (std::size_t q = 0; q < n; ++q) own &= p[q] - lo < width;
+    if (own) return;
+    for (std::size_t s = 0; n - s > 1;) {
+      std::size_t k = s, r = 0;
+      for (std::size_t q = s; q < n; ++q) {  // (k <= q: in place)
+        const std::uint32_t j = p[q];
+        const bool in = j - lo < width;
+        p[k] = j;
+        spare[r] = j;
+        k += in;
+        r += !in;
+      }
+      if (r == 0) return;
+      std::copy(spare, spare + r, p + k);
+      s = k;
+      const auto next = std::upper_bound(pencil_start_.begin(), pencil_start_.end(), p[s]);
+      lo = *(next - 1);
+      width = *next - lo;
+    }
   }
 
   // The compact form of partners p[0..n) of row `prev` (PairList::encode, with a vector fast
@@ -393,11 +439,18 @@ class CellList final : public NeighbourFinder<D> {
     return 0;
   }
 #endif
-  // Makes v at least `size` long without geometric growth; the old contents are not kept (the
-  // build overwrites them), so the old block is freed before the new one is touched.
+  // Makes v at least `size` long without geometric growth. Within its capacity (the last
+  // build's regions plus their room to grow) the block is kept: a fresh one would cost page
+  // faults and zeroing at every build (10^7 atoms: 850 MB each time). Beyond it the old
+  // contents are not kept (the build overwrites them), so the old block is freed before the new
+  // one is touched.
   template <class T>
   static void grow(std::vector<T>& v, std::size_t size) {
     if (v.size() >= size) return;
+    if (v.capacity() >= size) {
+      v.resize(size);
+      return;
+    }
     std::vector<T>().swap(v);
     resize_large(v, size);  // (empty: exactly `size`, no geometric growth)
   }
@@ -467,6 +520,8 @@ class CellList final : public NeighbourFinder<D> {
     std::vector<std::uint64_t> per(D);  // (with the lengths and x0: the last build's cells again)
     for (int k = 0; k < D; ++k) per[k] = box_.periodic(k) ? 1 : 0;
     a.put("periodic", std::move(per));
+    // the pencils the next build groups rows by (if they still hold for the list's particles)
+    a.put("pencils", pencil_gen_ == generation_ ? widen(pencil_start_) : std::vector<std::uint64_t>{});
   }
   void load_state(const StateArchive& a) override {
     list_.offset = narrow(a.u64("offset"));
@@ -514,6 +569,15 @@ class CellList final : public NeighbourFinder<D> {
     for (int k = 0; k < D; ++k) lengths[k] = L[k];
     box_.set(lengths, box_.periodic());  // (the periodic flags with the cells, if recorded)
     restore_cells(a);
+    pencil_start_.clear();
+    if (a.has("pencils")) {
+      pencil_start_ = narrow(a.u64("pencils"));
+      const bool ok = pencil_start_.empty() ||
+                      (pencil_start_.size() > 2 && pencil_start_.front() == 0 && pencil_start_.back() == n &&
+                       std::is_sorted(pencil_start_.begin(), pencil_start_.end()));
+      if (!ok) throw std::runtime_error("cell-list: malformed pencils");
+      pencil_gen_ = generation_;
+    }
   }
   // The last build's tiling and cell starts from its box and positions (x0), so that a sort
   // after a restart is the uninterrupted run's (bit-identical continuation). Checkpoints
@@ -529,7 +593,7 @@ class CellList final : public NeighbourFinder<D> {
     box_.set(box_.lengths(), pf);
     Vec<D> lo, hi;
     extent(box_, n, [&](std::size_t m, int k) { return xs_[k][m]; }, lo, hi);
-    tiling_.setup(geometry_, cell_size_, list_.radius, box_, lo, hi);
+    tiling_.setup(geometry_, cell_size_, list_.radius, box_, lo, hi, pencil_particles_, n);
     const std::size_t ncell = tiling_.cells();
     std::vector<std::uint32_t> st(ncell + 1, 0);
     std::uint32_t prev = 0;
@@ -545,11 +609,12 @@ class CellList final : public NeighbourFinder<D> {
     start_.swap(st);
   }
 
-  // Re-sorting into pencil order every `sort_every` builds (the first time at the first
-  // rebuild), from the last build's cells. Why pencils: in the cells' own order (axis 0
-  // fastest) a partner in the next cell layers is touched again a whole layer of the box later,
-  // beyond the cache at 10^7 atoms; within a pencil a layer is a pencil's cross-section
-  // (docs/performance.md).
+  // Re-sorting into the cells' order every `sort_every` builds (the first time at the first
+  // rebuild), from the last build's cells. The cells are numbered pencil by pencil (Tiling):
+  // in the plain grid order (axis 0 fastest) a partner in the next cell layers is touched again
+  // a whole layer of the box later, beyond the cache at 10^7 atoms; within a pencil a layer is
+  // a pencil's cross-section. The builder's cell-ordered copies then follow the particles'
+  // order: the list build and the rebuild check stream through memory (docs/performance.md).
   bool sort_due() const override {
     // the first time from the first build on (an initial state in any order is then in pencil
     // order from the first rebuild), then every sort_every builds; sort_order decides the step
@@ -569,58 +634,16 @@ class CellList final : public NeighbourFinder<D> {
         start_[ncell] != p.size())
       return;
     if (!moved_too_far(p, box_, 0.375 * skin_)) return;
-    // Pencils: blocks of cells across axes 0 .. D-2 that run the whole length of axis D-1.
-    // Within a pencil the cells go in the tiling's own order (axis 0 fastest), so a list row's
-    // partners lie within a few cell layers of the pencil, not of the whole box.
-    const auto& g = tiling_.grid();
-    const std::size_t nb = tiling_.basis_count();
-    const Vec<D>& A = tiling_.conventional_cell();
-    const double rho = static_cast<double>(p.size()) / (tiling_.cell_volume() * static_cast<double>(ncell));
-    const double slab = 2.0 * list_.radius;  // a pencil's slab of this thickness holds ~pencil_particles
-    const double width = D == 3 ? std::sqrt(pencil_particles_ / (slab * rho)) : pencil_particles_ / (slab * rho);
-    std::array<int, D> parts;
-    parts[D - 1] = 1;
-    std::size_t npencils = 1;
-    for (int k = 0; k < D - 1; ++k) {
-      parts[k] = static_cast<int>(std::clamp(std::floor(g[k] * A[k] / width), 1.0, static_cast<double>(g[k])));
-      npencils *= static_cast<std::size_t>(parts[k]);
-    }
-    order.reserve(p.size());
-    for (std::size_t P = 0; P < npencils; ++P) {
-      std::array<int, D> lo{}, hi{};
-      std::size_t rest = P;
-      for (int k = 0; k < D - 1; ++k) {
-        const int q = static_cast<int>(rest % static_cast<std::size_t>(parts[k]));
-        rest /= static_cast<std::size_t>(parts[k]);
-        lo[k] = static_cast<int>(static_cast<long>(q) * g[k] / parts[k]);
-        hi[k] = static_cast<int>(static_cast<long>(q + 1) * g[k] / parts[k]);
-      }
-      lo[D - 1] = 0;
-      hi[D - 1] = g[D - 1];
-      bool empty = false;
-      for (int k = 0; k < D; ++k) empty |= hi[k] <= lo[k];
-      if (empty) continue;
-      std::array<int, D> cc = lo;
-      while (true) {
-        std::size_t idx = 0;
-        for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(g[k]) + static_cast<std::size_t>(cc[k]);
-        for (std::size_t b = 0; b < nb; ++b) {
-          const std::size_t c = idx * nb + b;
-          order.insert(order.end(), members_.begin() + start_[c], members_.begin() + start_[c + 1]);
-        }
-        int k = 0;
-        while (k < D && ++cc[k] == hi[k]) {
-          cc[k] = lo[k];
-          ++k;
-        }
-        if (k == D) break;
-      }
-    }
-    if (order.size() != p.size()) {  // (cannot happen: the cells partition the members)
-      order.clear();
-      return;
-    }
+    // The cells are numbered in pencil order (Tiling): the members in cell order are the order.
+    order.assign(members_.begin(), members_.end());
+    std::vector<std::uint32_t> bounds(tiling_.pencils() + 1);
+    for (std::size_t P = 0; P <= tiling_.pencils(); ++P) bounds[P] = start_[tiling_.pencil_first(P)];
     sorted_at_ = list_.builds + 1;
+    // the builds group rows by these pencils while the order is this one (the reorder that
+    // follows changes the generation once)
+    pencil_start_.clear();
+    if (bounds.size() > 2) pencil_start_.swap(bounds);
+    pencil_gen_ = p.generation() + 1;
     // The list is stale after the reorder: its memory goes before the particle arrays are
     // permuted (each through a temporary as large as itself), so a sort does not raise the
     // peak. The next build allocates it again at the capacity it had.
@@ -645,6 +668,11 @@ class CellList final : public NeighbourFinder<D> {
   std::int64_t sort_every_ = 0;
   double pencil_particles_ = 16384;
   std::uint64_t sorted_at_ = 0;
+  // first index of each pencil in the particle order of the last sort, and the end (empty: one
+  // pencil, or the order has changed since); valid while the particles' generation is pencil_gen_
+  std::vector<std::uint32_t> pencil_start_;
+  std::uint64_t pencil_gen_ = 0;
+  std::vector<std::vector<std::uint32_t>> spare_;  // per thread: the partners of other pencils
   Box<D> box_;  // at the last build (its lengths: a changed box means a rebuild)
   cells::Geometry<D> geometry_;
   cells::Tiling<D> tiling_;
@@ -689,6 +717,6 @@ MODMD_PLUGIN(modmd::PluginManifest{
                       0),
      modmd::positive(modmd::param_float(
          "pencil_particles", 16384, "",
-         "sort order: pencils (blocks of cells across all axes but the last) as wide as a slab of them two list "
-         "radii thick holds this many particles on average"))},
+         "cell numbering and sort order: pencils (blocks of cells across all axes but the last) as wide as a slab "
+         "of them two list radii thick holds this many particles on average"))},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})

@@ -239,7 +239,7 @@ void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r) 
 
 template <int D>
 void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
-                      const Vec<D>& hi) {
+                      const Vec<D>& hi, double pencil_particles, std::size_t particles) {
   if (g.name != geom_.name) {
     geom_ = g;
     one_ring_ = one_ring_scale_of(g);
@@ -270,6 +270,13 @@ void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Bo
   std::size_t cells = g.basis.size();
   for (int k = 0; k < D; ++k) cells *= static_cast<std::size_t>(n_[k]);
   n_cells_ = cells;
+  const auto parts_before = parts_;
+  const auto grid_before = pen_lo_;
+  make_pencils(pencil_particles, particles, r);
+  if (parts_ != parts_before || pen_lo_ != grid_before) {  // another numbering: stencils anew
+    rel_.clear();
+    expanded_cells_ = 0;
+  }
   // Translation-invariant stencil when every axis is periodic and no two offsets (nor an offset
   // and its reverse) reach the same cell: then the half stencil "partner after the own cell in
   // memory order" is the same set of pairs for every cell, kept once per basis type.
@@ -294,6 +301,85 @@ void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Bo
       expanded_cells_ = cells;
     }
   }
+}
+
+template <int D>
+void Tiling<D>::make_pencils(double pencil_particles, std::size_t particles, double r) {
+  parts_.fill(1);
+  if (pencil_particles > 0 && particles > 0 && D > 1) {
+    double volume = 1;
+    for (int k = 0; k < D; ++k) volume *= n_[k] * A_[k];
+    const double rho = static_cast<double>(particles) / volume;
+    const double area = pencil_particles / (2.0 * r * rho);  // a slab two list radii thick
+    const double width = D == 3 ? std::sqrt(area) : area;
+    for (int k = 0; k + 1 < D; ++k)
+      parts_[k] = static_cast<int>(std::clamp(std::floor(n_[k] * A_[k] / width), 1.0, static_cast<double>(n_[k])));
+  }
+  std::size_t npencils = 1;
+  for (int k = 0; k < D; ++k) {
+    auto& lo = pen_lo_[static_cast<std::size_t>(k)];
+    auto& of = pen_of_[static_cast<std::size_t>(k)];
+    lo.resize(static_cast<std::size_t>(parts_[k]) + 1);
+    of.resize(static_cast<std::size_t>(n_[k]));
+    for (int q = 0; q <= parts_[k]; ++q)
+      lo[static_cast<std::size_t>(q)] = static_cast<int>(static_cast<long>(q) * n_[k] / parts_[k]);
+    for (int q = 0; q < parts_[k]; ++q)
+      for (int x = lo[static_cast<std::size_t>(q)]; x < lo[static_cast<std::size_t>(q) + 1]; ++x)
+        of[static_cast<std::size_t>(x)] = q;
+    wmin_[k] = n_[k] / parts_[k];
+    npencils *= static_cast<std::size_t>(parts_[k]);
+  }
+  pen_base_.assign(npencils + 1, 0);
+  pen_shape_.assign(npencils, 0);
+  for (std::size_t P = 0; P < npencils; ++P) {
+    std::size_t rest = P, size = geom_.basis.size() * static_cast<std::size_t>(n_[D - 1]);
+    int shape = 0;
+    for (int k = 0; k + 1 < D; ++k) {
+      const std::size_t q = rest % static_cast<std::size_t>(parts_[k]);
+      rest /= static_cast<std::size_t>(parts_[k]);
+      const auto& lo = pen_lo_[static_cast<std::size_t>(k)];
+      const int w = lo[q + 1] - lo[q];
+      size *= static_cast<std::size_t>(w);
+      shape |= (w - wmin_[k]) << k;
+    }
+    pen_base_[P + 1] = pen_base_[P] + static_cast<std::uint32_t>(size);
+    pen_shape_[P] = static_cast<std::uint8_t>(shape);
+  }
+}
+
+template <int D>
+std::uint32_t Tiling<D>::index(const std::array<int, D>& cc, int b) const {
+  std::size_t local = static_cast<std::size_t>(cc[D - 1]), P = 0;
+  for (int k = D - 2; k >= 0; --k) {
+    const auto& lo = pen_lo_[static_cast<std::size_t>(k)];
+    const auto q = static_cast<std::size_t>(pen_of_[static_cast<std::size_t>(k)][static_cast<std::size_t>(cc[k])]);
+    local = local * static_cast<std::size_t>(lo[q + 1] - lo[q]) + static_cast<std::size_t>(cc[k] - lo[q]);
+    P = P * static_cast<std::size_t>(parts_[k]) + q;
+  }
+  return pen_base_[P] + static_cast<std::uint32_t>(local * geom_.basis.size() + static_cast<std::size_t>(b));
+}
+
+template <int D>
+void Tiling<D>::decode(std::uint32_t c, std::array<int, D>& cc, int& b, std::size_t& P) const {
+  P = pen_base_.size() == 2
+          ? 0
+          : static_cast<std::size_t>(std::upper_bound(pen_base_.begin(), pen_base_.end(), c) - pen_base_.begin()) - 1;
+  // 32-bit divisions (the cell count fits): this runs once per particle and build
+  const std::uint32_t nb = static_cast<std::uint32_t>(geom_.basis.size());
+  std::uint32_t rest = c - pen_base_[P];
+  b = nb == 1 ? 0 : static_cast<int>(rest % nb);
+  if (nb != 1) rest /= nb;
+  std::size_t qrest = P;
+  for (int k = 0; k + 1 < D; ++k) {
+    const std::size_t q = qrest % static_cast<std::size_t>(parts_[k]);
+    qrest /= static_cast<std::size_t>(parts_[k]);
+    const auto& lo = pen_lo_[static_cast<std::size_t>(k)];
+    const std::uint32_t w = static_cast<std::uint32_t>(lo[q + 1] - lo[q]);
+    const std::uint32_t quot = rest / w;
+    cc[k] = lo[q] + static_cast<int>(rest - quot * w);
+    rest = quot;
+  }
+  cc[D - 1] = static_cast<int>(rest);
 }
 
 template <int D>
@@ -327,17 +413,26 @@ void Tiling<D>::make_relative() {
     // the first range is the own row from the own cell on (offset 0 is always in the stencil)
     if (out.empty() || out.front().lo != 0)
       throw std::logic_error("cell tiling: the half stencil does not start at the own cell");
-    max_runs_ = std::max(max_runs_, 2 * out.size());  // a range may wrap around the row once
+    // a range may wrap around the row once, and each piece may cross pencil faces: at most a
+    // run per cell, plus the wrap
+    std::size_t bound = 0;
+    for (const RowRange& r : out) bound += pen_base_.size() == 2 ? 2 : static_cast<std::size_t>(r.hi - r.lo + 2);
+    max_runs_ = std::max(max_runs_, bound);
   }
-  // interior cells: every range is the own index plus a constant
-  shift_.assign(static_cast<std::size_t>(nb), {});
-  for (int b = 0; b < nb; ++b)
-    for (const RowRange& r : rel_[static_cast<std::size_t>(b)]) {
-      std::int64_t row = 0;
-      for (int k = D - 1; k >= 1; --k) row = row * n_[k] + r.d[k];
-      row *= static_cast<std::int64_t>(n_[0]) * nb;
-      shift_[static_cast<std::size_t>(b)].push_back({row + r.lo, row + r.hi});
-    }
+  // cells at least reach_ from every face of their pencil: every range is the own index plus a
+  // constant (the rows displaced by the widths of the pencil's shape)
+  const std::size_t shapes = std::size_t{1} << (D - 1);
+  shift_.assign(shapes, std::vector<std::vector<std::array<std::int64_t, 2>>>(static_cast<std::size_t>(nb)));
+  for (std::size_t shape = 0; shape < shapes; ++shape)
+    for (int b = 0; b < nb; ++b)
+      for (const RowRange& r : rel_[static_cast<std::size_t>(b)]) {
+        std::array<std::int64_t, D> w;
+        for (int k = 0; k < D; ++k) w[k] = k + 1 < D ? wmin_[k] + static_cast<int>((shape >> k) & 1) : n_[k];
+        std::int64_t row = 0;
+        for (int k = D - 1; k >= 1; --k) row = row * w[k] + r.d[k];
+        row *= w[0] * nb;
+        shift_[shape][static_cast<std::size_t>(b)].push_back({row + r.lo, row + r.hi});
+      }
   shift_grid_ = n_;
 }
 
@@ -347,48 +442,80 @@ const Run* Tiling<D>::stencil(std::uint32_t c, Run* out, std::size_t& n) const {
     n = start_[c + 1] - start_[c];
     return runs_.data() + start_[c];
   }
-  // 32-bit divisions (the cell count fits): this runs once per particle and build
-  const std::uint32_t nb = static_cast<std::uint32_t>(geom_.basis.size());
-  const std::uint32_t b = nb == 1 ? 0 : c % nb;
-  std::uint32_t rest = nb == 1 ? c : c / nb;
   std::array<int, D> cc;
-  for (int k = 0; k < D - 1; ++k) {
-    const std::uint32_t q = rest / static_cast<std::uint32_t>(n_[k]);
-    cc[k] = static_cast<int>(rest - q * static_cast<std::uint32_t>(n_[k]));
-    rest = q;
-  }
-  cc[D - 1] = static_cast<int>(rest);
+  int b;
+  std::size_t P;
+  decode(c, cc, b, P);
   bool interior = true;
-  for (int k = 0; k < D; ++k) interior &= cc[k] >= reach_[k] && cc[k] + reach_[k] < n_[k];
+  std::size_t qrest = P;
+  for (int k = 0; k + 1 < D; ++k) {
+    const std::size_t q = qrest % static_cast<std::size_t>(parts_[k]);
+    qrest /= static_cast<std::size_t>(parts_[k]);
+    const auto& lo = pen_lo_[static_cast<std::size_t>(k)];
+    interior &= cc[k] - lo[q] >= reach_[k] && cc[k] + reach_[k] < lo[q + 1];
+  }
+  interior &= cc[D - 1] >= reach_[D - 1] && cc[D - 1] + reach_[D - 1] < n_[D - 1];
   if (interior) {
-    const auto& sh = shift_[b];
+    const auto& sh = shift_[pen_shape_[P]][static_cast<std::size_t>(b)];
     const std::int64_t ci = c;
     for (std::size_t q = 0; q < sh.size(); ++q)
       out[q] = {static_cast<std::uint32_t>(ci + sh[q][0]), static_cast<std::uint32_t>(ci + sh[q][1])};
     n = sh.size();
     return out;
   }
-  const long W = static_cast<long>(n_[0]) * static_cast<long>(nb);  // cells per row
-  const long own = static_cast<long>(cc[0]) * static_cast<long>(nb) + static_cast<long>(b);
+  const long nb = static_cast<long>(geom_.basis.size());
+  const long W = static_cast<long>(n_[0]) * nb;  // cells per row
+  const long own = static_cast<long>(cc[0]) * nb + static_cast<long>(b);
+  const bool one_pencil = pen_base_.size() == 2;
   std::size_t m = 0;
-  for (const RowRange& r : rel_[b]) {
-    long row = 0;  // index of the row's first cell
+  for (const RowRange& r : rel_[static_cast<std::size_t>(b)]) {
+    std::array<int, D> rc{};  // the row's coordinates (axis 0: set per piece)
+    long row = 0;             // (one pencil) index of the row's first cell
     for (int k = D - 1; k >= 1; --k) {
       int ck = cc[k] + r.d[k];
       if (ck < 0) ck += n_[k];
       else if (ck >= n_[k]) ck -= n_[k];
+      rc[k] = ck;
       row = row * n_[k] + ck;
     }
     row *= W;
+    // pencils: the row's pencil coordinates on axes 1 .. D-2 and its local row index in them
+    std::size_t prow = 0;
+    long lrow = rc[D - 1];
+    if (!one_pencil)
+      for (int k = D - 2; k >= 1; --k) {
+        const int* lo = pen_lo_[static_cast<std::size_t>(k)].data();
+        const int q = pen_of_[static_cast<std::size_t>(k)][static_cast<std::size_t>(rc[k])];
+        lrow = lrow * (lo[q + 1] - lo[q]) + (rc[k] - lo[q]);
+        prow = prow * static_cast<std::size_t>(parts_[k]) + static_cast<std::size_t>(q);
+      }
+    // in-row positions a..e (within [0, W)) as runs: split where the row crosses a pencil face
+    auto emit = [&](long a, long e) {
+      if (one_pencil) {
+        out[m++] = {static_cast<std::uint32_t>(row + a), static_cast<std::uint32_t>(row + e)};
+        return;
+      }
+      const int* lo0 = pen_lo_[0].data();
+      const int* of0 = pen_of_[0].data();
+      while (a <= e) {
+        const int q = of0[a / nb];
+        const long x0 = static_cast<long>(lo0[q]) * nb, x1 = static_cast<long>(lo0[q + 1]) * nb;
+        const long end = std::min(e, x1 - 1);
+        const std::uint32_t first = pen_base_[prow * static_cast<std::size_t>(parts_[0]) + static_cast<std::size_t>(q)] +
+                                    static_cast<std::uint32_t>(lrow * (x1 - x0) + (a - x0));
+        out[m++] = {first, first + static_cast<std::uint32_t>(end - a)};
+        a = end + 1;
+      }
+    };
     const long p0 = own + r.lo, p1 = own + r.hi;  // within (-W, 2W): one wrap at most
     if (p0 >= 0 && p1 < W) {
-      out[m++] = {static_cast<std::uint32_t>(row + p0), static_cast<std::uint32_t>(row + p1)};
+      emit(p0, p1);
     } else if (p0 < 0) {
-      out[m++] = {static_cast<std::uint32_t>(row + p0 + W), static_cast<std::uint32_t>(row + std::min(p1 + W, W - 1))};
-      if (p1 >= 0) out[m++] = {static_cast<std::uint32_t>(row), static_cast<std::uint32_t>(row + p1)};
+      emit(p0 + W, std::min(p1 + W, W - 1));
+      if (p1 >= 0) emit(0, p1);
     } else {  // p1 >= W
-      if (p0 < W) out[m++] = {static_cast<std::uint32_t>(row + p0), static_cast<std::uint32_t>(row + W - 1)};
-      out[m++] = {static_cast<std::uint32_t>(row + std::max(p0 - W, 0L)), static_cast<std::uint32_t>(row + p1 - W)};
+      if (p0 < W) emit(p0, W - 1);
+      emit(std::max(p0 - W, 0L), p1 - W);
     }
   }
   n = m;
@@ -397,21 +524,17 @@ const Run* Tiling<D>::stencil(std::uint32_t c, Run* out, std::size_t& n) const {
 
 template <int D>
 void Tiling<D>::expand(const Box<D>&) {
-  const std::size_t nb = geom_.basis.size();
   start_.assign(n_cells_ + 1, 0);
   runs_.clear();
   std::vector<std::uint32_t> nbrs;
   for (std::size_t c = 0; c < n_cells_; ++c) {
-    const int b = static_cast<int>(c % nb);
-    std::size_t rest = c / nb;
     std::array<int, D> cc;
-    for (int k = 0; k < D; ++k) {
-      cc[k] = static_cast<int>(rest % static_cast<std::size_t>(n_[k]));
-      rest /= static_cast<std::size_t>(n_[k]);
-    }
+    int b;
+    std::size_t P;
+    decode(static_cast<std::uint32_t>(c), cc, b, P);
     nbrs.clear();
     for (const auto& off : offsets_[static_cast<std::size_t>(b)]) {
-      std::size_t idx = 0, mul = 1;
+      std::array<int, D> c2;
       bool ok = true;
       for (int k = 0; k < D; ++k) {
         int ck = cc[k] + off.d[k];
@@ -422,11 +545,11 @@ void Tiling<D>::expand(const Box<D>&) {
           }
           ck = ((ck % n_[k]) + n_[k]) % n_[k];
         }
-        idx += mul * static_cast<std::size_t>(ck);
-        mul *= static_cast<std::size_t>(n_[k]);
+        c2[k] = ck;
       }
-      const std::size_t c2 = idx * nb + static_cast<std::size_t>(off.basis);
-      if (ok && c2 >= c) nbrs.push_back(static_cast<std::uint32_t>(c2));
+      if (!ok) continue;
+      const std::size_t i2 = index(c2, off.basis);
+      if (i2 >= c) nbrs.push_back(static_cast<std::uint32_t>(i2));
     }
     std::sort(nbrs.begin(), nbrs.end());
     nbrs.erase(std::unique(nbrs.begin(), nbrs.end()), nbrs.end());
@@ -451,19 +574,22 @@ std::uint32_t Tiling<D>::cell_of(const Vec<D>& x) const {
     i[k] = std::clamp(static_cast<int>(std::floor((x[k] - origin_[k]) / A_[k])), 0, n_[k] - 1);
   const std::size_t nb = geom_.basis.size();
   if (simple_) {
-    std::size_t idx = 0;
-    for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(n_[k]) + static_cast<std::size_t>(i[k]);
-    return static_cast<std::uint32_t>(idx);
+    if (pen_base_.size() == 2) {  // one pencil: the grid order
+      std::size_t idx = 0;
+      for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(n_[k]) + static_cast<std::size_t>(i[k]);
+      return static_cast<std::uint32_t>(idx);
+    }
+    return index(i, 0);
   }
   // nearest site among the 3^D surrounding conventional cells
   double best = std::numeric_limits<double>::infinity();
-  std::size_t best_idx = 0;
+  std::array<int, D> best_c = i;
+  int best_b = 0;
   int total = 1;
   for (int k = 0; k < D; ++k) total *= 3;
   for (int o = 0; o < total; ++o) {
     int oo = o;
-    std::array<int, D> c;
-    std::size_t idx = 0, mul = 1;
+    std::array<int, D> c, cw;
     bool ok = true;
     for (int k = 0; k < D; ++k) {
       c[k] = i[k] + oo % 3 - 1;
@@ -476,8 +602,7 @@ std::uint32_t Tiling<D>::cell_of(const Vec<D>& x) const {
         }
         ck = ((ck % n_[k]) + n_[k]) % n_[k];
       }
-      idx += mul * static_cast<std::size_t>(ck);
-      mul *= static_cast<std::size_t>(n_[k]);
+      cw[k] = ck;
     }
     if (!ok) continue;
     for (std::size_t b = 0; b < nb; ++b) {
@@ -488,11 +613,12 @@ std::uint32_t Tiling<D>::cell_of(const Vec<D>& x) const {
       }
       if (d2 < best) {
         best = d2;
-        best_idx = idx * nb + b;
+        best_c = cw;
+        best_b = static_cast<int>(b);
       }
     }
   }
-  return static_cast<std::uint32_t>(best_idx);
+  return index(best_c, best_b);
 }
 
 template <int D>

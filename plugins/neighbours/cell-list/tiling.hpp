@@ -41,11 +41,22 @@ class Tiling {
  public:
   // Sets up cells of the named geometry for list radius r. Periodic axes are tiled exactly;
   // non-periodic axes cover [lo, hi] (the particles' extent) with one spare cell each side.
+  // Cell numbering: pencils, blocks of cells across axes 0 .. D-2 that run the whole length of
+  // axis D-1, one after another (axis 0 fastest); within a pencil the cells in grid order (axis
+  // 0 fastest, the basis innermost). A pencil is about as wide as a slab of it two list radii
+  // thick holds `pencil_particles` of the `particles` (uniform density); 0: one pencil, the
+  // plain grid order. (Why: a row's partners lie within a few cell layers of its pencil, not of
+  // the whole box: docs/performance.md.)
   void setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
-             const Vec<D>& hi);
+             const Vec<D>& hi, double pencil_particles = 0, std::size_t particles = 0);
   std::size_t cells() const { return n_cells_; }
   // The cell (nearest site) of a position.
   std::uint32_t cell_of(const Vec<D>& x) const;
+  // The index of the cell at grid coordinates cc, basis site b.
+  std::uint32_t index(const std::array<int, D>& cc, int b) const;
+  // Pencils: their number and the first cell of each (pencil_first(pencils()) = cells()).
+  std::size_t pencils() const { return pen_base_.size() - 1; }
+  std::uint32_t pencil_first(std::size_t P) const { return pen_base_[P]; }
   // Half stencil of cell c as n runs of consecutive cell indices; the first run starts at c.
   // Points into the per-cell table, or (relative mode) into buf, which has room for max_runs().
   const Run* stencil(std::uint32_t c, Run* buf, std::size_t& n) const;
@@ -74,6 +85,9 @@ class Tiling {
   void derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r);
   void expand(const Box<D>& box);
   void make_relative();
+  void make_pencils(double pencil_particles, std::size_t particles, double r);
+  // grid coordinates, basis site and pencil of cell c
+  void decode(std::uint32_t c, std::array<int, D>& cc, int& b, std::size_t& P) const;
 
   Geometry<D> geom_;
   Vec<D> A_{};       // actual conventional cell edges
@@ -91,8 +105,16 @@ class Tiling {
     int lo, hi;            // in-row offsets relative to the own cell, inclusive
   };
   std::vector<std::vector<RowRange>> rel_;
-  // the same ranges as cell-index shifts, for cells at least reach_ cells from every face
-  std::vector<std::vector<std::array<std::int64_t, 2>>> shift_;
+  // the same ranges as cell-index shifts, for cells at least reach_ cells from every face of
+  // their pencil; per pencil shape (widths: n / parts rounded down or up on each axis) and basis
+  std::vector<std::vector<std::vector<std::array<std::int64_t, 2>>>> shift_;
+  // pencils: per axis (but the last) how many, the first grid coordinate of each (and the
+  // end), the pencil of each coordinate; per pencil the first cell index (and the end)
+  std::array<int, D> parts_{};
+  std::array<std::vector<int>, D> pen_lo_, pen_of_;
+  std::array<int, D> wmin_{};  // the narrower pencil width per axis (a shape's index bit: wider)
+  std::vector<std::uint32_t> pen_base_{0};
+  std::vector<std::uint8_t> pen_shape_;  // per pencil: its shape (index into shift_)
   std::array<int, D> reach_{}, shift_grid_{};
   bool relative_ = false, force_table_ = false;
   std::size_t max_runs_ = 0;
