@@ -15,6 +15,8 @@
 #                  the same melting and rebuild schedule per atom) and compared with in.lj's 32000
 #                  atoms over the same steps: time per atom-step and peak memory; LAMMPS at the
 #                  same size up to --lammps-max-n (default 1e6)
+#                  (every size REPEATS runs, 10^7 too: one run of it is ~4 min, but a run on
+#                  this VM lands in a slow host state now and then, +20 - 40 %, at any size)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
 # atom-steps/s = atoms x steps / step-loop wall time; memory = peak resident set / atoms.
 set -euo pipefail
@@ -129,7 +131,7 @@ for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
   [ "$n" -le "$max_n" ] || continue
   m=(); mk=(); l=()
-  nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4)); [ "$n" -gt 2000000 ] && nrep=1
+  nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4))
   for r in $(seq "$nrep"); do
     read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
     m+=("$t"); mk+=("$kb")
