@@ -573,14 +573,7 @@ std::uint32_t Tiling<D>::cell_of(const Vec<D>& x) const {
   for (int k = 0; k < D; ++k)
     i[k] = std::clamp(static_cast<int>(std::floor((x[k] - origin_[k]) / A_[k])), 0, n_[k] - 1);
   const std::size_t nb = geom_.basis.size();
-  if (simple_) {
-    if (pen_base_.size() == 2) {  // one pencil: the grid order
-      std::size_t idx = 0;
-      for (int k = D - 1; k >= 0; --k) idx = idx * static_cast<std::size_t>(n_[k]) + static_cast<std::size_t>(i[k]);
-      return static_cast<std::uint32_t>(idx);
-    }
-    return index(i, 0);
-  }
+  if (simple_) return index(i, 0);
   // nearest site among the 3^D surrounding conventional cells
   double best = std::numeric_limits<double>::infinity();
   std::array<int, D> best_c = i;
