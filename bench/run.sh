@@ -7,16 +7,18 @@
 #
 # Rows:
 #   in.lj          32000 atoms, 500 steps (bench/lj): modmd 1 thread vs LAMMPS serial, and
-#                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works)
+#                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works), all four
+#                  back to back in every repeat; the efficiency also per repeat
 #   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
 #                  an unsampled step costs the same as in a run that samples nothing
 #   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; from lattice order, with
-#                  the cell list's default re-sorting into pencils), every size the same number of steps (--scaling-steps, default 100:
-#                  the same melting and rebuild schedule per atom) and compared with in.lj's 32000
-#                  atoms over the same steps: time per atom-step and peak memory; LAMMPS at the
+#                  the cell list's default re-sorting into pencils), every size the same number
+#                  of steps (--scaling-steps, default 100: the same melting and rebuild schedule
+#                  per atom) and compared with in.lj's 32000 atoms over the same steps, run right
+#                  before each run of the size (paired: the host's slow phases, +20 - 40 % at any
+#                  size, last tens of seconds): time per atom-step and peak memory; LAMMPS at the
 #                  same size up to --lammps-max-n (default 1e6)
-#                  (every size REPEATS runs, 10^7 too: one run of it is ~4 min, but a run on
-#                  this VM lands in a slow host state now and then, +20 - 40 %, at any size)
+#                  (every size REPEATS runs, 10^7 too: one run of it is ~4 min)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
 # atom-steps/s = atoms x steps / step-loop wall time; memory = peak resident set / atoms.
 set -euo pipefail
@@ -86,24 +88,27 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
 }
 
 # ---- in.lj, 1 and 2 threads ----
-for threads in 1 2; do
-  m=(); mk=(); l=()
-  for r in $(seq "$reps"); do
-    read -r t kb <<<"$(modmd_run "$threads")"; m+=("$t"); mk+=("$kb")
-    if [ $have_lmp = 1 ] && { [ "$threads" = 1 ] || [ $have_mpi = 1 ]; }; then
-      read -r t kb <<<"$(lammps_run "$threads" 20 500)"; l+=("$t")
-    fi
-  done
-  lt=""; [ ${#l[@]} -gt 0 ] && lt=$(med "${l[@]}")
-  label="in.lj, $threads thread$([ "$threads" = 1 ] || echo s)"
-  [ -n "$lt" ] && label="$label vs LAMMPS $([ "$threads" = 1 ] && echo serial || echo "-np 2")"
-  row "$label" 32000 500 "$(med "${m[@]}")" "$(med "${mk[@]}")" "$lt"
-  echo "  runs: modmd ${m[*]}  LAMMPS ${l[*]:-}" >&2
-  [ "$threads" = 1 ] && t1=$(med "${m[@]}")
-  [ "$threads" = 2 ] && t2=$(med "${m[@]}")
+# One repeat = modmd 1 thread, LAMMPS serial, modmd 2 threads, LAMMPS -np 2, back to back: the
+# host's slow phases last tens of seconds, so the 2-thread efficiency is taken per repeat (t1 and
+# t2 from the same minute) and its median printed, beside the ratio of the medians.
+m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=()
+for r in $(seq "$reps"); do
+  read -r a kb <<<"$(modmd_run 1)"; m1+=("$a"); k1+=("$kb")
+  [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
+  read -r b kb <<<"$(modmd_run 2)"; m2+=("$b"); k2+=("$kb")
+  [ $have_mpi = 1 ] && { read -r t kb <<<"$(lammps_run 2 20 500)"; l2+=("$t"); }
+  eff+=("$(echo "50 * $a / $b" | bc -l)")
 done
-printf '%-34s %.3f (parallel efficiency %.0f %%)\n' "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" \
-  "$(echo "50 * $t1 / $t2" | bc -l)"
+lt=""; [ ${#l1[@]} -gt 0 ] && lt=$(med "${l1[@]}")
+row "in.lj, 1 thread$([ -n "$lt" ] && echo " vs LAMMPS serial")" 32000 500 "$(med "${m1[@]}")" "$(med "${k1[@]}")" "$lt"
+echo "  runs: modmd ${m1[*]}  LAMMPS ${l1[*]:-}" >&2
+lt=""; [ ${#l2[@]} -gt 0 ] && lt=$(med "${l2[@]}")
+row "in.lj, 2 threads$([ -n "$lt" ] && echo " vs LAMMPS -np 2")" 32000 500 "$(med "${m2[@]}")" "$(med "${k2[@]}")" "$lt"
+echo "  runs: modmd ${m2[*]}  LAMMPS ${l2[*]:-}" >&2
+t1=$(med "${m1[@]}"); t2=$(med "${m2[@]}")
+printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
+  "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" "$(echo "50 * $t1 / $t2" | bc -l)" \
+  "$(med "${eff[@]}")" "$(printf '%.0f ' "${eff[@]}")"
 
 # ---- compute on demand ----
 a=(); b=(); c=()
@@ -119,22 +124,22 @@ printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled st
 
 # ---- LJ from 10^3 to 10^7 atoms ----
 # Every size runs the same steps from the same kind of start (fcc melting at T = 1.44), so the
-# rebuilds per atom-step are the same; the reference is in.lj (32000 atoms) over those steps.
+# rebuilds per atom-step are the same; the reference is in.lj (32000 atoms) over those steps,
+# run right before every run of a size (0.7 s): a size's ratio is the median of the per-repeat
+# ratios, each against a reference from the same minute of the host.
 steps=$scaling_steps
-m=()
-for r in $(seq $((reps + 2))); do
-  m+=("$(modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d' ' -f1)")
-done
-per32=$(echo "$(med "${m[@]}") / (32000 * $steps)" | bc -l)
-printf '%-34s %s s per atom-step (in.lj, %d steps, median of %d)\n' "scaling reference" "$per32" "$steps" $((reps + 2))
+ref() { modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d' ' -f1; }
+allref=()
 for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
   [ "$n" -le "$max_n" ] || continue
-  m=(); mk=(); l=()
+  m=(); mk=(); l=(); q=(); rr=()
   nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4))
   for r in $(seq "$nrep"); do
+    t0=$(ref); rr+=("$t0"); allref+=("$t0")
     read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
     m+=("$t"); mk+=("$kb")
+    q+=("$(echo "$t * 32000 / ($t0 * $n)" | bc -l)")
     if [ $have_lmp = 1 ] && [ "$n" -le "$lammps_max_n" ]; then
       read -r t kb <<<"$(lammps_run 1 "$c" "$steps")"; l+=("$t")
     fi
@@ -142,8 +147,11 @@ for c in 7 14 29 63 136; do
   lt=""; [ ${#l[@]} -gt 0 ] && lt=$(med "${l[@]}")
   tm=$(med "${m[@]}")
   row "lj N=$n, $steps steps" "$n" "$steps" "$tm" "$(med "${mk[@]}")" "$lt"
-  printf '  time per atom-step / in.lj value (same steps): %.3f\n' "$(echo "$tm / ($n * $steps) / $per32" | bc -l)"
+  printf '  time per atom-step / in.lj value (same steps, paired): %.3f  (repeats %s; references %s s)\n' \
+    "$(med "${q[@]}")" "$(printf '%.3f ' "${q[@]}")" "${rr[*]}"
 done
+[ ${#allref[@]} -gt 0 ] && printf '%-34s %.4g s per atom-step (in.lj, %d steps, median of all %d references)\n' \
+  "scaling reference" "$(echo "$(med "${allref[@]}") / (32000 * $steps)" | bc -l)" "$steps" ${#allref[@]}
 
 # ---- granular ----
 if [ $granular = 1 ]; then

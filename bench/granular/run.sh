@@ -9,7 +9,9 @@
 # once, about a minute, kept as BUILD_DIR/bench-granular/pack.h5), Maxwell-Boltzmann start at
 # T = 0.5 so that bridges form (no shear), velocity Verlet dt = 0.0005, one thread. Every run
 # makes 3000 steps and is timed over steps 1001..3000 (bridges have formed by then); LAMMPS runs
-# 1000 + 2000 steps and the second "Loop time" counts. Medians of REPEATS (default 3) runs.
+# 1000 + 2000 steps and the second "Loop time" counts. Medians of REPEATS (default 3) runs; the
+# bridge and LJ runs of a repeat are back to back, and the median of their ratios is printed too
+# (the host has slow phases of tens of seconds).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "${1:-$here/../../build}" && pwd)
@@ -32,13 +34,14 @@ cd "$work"
 ln -s "$cache/pack.h5" pack.h5
 "$runner" "$here/bridge.toml" --lammps-data "$work/config.data" >/dev/null
 
-b=(); l=(); m=(); bc=(); lc=(); mc=(); bline=""; lline=""; mneigh=""
+b=(); l=(); q=(); m=(); bc=(); lc=(); mc=(); bline=""; lline=""; mneigh=""
 for r in $(seq "$reps"); do
   bline=$("$runner" "$here/bridge.toml" --warmup 1000)
   b+=("$(echo "$bline" | field ms_per_step)")
   bc+=("$(echo "$bline" | field cpu_ms_per_step)")
   lline=$("$runner" "$here/lj.toml" --warmup 1000)
   l+=("$(echo "$lline" | field ms_per_step)")
+  q+=("$(echo "${b[-1]} / ${l[-1]}" | bc -l)")
   lc+=("$(echo "$lline" | field cpu_ms_per_step)")
   if command -v lmp >/dev/null; then
     out=$(lmp -in "$here/in.gran-history" -var data "$work/config.data" -log none -echo none)
@@ -64,7 +67,8 @@ if [ ${#m[@]} -gt 0 ]; then
   printf '%-30s %9.3f %9.3f %10s %9s   %s / %s\n' "LAMMPS gran/hooke/history" "$tm" "$cm" "$mneigh" "-" "${m[*]}" "${mc[*]}"
 fi
 printf '(pairs: modmd list radius 2.5 = 2.2 + skin 0.3, at the last step; LAMMPS "Total # of neighbors", radius 2 + 0.3)\n'
-printf 'ratio bridge / LJ:      wall %.3f  cpu %.3f   (target <= 1.2)\n' "$(echo "$tb / $tl" | bc -l)" "$(echo "$cb / $cl" | bc -l)"
+printf 'ratio bridge / LJ:      wall %.3f  cpu %.3f   (target <= 1.2; medians)\n' "$(echo "$tb / $tl" | bc -l)" "$(echo "$cb / $cl" | bc -l)"
+printf 'ratio bridge / LJ per repeat (each pair back to back): median %.3f  (%s)\n' "$(med "${q[@]}")" "$(printf '%.3f ' "${q[@]}")"
 if [ ${#m[@]} -gt 0 ]; then
   printf 'ratio bridge / LAMMPS:  wall %.3f  cpu %.3f   (target <= 1)\n' "$(echo "$tb / $tm" | bc -l)" "$(echo "$cb / $cm" | bc -l)"
 else
