@@ -20,6 +20,7 @@
 #                  same size up to --lammps-max-n (default 1e6)
 #                  (every size REPEATS runs, 10^7 too: one run of it is ~4 min)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
+#                  (in.lj and granular: REPEATS + 4 runs, like the sizes below 20000 atoms)
 # atom-steps/s = atoms x steps / step-loop wall time; memory = peak resident set / atoms.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -91,8 +92,9 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
 # One repeat = modmd 1 thread, LAMMPS serial, modmd 2 threads, LAMMPS -np 2, back to back: the
 # host's slow phases last tens of seconds, so the 2-thread efficiency is taken per repeat (t1 and
 # t2 from the same minute) and its median printed, beside the ratio of the medians.
+# (REPEATS + 4 repeats: one takes ~20 s, and the host's noise is of the order of the effect)
 m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=()
-for r in $(seq "$reps"); do
+for r in $(seq $((reps + 4))); do
   read -r a kb <<<"$(modmd_run 1)"; m1+=("$a"); k1+=("$kb")
   [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
   read -r b kb <<<"$(modmd_run 2)"; m2+=("$b"); k2+=("$kb")
@@ -157,7 +159,7 @@ done
 if [ $granular = 1 ]; then
   if [ -x "$build/bin/bench_granular" ]; then
     echo "granular (bench/granular/run.sh, 32000 grains):"
-    "$here/granular/run.sh" "$build" "$reps" | sed -n '/^code/,$p' | sed 's/^/  /'
+    "$here/granular/run.sh" "$build" $((reps + 4)) | sed -n '/^code/,$p' | sed 's/^/  /'
   else
     echo "granular: no $build/bin/bench_granular (build the target bench_granular)"
   fi
