@@ -131,7 +131,7 @@ printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled st
 # ratios, each against a reference from the same minute of the host.
 steps=$scaling_steps
 ref() { modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d' ' -f1; }
-allref=()
+allref=(); sn=(); st=()
 for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
   [ "$n" -le "$max_n" ] || continue
@@ -151,9 +151,18 @@ for c in 7 14 29 63 136; do
   row "lj N=$n, $steps steps" "$n" "$steps" "$tm" "$(med "${mk[@]}")" "$lt"
   printf '  time per atom-step / in.lj value (same steps, paired): %.3f  (repeats %s; references %s s)\n' \
     "$(med "${q[@]}")" "$(printf '%.3f ' "${q[@]}")" "${rr[*]}"
+  sn+=("$n"); st+=("$tm")
 done
-[ ${#allref[@]} -gt 0 ] && printf '%-34s %.4g s per atom-step (in.lj, %d steps, median of all %d references)\n' \
-  "scaling reference" "$(echo "$(med "${allref[@]}") / (32000 * $steps)" | bc -l)" "$steps" ${#allref[@]}
+if [ ${#allref[@]} -gt 0 ]; then
+  per32=$(echo "$(med "${allref[@]}") / (32000 * $steps)" | bc -l)
+  printf '%-34s %.4g s per atom-step (in.lj, %d steps, median of all %d references)\n' \
+    "scaling reference" "$per32" "$steps" ${#allref[@]}
+  # the other estimator: each size's median time against the median of every reference
+  for k in "${!sn[@]}"; do
+    printf '  N=%s: time per atom-step / median reference %.3f\n' "${sn[$k]}" \
+      "$(echo "${st[$k]} / (${sn[$k]} * $steps) / $per32" | bc -l)"
+  done
+fi
 
 # ---- granular ----
 if [ $granular = 1 ]; then
