@@ -270,10 +270,9 @@ void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Bo
   std::size_t cells = g.basis.size();
   for (int k = 0; k < D; ++k) cells *= static_cast<std::size_t>(n_[k]);
   n_cells_ = cells;
-  const auto parts_before = parts_;
-  const auto grid_before = pen_lo_;
+  const auto pencils_before = pen_lo_;  // (the pencils' bounds per axis: their count too)
   make_pencils(pencil_particles, particles, r);
-  if (parts_ != parts_before || pen_lo_ != grid_before) {  // another numbering: stencils anew
+  if (pen_lo_ != pencils_before) {  // another numbering: stencils anew
     rel_.clear();
     expanded_cells_ = 0;
   }
@@ -447,11 +446,9 @@ const Run* Tiling<D>::stencil(std::uint32_t c, Run* out, std::size_t& n) const {
   std::size_t P;
   decode(c, cc, b, P);
   bool interior = true;
-  std::size_t qrest = P;
-  for (int k = 0; k + 1 < D; ++k) {
-    const std::size_t q = qrest % static_cast<std::size_t>(parts_[k]);
-    qrest /= static_cast<std::size_t>(parts_[k]);
+  for (int k = 0; k + 1 < D; ++k) {  // at least reach_ from the faces of its pencil
     const auto& lo = pen_lo_[static_cast<std::size_t>(k)];
+    const auto q = static_cast<std::size_t>(pen_of_[static_cast<std::size_t>(k)][static_cast<std::size_t>(cc[k])]);
     interior &= cc[k] - lo[q] >= reach_[k] && cc[k] + reach_[k] < lo[q + 1];
   }
   interior &= cc[D - 1] >= reach_[D - 1] && cc[D - 1] + reach_[D - 1] < n_[D - 1];
