@@ -15,8 +15,9 @@
 #                  the cell list's default re-sorting into pencils), every size the same number
 #                  of steps (--scaling-steps, default 100: the same melting and rebuild schedule
 #                  per atom) and compared with in.lj's 32000 atoms over the same steps, run right
-#                  before each run of the size (paired: the host's slow phases, +20 - 40 % at any
-#                  size, last tens of seconds): time per atom-step and peak memory; LAMMPS at the
+#                  before each run of the size (paired against the host's slow phases, +20 - 40 %
+#                  at any size; the size's time against the median of all references is printed
+#                  too): time per atom-step and peak memory; LAMMPS at the
 #                  same size up to --lammps-max-n (default 1e6)
 #                  (every size REPEATS runs, 10^7 too: one run of it is ~4 min)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
@@ -89,9 +90,9 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
 }
 
 # ---- in.lj, 1 and 2 threads ----
-# One repeat = modmd 1 thread, LAMMPS serial, modmd 2 threads, LAMMPS -np 2, back to back: the
-# host's slow phases last tens of seconds, so the 2-thread efficiency is taken per repeat (t1 and
-# t2 from the same minute) and its median printed, beside the ratio of the medians.
+# One repeat = modmd 1 thread, LAMMPS serial, modmd 2 threads, LAMMPS -np 2, back to back; the
+# 2-thread efficiency is printed from the medians and as the median of the per-repeat ratios
+# (the host's slow phases change within seconds: neither estimator is safe alone).
 # (REPEATS + 4 repeats: one takes ~20 s, and the host's noise is of the order of the effect)
 m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=()
 for r in $(seq $((reps + 4))); do
@@ -128,7 +129,7 @@ printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled st
 # Every size runs the same steps from the same kind of start (fcc melting at T = 1.44), so the
 # rebuilds per atom-step are the same; the reference is in.lj (32000 atoms) over those steps,
 # run right before every run of a size (0.7 s): a size's ratio is the median of the per-repeat
-# ratios, each against a reference from the same minute of the host.
+# ratios, and its median time against the median of all references is printed as well.
 steps=$scaling_steps
 ref() { modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d' ' -f1; }
 allref=(); sn=(); st=()

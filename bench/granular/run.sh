@@ -11,7 +11,7 @@
 # makes 3000 steps and is timed over steps 1001..3000 (bridges have formed by then); LAMMPS runs
 # 1000 + 2000 steps and the second "Loop time" counts. Medians of REPEATS (default 3) runs; the
 # bridge and LJ runs of a repeat are back to back, and the median of their ratios is printed too
-# (the host has slow phases of tens of seconds).
+# (the host has slow phases that change within seconds).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "${1:-$here/../../build}" && pwd)
