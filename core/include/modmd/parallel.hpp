@@ -77,6 +77,10 @@ inline void split_rows(const std::uint32_t* offset, std::size_t n, int parts, st
 // writes f[j] for partners j that other threads own. Thread 0 adds into the particles' forces
 // directly, thread t > 0 into its own zeroed buffer; reduce() then adds the buffers in thread
 // order (parallel over particles). Allocated once, resized only when N or the count changes.
+// A loop that calls reduce_and_clear() on every particle's range (each thread its share) and
+// then cleared() leaves the buffers zero, and the next target() need not zero them: the zeroing
+// then rides on the reduction's pass, split over the threads, instead of costing thread t > 0
+// alone a pass over its buffer (in.lj, 2 threads: the workers waited for it at the barrier).
 template <int D>
 class ForceScratch {
  public:
@@ -84,14 +88,18 @@ class ForceScratch {
   void prepare(std::size_t n, int threads) {
     const std::size_t nb = threads > 1 ? static_cast<std::size_t>(threads - 1) : 0;
     buf_.resize(nb);
+    zero_.resize(nb, 1);  // (new buffers are zero; resize() zeroes what it adds)
     for (auto& b : buf_) b.resize(n);
   }
-  // The array thread t adds its forces to: `f` for thread 0. Zeroes the buffer (inside the
-  // parallel region, by the thread itself: first touch on its own memory).
+  // The array thread t adds its forces to: `f` for thread 0. Zeroes the buffer unless it is
+  // known to be zero (inside the parallel region, by the thread itself: first touch on its own
+  // memory).
   Vec<D>* target(int t, Vec<D>* f) {
     if (t == 0) return f;
-    auto& b = buf_[static_cast<std::size_t>(t - 1)];
-    std::fill(b.begin(), b.end(), Vec<D>{});
+    const std::size_t s = static_cast<std::size_t>(t - 1);
+    auto& b = buf_[s];
+    if (!zero_[s]) std::fill(b.begin(), b.end(), Vec<D>{});
+    zero_[s] = 0;
     return b.data();
   }
   // Adds the buffers into f, particles [lo, hi) (each thread calls it for its share after a
@@ -101,6 +109,18 @@ class ForceScratch {
       for (std::size_t i = lo; i < hi; ++i)
         for (int k = 0; k < D; ++k) f[i][k] += b[i][k];
   }
+  // reduce(), and the buffers' entries [lo, hi) set to zero. Same sums, same order.
+  void reduce_and_clear(Vec<D>* f, std::size_t lo, std::size_t hi) {
+    for (auto& b : buf_)
+      for (std::size_t i = lo; i < hi; ++i)
+        for (int k = 0; k < D; ++k) {
+          f[i][k] += b[i][k];
+          b[i][k] = 0.0;
+        }
+  }
+  // After reduce_and_clear() has covered every particle (outside the parallel region): the
+  // buffers are zero.
+  void cleared() { std::fill(zero_.begin(), zero_.end(), char{1}); }
   std::size_t bytes() const {
     std::size_t s = 0;
     for (const auto& b : buf_) s += b.capacity() * sizeof(Vec<D>);
@@ -109,6 +129,7 @@ class ForceScratch {
 
  private:
   std::vector<std::vector<Vec<D>>> buf_;
+  std::vector<char> zero_;  // buffer known to be zero
 };
 
 // [lo, hi) of n items for thread t of T (contiguous, fixed).

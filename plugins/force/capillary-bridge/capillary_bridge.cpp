@@ -213,9 +213,10 @@ class CapillaryBridge final : public Force<D> {
 #pragma omp barrier
         std::size_t a, b;
         thread_range(n, t, T, a, b);
-        scratch_.reduce(f, a, b);
+        scratch_.reduce_and_clear(f, a, b);
       }
     }
+    if (T > 1) scratch_.cleared();  // every particle's range was reduced: the buffers are zero
     if constexpr (Fused)
       for (int t = 0; t < T; ++t)  // in thread order = list order
         for (const Event& e : events_[static_cast<std::size_t>(t)]) {

@@ -143,9 +143,10 @@ class LennardJones final : public Force<D> {
 #pragma omp barrier
         std::size_t a, b;
         thread_range(n, t, T, a, b);
-        scratch_.reduce(f, a, b);
+        scratch_.reduce_and_clear(f, a, b);
       }
     }
+    if (T > 1) scratch_.cleared();  // every particle's range was reduced: the buffers are zero
     if constexpr (EV) {
       double energy = 0, virial = 0;
       for (int t = 0; t < T; ++t) {  // in thread order: reproducible for a fixed count

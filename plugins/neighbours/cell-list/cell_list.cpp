@@ -53,6 +53,7 @@ class CellList final : public NeighbourFinder<D> {
   // costs in.lj (32,000 atoms) 8 % and 2.56e5 atoms 2 %, and saves 80 bytes per atom, which
   // matters only for large systems.
   static constexpr std::size_t compact_from = 100000;
+  static constexpr std::size_t keep_through_sort = std::size_t{32} << 20;  // bytes, see sort_order
   void allow_compact(bool yes) override { compact_allowed_ = yes; }
   bool want_compact(std::size_t n) const {
     return compact_allowed_ && (compact_mode_ == "always" || (compact_mode_ == "auto" && n >= compact_from));
@@ -230,7 +231,13 @@ class CellList final : public NeighbourFinder<D> {
     for (int t = 0; t < T; ++t) {
       examined += examined_[t];
       list_.count += counts_[t];
-      caps_[t] = used_[t] + used_[t] / 16 + 4096;  // room to grow before the next build (else: one more try)
+      // Room to grow before the next build (else: one more try). A region keeps its size while
+      // the build left it at least 1/32 spare and it is at most twice what the build needs:
+      // regions that followed every rise of a liquid's pair count outgrew the block at about
+      // every other build, and each new block costs its page faults and zeroing, serially on
+      // the main thread (in.lj: 4 of the 8 fresh 5-MB blocks of 500 steps).
+      const std::size_t want = used_[t] + used_[t] / 16 + 4096;
+      if (used_[t] + used_[t] / 32 + 2048 > caps_[t] || 2 * want < caps_[t]) caps_[t] = want;
       total_cap += caps_[t];
     }
     if (compact) {
@@ -646,9 +653,17 @@ class CellList final : public NeighbourFinder<D> {
     pencil_gen_ = p.generation() + 1;
     // The list is stale after the reorder: its memory goes before the particle arrays are
     // permuted (each through a temporary as large as itself), so a sort does not raise the
-    // peak. The next build allocates it again at the capacity it had.
-    std::vector<std::uint32_t>().swap(list_.j);
-    std::vector<std::uint16_t>().swap(list_.code);
+    // peak. The next build allocates it again at the capacity it had. A block of at most
+    // keep_through_sort bytes stays (its contents are dropped): there the fixed costs make
+    // the peak, and a fresh block costs page faults and zeroing on the main thread at the next
+    // build (in.lj: the other 4 of the 8 fresh 5-MB blocks of 500 steps).
+    if (list_.j.capacity() * sizeof(std::uint32_t) + list_.code.capacity() * sizeof(std::uint16_t) <= keep_through_sort) {
+      list_.j.clear();
+      list_.code.clear();
+    } else {
+      std::vector<std::uint32_t>().swap(list_.j);
+      std::vector<std::uint16_t>().swap(list_.code);
+    }
     list_.offset.clear();
     list_.image.clear();
     list_.count = 0;
