@@ -26,6 +26,10 @@ set_tests_properties(physics.lj-forces.portable PROPERTIES ENVIRONMENT MODMD_NO_
 # the compact list form's portable decoding (against the plain form)
 add_test(NAME physics.cell-list.compact-portable COMMAND test_cell_list --test-case=compact*)
 set_tests_properties(physics.cell-list.compact-portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
+# the exact rebuild test against all-pair forces with the portable kernels (which take listed-plain
+# pairs without minimum image, as the test of a wrongly kept image needs)
+add_test(NAME physics.cell-list.rebuild-portable COMMAND test_cell_list "--test-case=rebuild = exact*")
+set_tests_properties(physics.cell-list.rebuild-portable PROPERTIES ENVIRONMENT MODMD_NO_AVX512=1)
 
 # the cell tiling's translation-invariant stencil against its per-cell table (plugin sources)
 add_executable(test_tiling test_tiling.cpp ${PROJECT_SOURCE_DIR}/plugins/neighbours/cell-list/tiling.cpp

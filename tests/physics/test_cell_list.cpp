@@ -183,6 +183,192 @@ steps = 300
   for (const auto& pr : within_rc) CHECK(got.count(pr) == 1);
 }
 
+// The reference of the rebuild tests: 12-6 LJ forces (epsilon = sigma = 1, truncated at r_c)
+// summed over every pair within r_c, found through a grid of cells at least r_c wide with the
+// exact minimum image (no list, no skin, no rebuild rule).
+std::vector<Vec<3>> lj_forces_all_pairs(const Particles<3>& p, const Box<3>& box, double rc) {
+  const std::size_t n = p.size();
+  std::array<int, 3> g;
+  for (int k = 0; k < 3; ++k) g[k] = std::max(1, int(std::floor(box.length(k) / rc)));
+  auto cell = [&](const Vec<3>& x, int k) {
+    const double L = box.length(k);
+    const double u = x[k] - L * std::floor(x[k] / L);
+    return std::min(g[k] - 1, int(u / L * g[k]));
+  };
+  std::vector<std::vector<std::size_t>> cells(std::size_t(g[0]) * g[1] * g[2]);
+  for (std::size_t i = 0; i < n; ++i)
+    cells[(std::size_t(cell(p.x[i], 2)) * g[1] + cell(p.x[i], 1)) * g[0] + cell(p.x[i], 0)].push_back(i);
+  std::vector<Vec<3>> f(n, Vec<3>{});
+  for (std::size_t i = 0; i < n; ++i) {
+    std::set<std::size_t> seen;  // (small boxes: a cell can come up twice)
+    const int c0 = cell(p.x[i], 0), c1 = cell(p.x[i], 1), c2 = cell(p.x[i], 2);
+    for (int a = -1; a <= 1; ++a)
+      for (int b = -1; b <= 1; ++b)
+        for (int c = -1; c <= 1; ++c) {
+          const std::size_t id = (std::size_t((c2 + c + g[2]) % g[2]) * g[1] + (c1 + b + g[1]) % g[1]) * g[0] +
+                                 (c0 + a + g[0]) % g[0];
+          if (!seen.insert(id).second) continue;
+          for (std::size_t j : cells[id]) {
+            if (j == i) continue;
+            const Vec<3> d = box.displacement_exact(p.x[i], p.x[j]);
+            const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            if (r2 >= rc * rc) continue;
+            const double s6 = 1.0 / (r2 * r2 * r2);
+            const double fr = 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
+            for (int k = 0; k < 3; ++k) f[i][k] += fr * d[k];
+          }
+        }
+  }
+  return f;
+}
+// Runs `scene` and compares the forces after every step with lj_forces_all_pairs; returns the
+// list builds.
+std::uint64_t check_forces_every_step(const std::string& scene, const std::vector<std::string>& overrides,
+                                      std::uint64_t& steps_checked) {
+  Simulation<3> sim(test::scene_from(scene, overrides));
+  sim.initialize();
+  RunOptions opts;
+  double worst = 0;
+  steps_checked = 0;
+  opts.on_scalar = [&](const std::string& name, std::uint64_t, double, double) {
+    if (name != "temperature") return;
+    const auto& p = sim.particles();
+    const auto want = lj_forces_all_pairs(p, sim.box(), 2.5);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (int k = 0; k < 3; ++k) worst = std::max(worst, std::fabs(p.f[i][k] - want[i][k]) / (1.0 + std::fabs(want[i][k])));
+    ++steps_checked;
+  };
+  const auto sum = sim.run(opts);
+  CHECK(worst < 1e-9);
+  return sum.neighbour_builds;
+}
+std::string hot_melt_scene(int cells, int steps, int threads) {
+  return fmt::format(R"(
+[[init]]
+plugin = "lattice"
+lattice = "fcc"
+cells = [{0}, {0}, {0}]
+density = 0.8442
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 3.0
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[[analyzer]]
+plugin = "thermo"
+every = 1
+[output]
+trajectory_every = 0
+[run]
+steps = {1}
+threads = {2}
+)",
+                     cells, steps, threads);
+}
+
+TEST_CASE("rebuild = exact: the forces equal an all-pairs sum after every step, with fewer builds than half-skin") {
+  // A hot LJ melt (T = 3) from fcc: 256 atoms (box 6.7, 2.4 list radii), 500 atoms, and 8788
+  // atoms on 2 threads (the threaded passes of the check). Reference: lj_forces_all_pairs.
+  struct Case {
+    int cells, steps, threads;
+  };
+  for (const Case c : {Case{4, 300, 1}, Case{5, 300, 1}, Case{13, 60, 2}}) {
+    CAPTURE(c.cells);
+    std::uint64_t checked = 0;
+    const auto exact = check_forces_every_step(hot_melt_scene(c.cells, c.steps, c.threads), {}, checked);
+    CHECK(checked == std::uint64_t(c.steps) + 1);
+    const auto half = check_forces_every_step(hot_melt_scene(c.cells, c.steps, c.threads),
+                                              {"neighbours.rebuild=\"half-skin\""}, checked);
+    CHECK(checked == std::uint64_t(c.steps) + 1);
+    CAPTURE(exact);
+    CAPTURE(half);
+    CHECK(exact > 1);
+    CHECK(double(exact) < 0.85 * double(half));  // the point of the exact test: fewer builds
+  }
+}
+
+TEST_CASE("rebuild = exact: a pair that closes the skin while neither moved the skin is caught") {
+  // Two particles 2.81 apart (list radius 2.8: not listed) approach along x, one twice as fast:
+  // after 11 steps of 0.02 + 0.01 they are 2.48 apart, within the cutoff 2.5, while the faster
+  // has moved 0.22 (more than skin/2, less than the skin) and the slower 0.11. Only the pair
+  // test can see it. Reference: lj_forces_all_pairs after every step.
+  const std::string scene = R"(
+[box]
+lengths = [20, 20, 20]
+[[init]]
+plugin = "particles"
+positions = [5, 10, 10, 7.81, 10, 10]
+velocities = [4, 0, 0, -2, 0, 0]
+[neighbours]
+plugin = "cell-list"
+sort_every = 0
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[[analyzer]]
+plugin = "thermo"
+every = 1
+[output]
+trajectory_every = 0
+[run]
+steps = 14
+)";
+  std::uint64_t checked = 0;
+  const auto exact = check_forces_every_step(scene, {}, checked);
+  CHECK(checked == 15);
+  CHECK(exact == 2);  // step 0 and the step the pair came within r_c (half-skin: also at step 8)
+  const auto half = check_forces_every_step(scene, {"neighbours.rebuild=\"half-skin\""}, checked);
+  CHECK(half == 2);
+  // 10 steps: the pair is still beyond r_c; half-skin rebuilt at step 8, exact not at all
+  CHECK(check_forces_every_step(scene, {"run.steps=10"}, checked) == 1);
+  CHECK(check_forces_every_step(scene, {"run.steps=10", "neighbours.rebuild=\"half-skin\""}, checked) == 2);
+}
+
+TEST_CASE("rebuild = exact: a pair listed without minimum image that gets a nearer image is caught") {
+  // A box of 2 list radii (5.6): A at x = 0.05 and B at 2.79 are listed with their plain
+  // difference (2.74 < L/2). A moves -x by 0.02 per step, B +x by 0.01: after 13 steps the
+  // plain difference is 3.13 > L/2 and the image across the face is 2.47 apart, within the
+  // cutoff, while A has moved 0.26 (less than the skin). The force loop takes listed-plain pairs
+  // without minimum image, so the list must be rebuilt. Reference: lj_forces_all_pairs.
+  const std::string scene = R"(
+[box]
+lengths = [5.6, 5.6, 5.6]
+[[init]]
+plugin = "particles"
+positions = [0.05, 2.8, 2.8, 2.79, 2.8, 2.8]
+velocities = [-4, 0, 0, 2, 0, 0]
+[neighbours]
+plugin = "cell-list"
+sort_every = 0
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[[analyzer]]
+plugin = "thermo"
+every = 1
+[output]
+trajectory_every = 0
+[run]
+steps = 14
+)";
+  std::uint64_t checked = 0;
+  CHECK(check_forces_every_step(scene, {}, checked) == 2);
+  CHECK(checked == 15);
+  // (the build counts matter here: the AVX-512 kernel takes the minimum image of a whole chunk
+  // of 8 that reaches a row's cross-face part, this pair's too, so only the portable kernel's
+  // forces show a missed rebuild; MODMD_NO_AVX512=1 runs it)
+  CHECK(check_forces_every_step(scene, {"run.steps=11"}, checked) == 1);  // (half-skin: a rebuild at step 8)
+}
+
 TEST_CASE("re-sorting by cell keeps ids and physics (up to summation order)") {
   const std::string scene = R"(
 [[init]]

@@ -37,7 +37,7 @@ class Box {
   }
 
   // Minimum image of a displacement with |d| < 8 L (positions are wrapped at every neighbour
-  // list rebuild and move less than skin/2 in between). round(d/L) = trunc(d/L + 8.5) - 8 there:
+  // list rebuild and move less than the skin in between). round(d/L) = trunc(d/L + 8.5) - 8 there:
   // a truncating conversion, branch-free and available without SSE4.1 (std::nearbyint would be
   // a library call in a portable build). Non-periodic axes have Lp = 0.
   void minimum_image(Vec<D>& d) const {

@@ -1,8 +1,10 @@
 // Linked cells building a half Verlet list with a skin (digest section 2). Cells of side
 // >= (r_c + skin) / 3, so every partner within the list radius lies within three cells; each
 // unordered pair of cells is visited once (from the lower cell index), each pair of particles
-// within one cell once (i < j). The list is rebuilt when some particle has moved more
-// than skin/2 since the last build (then no pair can have come from beyond the list radius).
+// within one cell once (i < j). The list is rebuilt when a pair closer than the cutoff is
+// missing from it (rebuild = "exact": checked only for the particles that moved more than
+// skin/2 since the last build, list_still_exact) or as soon as some particle has moved more
+// than skin/2 (rebuild = "half-skin": then no pair can have come from beyond the list radius).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -33,6 +35,7 @@ class CellList final : public NeighbourFinder<D> {
         cells_mode_(p.string("mode") == "cells"),
         compact_mode_(p.string("compact")),
         sort_every_(p.integer("sort_every")),
+        exact_rebuild_(p.string("rebuild") == "exact"),
         pencil_particles_(p.number("pencil_particles")) {
     const std::string name = p.has("geometry") ? p.string("geometry") : cells::geometries<D>().front().name;
     std::string known;
@@ -46,6 +49,7 @@ class CellList final : public NeighbourFinder<D> {
   }
 
   double setup(const SetupContext<D>&, double cutoff) override {
+    cutoff_ = cutoff;
     list_.radius = cutoff + skin_;
     return list_.radius;
   }
@@ -61,27 +65,193 @@ class CellList final : public NeighbourFinder<D> {
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
     if (cells_mode_ || !built_ || p.generation() != generation_ || box.lengths() != box_.lengths()) return true;
-    return moved_too_far(p, box, 0.5 * skin_);
+    const std::size_t n = p.size();
+    if (position_.size() != n) return true;
+    // One pass: the largest displacement since the build, and (rebuild = "exact") the movers,
+    // the particles that moved more than skin/2, each thread those of its range.
+    const double h2 = 0.25 * skin_ * skin_;
+    const double big2 = h2 * (1 - 1e-9);  // (movers: leaning towards more of them)
+    const std::size_t cap = exact_rebuild_ ? 64 + n / 64 : 0;  // movers worth examining (else: rebuild)
+    const Vec<D>* x = p.x.data();
+    const std::uint32_t* pos = position_.data();
+    std::array<const double*, D> xs;
+    for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
+    const int T = n >= 8192 ? thread_count() : 1;
+    if (movers_.size() < static_cast<std::size_t>(T)) movers_.resize(static_cast<std::size_t>(T));
+    double m2 = 0;  // (the largest of the squares: the same for every thread count)
+    bool over = false;
+#pragma omp parallel num_threads(T) if (T > 1) reduction(max : m2) reduction(|| : over)
+    {
+      const int t = T > 1 ? thread_index() : 0;
+      auto& mv = movers_[static_cast<std::size_t>(t)];
+      mv.clear();
+      std::size_t i0, i1;
+      thread_range(n, t, T, i0, i1);
+      for (std::size_t i = i0; i < i1; ++i) {
+        Vec<D> x0;
+        for (int k = 0; k < D; ++k) x0[k] = xs[k][pos[i]];
+        const Vec<D> d = box.displacement(x[i], x0);
+        const double d2 = dot<D>(d, d);
+        m2 = std::max(m2, d2);
+        if (d2 > big2) [[unlikely]] {
+          if (mv.size() < cap) mv.push_back(static_cast<std::uint32_t>(i));
+          else over = true;
+        }
+      }
+    }
+    if (m2 <= h2) return false;  // no pair can have closed the skin
+    if (!exact_rebuild_ || over) return true;
+    auto& all = movers_[0];
+    for (int t = 1; t < T; ++t) all.insert(all.end(), movers_[static_cast<std::size_t>(t)].begin(), movers_[static_cast<std::size_t>(t)].end());
+    if (all.size() > cap) return true;
+    return !list_still_exact(p, box, std::sqrt(m2), all);
   }
   // Some particle moved more than `limit` since the last build.
   bool moved_too_far(const Particles<D>& p, const Box<D>& box, double limit) const {
-    const double lim2 = limit * limit;
+    if (position_.size() != p.size()) return true;
+    return largest_displacement2(p, box) > limit * limit;
+  }
+  // The largest squared displacement of a particle since the last build (position_ is sized).
+  double largest_displacement2(const Particles<D>& p, const Box<D>& box) const {
     const std::size_t n = p.size();
-    if (position_.size() != n) return true;
     // the positions at the last build are the builder's cell-ordered copy: xs_[k][position_[i]]
     const Vec<D>* x = p.x.data();
     const std::uint32_t* pos = position_.data();
     std::array<const double*, D> xs;
     for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
-    int moved = 0;  // no early exit: the loop splits over the threads
-#pragma omp parallel for schedule(static) reduction(| : moved) if (n >= 8192)
+    double m2 = 0;  // (the largest of the squares: the same for every thread count)
+#pragma omp parallel for schedule(static) reduction(max : m2) if (n >= 8192)
     for (std::size_t i = 0; i < n; ++i) {
       Vec<D> x0;
       for (int k = 0; k < D; ++k) x0[k] = xs[k][pos[i]];
       const Vec<D> d = box.displacement(x[i], x0);
-      moved |= dot<D>(d, d) > lim2;
+      m2 = std::max(m2, dot<D>(d, d));
     }
-    return moved != 0;
+    return m2;
+  }
+
+  // The exact rebuild test (rebuild = "exact"), once some particle has moved more than skin/2
+  // (dmax: the largest displacement since the build): does the list still hold every pair now
+  // closer than the cutoff r_c, each with an image the force loops get right? A pair missing
+  // from the list was at least r = r_c + skin apart at the build, so it is closer than r_c now
+  // only if its displacements add up to more than the skin; and a pair listed as plain (no
+  // minimum image) can have a nearer image now only then too (the box is at least 2 r long).
+  // Either way one of the two has moved more than skin/2: a "mover". So each mover's present
+  // neighbours within r_c are looked up in the build's cells (each within r_c + dmax of the
+  // mover's present position at the build) and checked: closer than r at the build (then the
+  // build listed the pair), and if listed plain, its plain difference still within half a box
+  // length on every periodic axis. The comparisons lean towards a rebuild by a relative 1e-9.
+  // A rebuild is also called when dmax exceeds the skin or the movers get too many to examine
+  // cheaply. The answer depends on the positions alone, not on the thread count.
+  bool list_still_exact(const Particles<D>& p, const Box<D>& box, double dmax, const std::vector<std::uint32_t>& all) {
+    if (dmax > skin_) return false;
+    const double tol = 1e-9;
+    const Vec<D>* x = p.x.data();
+    const std::uint32_t* pos = position_.data();
+    const int T = p.size() >= 8192 ? thread_count() : 1;
+    const double rc2 = cutoff_ * cutoff_ * (1 + tol), r2 = list_.radius * list_.radius * (1 - tol);
+    Vec<D> half_L;  // as the build had it
+    for (int k = 0; k < D; ++k)
+      half_L[k] = box_.periodic(k) ? 0.5 * box_.length(k) : std::numeric_limits<double>::infinity();
+    // The cells to look in: the conventional cells within reach of the mover (the cells of a
+    // geometry with a basis reach up to a conventional diagonal beyond their own one).
+    const Vec<D>& A = tiling_.conventional_cell();
+    const Vec<D>& org = tiling_.origin();
+    const auto& grid = tiling_.grid();
+    const int nb = static_cast<int>(tiling_.basis_count());
+    const double reach = cutoff_ * (1 + tol) + dmax + (tiling_.simple() ? 0.0 : std::sqrt(dot<D>(A, A)));
+    const std::size_t M = all.size();
+    bool bad = false;
+#pragma omp parallel for schedule(static, 4) reduction(|| : bad) if (T > 1 && M >= 16)
+    for (std::size_t q = 0; q < M; ++q) {
+      if (bad) continue;
+      const std::uint32_t a = all[q];
+      const std::uint32_t ma = pos[a];
+      // the conventional cells within reach: per axis the first (unwrapped) and how many
+      std::array<int, D> lo, cnt;
+      for (int k = 0; k < D; ++k) {
+        lo[k] = static_cast<int>(std::floor((x[a][k] - org[k] - reach) / A[k]));
+        int hi = static_cast<int>(std::floor((x[a][k] - org[k] + reach) / A[k]));
+        if (box_.periodic(k)) {
+          if (hi - lo[k] + 1 >= grid[k]) lo[k] = 0, hi = grid[k] - 1;  // the whole axis, each cell once
+        } else {
+          lo[k] = std::max(lo[k], 0), hi = std::min(hi, grid[k] - 1);
+        }
+        cnt[k] = hi - lo[k] + 1;
+      }
+      // one pass per row of cells along axis 0 (all its basis sites): within a pencil a run of
+      // consecutive indices, so its particles are one range of the cell order
+      std::size_t rows = 1;
+      for (int k = 1; k < D; ++k) rows *= static_cast<std::size_t>(std::max(cnt[k], 0));
+      if (cnt[0] <= 0) rows = 0;
+      for (std::size_t o = 0; o < rows && !bad; ++o) {
+        std::array<int, D> cc;
+        double gap2 = 0;  // from the mover to the row's box across axes 1 .. D-1 (unwrapped)
+        std::size_t oo = o;
+        for (int k = 1; k < D; ++k) {
+          const int u = lo[k] + static_cast<int>(oo % static_cast<std::size_t>(cnt[k]));
+          oo /= static_cast<std::size_t>(cnt[k]);
+          if (cnt[k] < grid[k] || !box_.periodic(k)) {
+            const double b0 = org[k] + u * A[k], b1 = b0 + A[k];
+            const double g = std::max({0.0, b0 - x[a][k], x[a][k] - b1});
+            gap2 += g * g;
+          }
+          cc[k] = box_.periodic(k) ? ((u % grid[k]) + grid[k]) % grid[k] : u;
+        }
+        if (gap2 > reach * reach) continue;
+        // the row's cells along axis 0 within reach, in pieces that do not wrap
+        int u0 = lo[0], u1 = lo[0] + cnt[0] - 1;
+        if (cnt[0] < grid[0] || !box_.periodic(0)) {
+          const double w = std::sqrt(reach * reach - gap2);
+          u0 = std::max(u0, static_cast<int>(std::floor((x[a][0] - org[0] - w) / A[0])));
+          u1 = std::min(u1, static_cast<int>(std::floor((x[a][0] - org[0] + w) / A[0])));
+        }
+        for (int s0 = u0; s0 <= u1 && !bad;) {
+          const int w0 = box_.periodic(0) ? ((s0 % grid[0]) + grid[0]) % grid[0] : s0;
+          const int len = std::min(u1 - s0 + 1, grid[0] - w0);  // up to the box's face
+          cc[0] = w0;
+          const std::uint32_t c0 = tiling_.index(cc, 0);
+          cc[0] = w0 + len - 1;
+          const std::uint32_t c1 = tiling_.index(cc, nb - 1);
+          s0 += len;
+          // (a row crossing a pencil face is not one run: then cell by cell)
+          const bool run = c1 - c0 + 1 == static_cast<std::uint32_t>(len * nb);
+          for (int piece = 0; piece < (run ? 1 : len * nb) && !bad; ++piece) {
+            std::uint32_t m0, m1;
+            if (run) {
+              m0 = start_[c0], m1 = start_[c1 + 1];
+            } else {
+              cc[0] = w0 + piece / nb;
+              const std::uint32_t c = tiling_.index(cc, piece % nb);
+              m0 = start_[c], m1 = start_[c + 1];
+            }
+            for (std::uint32_t m = m0; m < m1; ++m) {
+              const std::uint32_t j = members_[m];
+              Vec<D> dn;
+              for (int k = 0; k < D; ++k) dn[k] = x[a][k] - x[j][k];
+              Vec<D> dm = dn;
+              box.minimum_image(dm);
+              if (j == a || dot<D>(dm, dm) >= rc2) continue;  // beyond the cutoff now
+              Vec<D> db;
+              bool plain = true;  // as the build computed it
+              for (int k = 0; k < D; ++k) {
+                db[k] = xs_[k][ma] - xs_[k][m];
+                plain &= std::fabs(db[k]) <= half_L[k];
+              }
+              box_.minimum_image(db);
+              bool miss = !(dot<D>(db, db) < r2);  // not in the list
+              if (plain)  // listed without minimum image: its plain difference must still be the nearest image
+                for (int k = 0; k < D; ++k) miss |= !(std::fabs(dn[k]) < half_L[k] * (1 - tol));
+              if (miss) {
+                bad = true;
+                break;
+              }
+            }
+          }
+        }
+      }
+    }
+    return !bad;
   }
 
   // The bounding box of n positions (x(i, k): coordinate k of position i) on the open axes of
@@ -631,10 +801,11 @@ class CellList final : public NeighbourFinder<D> {
   void sort_order(const Particles<D>& p, std::vector<std::uint32_t>& order) override {
     order.clear();
     // Only shortly before the list needs rebuilding anyway: the reorder forces a build, which
-    // then replaces the one that was due. The rebuild comes when some particle has moved skin/2
-    // (checked after the drift of a step, this check is before it): the sort waits until some
-    // particle has moved 3/4 of that, a step or two before the rebuild on a liquid's
-    // schedule. Until then nothing is sorted.
+    // then replaces the one that was due. The half-skin rebuild comes when some particle has
+    // moved skin/2 (checked after the drift of a step, this check is before it): the sort waits
+    // until some particle has moved 3/4 of that, a step or two before the rebuild on a liquid's
+    // schedule (the exact test rebuilds a few steps later: then the sort's build comes a few
+    // steps early, once in sort_every builds). Until then nothing is sorted.
     // (the cells of the last build must be at hand: not so after a restart, until its first build)
     const std::size_t ncell = tiling_.cells();
     if (members_.size() != p.size() || p.generation() != generation_ || ncell == 0 || start_.size() != ncell + 1 ||
@@ -681,6 +852,9 @@ class CellList final : public NeighbourFinder<D> {
   std::string compact_mode_;
   bool compact_allowed_ = false;
   std::int64_t sort_every_ = 0;
+  bool exact_rebuild_ = true;
+  double cutoff_ = 0;  // the largest pair cutoff (setup)
+  std::vector<std::vector<std::uint32_t>> movers_;  // per thread (list_still_exact)
   double pencil_particles_ = 16384;
   std::uint64_t sorted_at_ = 0;
   // first index of each pencil in the particle order of the last sort, and the end (empty: one
@@ -726,6 +900,11 @@ MODMD_PLUGIN(modmd::PluginManifest{
                          "store the list as 16-bit differences (2 bytes per pair instead of 4) when every pair force "
                          "reads that form: always, never, or auto (from 100000 particles on)",
                          {"auto", "always", "never"}),
+     modmd::param_string("rebuild", "exact",
+                         "when to rebuild the list (mode = verlet): exact, once a pair closer than the cutoff is "
+                         "missing (or would get the wrong image), checked only for particles beyond skin/2; "
+                         "half-skin, as soon as some particle has moved skin/2 (LAMMPS' check yes)",
+                         {"exact", "half-skin"}),
      modmd::param_int("sort_every", 20,
                       "re-sort the particles into pencil order at the first list rebuild and then every N builds "
                       "(at a build that was due anyway; 0: never)",

@@ -74,6 +74,10 @@ class Tiling {
   const std::array<int, D>& grid() const { return n_; }
   std::size_t basis_count() const { return geom_.basis.size(); }
   const Vec<D>& conventional_cell() const { return A_; }  // actual edge lengths
+  // Lower corner of the tiled region: conventional cell cc spans origin + cc A .. origin + (cc + 1) A.
+  const Vec<D>& origin() const { return origin_; }
+  // One site per conventional cell, at its centre: the cells are the conventional cells.
+  bool simple() const { return simple_; }
   // Scale at which the one ring suffices, in units of the list radius (for docs and tests).
   double one_ring_scale() const { return one_ring_; }
 
