@@ -71,7 +71,7 @@ class CellList final : public NeighbourFinder<D> {
     // the particles that moved more than skin/2, each thread those of its range.
     const double h2 = 0.25 * skin_ * skin_;
     const double big2 = h2 * (1 - 1e-9);  // (movers: leaning towards more of them)
-    const std::size_t cap = exact_rebuild_ ? 64 + n / 64 : 0;  // movers worth examining (else: rebuild)
+    const std::size_t cap = exact_rebuild_ ? 64 + n / 256 : 0;  // movers worth examining (else: rebuild)
     const Vec<D>* x = p.x.data();
     const std::uint32_t* pos = position_.data();
     std::array<const double*, D> xs;
