@@ -68,19 +68,40 @@ class CellList final : public NeighbourFinder<D> {
     const std::size_t n = p.size();
     if (position_.size() != n) return true;
     // One pass: the largest displacement since the build, and (rebuild = "exact") the movers,
-    // the particles that moved more than skin/2, each thread those of its range.
+    // the particles that moved more than skin/2.
     const double h2 = 0.25 * skin_ * skin_;
-    const double big2 = h2 * (1 - 1e-9);  // (movers: leaning towards more of them)
     const std::size_t cap = exact_rebuild_ ? 64 + n / 256 : 0;  // movers worth examining (else: rebuild)
+    bool over = false;
+    const double m2 = scan_displacements(p, box, h2 * (1 - 1e-9), cap, over);  // (movers: leaning towards more)
+    if (m2 <= h2) return false;  // no pair can have closed the skin
+    if (!exact_rebuild_ || over) return true;
+    auto& all = movers_[0];
+    for (std::size_t t = 1; t < movers_.size(); ++t) all.insert(all.end(), movers_[t].begin(), movers_[t].end());
+    if (all.size() > cap) return true;
+    return !list_still_exact(p, box, std::sqrt(m2), all);
+  }
+  // Some particle moved more than `limit` since the last build.
+  bool moved_too_far(const Particles<D>& p, const Box<D>& box, double limit) {
+    if (position_.size() != p.size()) return true;
+    bool over = false;
+    return scan_displacements(p, box, std::numeric_limits<double>::infinity(), 0, over) > limit * limit;
+  }
+  // One pass over the displacements since the last build (position_ is sized): returns the
+  // largest square (the same for every thread count); with cap > 0 also the particles whose
+  // square exceeds big2, thread t those of its range into movers_[t], up to cap each (over:
+  // there were more). movers_ gets one entry per thread.
+  double scan_displacements(const Particles<D>& p, const Box<D>& box, double big2, std::size_t cap, bool& over) {
+    const std::size_t n = p.size();
+    // the positions at the last build are the builder's cell-ordered copy: xs_[k][position_[i]]
     const Vec<D>* x = p.x.data();
     const std::uint32_t* pos = position_.data();
     std::array<const double*, D> xs;
     for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
     const int T = n >= 8192 ? thread_count() : 1;
-    if (movers_.size() < static_cast<std::size_t>(T)) movers_.resize(static_cast<std::size_t>(T));
-    double m2 = 0;  // (the largest of the squares: the same for every thread count)
-    bool over = false;
-#pragma omp parallel num_threads(T) if (T > 1) reduction(max : m2) reduction(|| : over)
+    movers_.resize(static_cast<std::size_t>(T));
+    double m2 = 0;
+    bool more = false;
+#pragma omp parallel num_threads(T) if (T > 1) reduction(max : m2) reduction(|| : more)
     {
       const int t = T > 1 ? thread_index() : 0;
       auto& mv = movers_[static_cast<std::size_t>(t)];
@@ -95,38 +116,11 @@ class CellList final : public NeighbourFinder<D> {
         m2 = std::max(m2, d2);
         if (d2 > big2) [[unlikely]] {
           if (mv.size() < cap) mv.push_back(static_cast<std::uint32_t>(i));
-          else over = true;
+          else more = true;
         }
       }
     }
-    if (m2 <= h2) return false;  // no pair can have closed the skin
-    if (!exact_rebuild_ || over) return true;
-    auto& all = movers_[0];
-    for (int t = 1; t < T; ++t) all.insert(all.end(), movers_[static_cast<std::size_t>(t)].begin(), movers_[static_cast<std::size_t>(t)].end());
-    if (all.size() > cap) return true;
-    return !list_still_exact(p, box, std::sqrt(m2), all);
-  }
-  // Some particle moved more than `limit` since the last build.
-  bool moved_too_far(const Particles<D>& p, const Box<D>& box, double limit) const {
-    if (position_.size() != p.size()) return true;
-    return largest_displacement2(p, box) > limit * limit;
-  }
-  // The largest squared displacement of a particle since the last build (position_ is sized).
-  double largest_displacement2(const Particles<D>& p, const Box<D>& box) const {
-    const std::size_t n = p.size();
-    // the positions at the last build are the builder's cell-ordered copy: xs_[k][position_[i]]
-    const Vec<D>* x = p.x.data();
-    const std::uint32_t* pos = position_.data();
-    std::array<const double*, D> xs;
-    for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
-    double m2 = 0;  // (the largest of the squares: the same for every thread count)
-#pragma omp parallel for schedule(static) reduction(max : m2) if (n >= 8192)
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec<D> x0;
-      for (int k = 0; k < D; ++k) x0[k] = xs[k][pos[i]];
-      const Vec<D> d = box.displacement(x[i], x0);
-      m2 = std::max(m2, dot<D>(d, d));
-    }
+    over = more;
     return m2;
   }
 
