@@ -292,6 +292,91 @@ TEST_CASE("rebuild = exact: the forces equal an all-pairs sum after every step, 
   }
 }
 
+// The same in any dimension, all pairs directly (small systems).
+template <int D>
+std::vector<Vec<D>> lj_forces_brute(const Particles<D>& p, const Box<D>& box, double rc) {
+  std::vector<Vec<D>> f(p.size(), Vec<D>{});
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      if (j == i) continue;
+      const Vec<D> d = box.displacement_exact(p.x[i], p.x[j]);
+      double r2 = 0;
+      for (int k = 0; k < D; ++k) r2 += d[k] * d[k];
+      if (r2 >= rc * rc) continue;
+      const double s6 = 1.0 / (r2 * r2 * r2);
+      const double fr = 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
+      for (int k = 0; k < D; ++k) f[i][k] += fr * d[k];
+    }
+  return f;
+}
+template <int D>
+std::uint64_t check_forces_brute_every_step(const std::string& scene, const std::vector<std::string>& overrides) {
+  Simulation<D> sim(test::scene_from(scene, overrides));
+  sim.initialize();
+  RunOptions opts;
+  double worst = 0;
+  opts.on_scalar = [&](const std::string& name, std::uint64_t, double, double) {
+    if (name != "temperature") return;
+    const auto& p = sim.particles();
+    const auto want = lj_forces_brute<D>(p, sim.box(), 2.5);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (int k = 0; k < D; ++k) worst = std::max(worst, std::fabs(p.f[i][k] - want[i][k]) / (1.0 + std::fabs(want[i][k])));
+  };
+  const auto sum = sim.run(opts);
+  CHECK(worst < 1e-9);
+  return sum.neighbour_builds;
+}
+
+TEST_CASE("rebuild = exact: 2D and cells with a basis (hexagonal, truncated octahedra), forces of all pairs") {
+  // Hot LJ melts in 2D (hexagonal lattice, 432 particles) and 3D (500 atoms), cell geometries
+  // with one site per cell and with two (the test's search reaches a conventional diagonal
+  // further there). Reference: lj_forces_brute after every step.
+  const std::string s2 = R"(
+[system]
+dimension = 2
+[[init]]
+plugin = "lattice"
+lattice = "hexagonal"
+cells = [18, 12]
+density = 0.7
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 2.0
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[[analyzer]]
+plugin = "thermo"
+every = 1
+[output]
+trajectory_every = 0
+[run]
+steps = 300
+)";
+  for (const char* g : {"square", "hexagonal"}) {
+    CAPTURE(g);
+    const auto exact = check_forces_brute_every_step<2>(s2, {std::string("neighbours.geometry=\"") + g + "\""});
+    const auto half = check_forces_brute_every_step<2>(
+        s2, {std::string("neighbours.geometry=\"") + g + "\"", "neighbours.rebuild=\"half-skin\""});
+    CAPTURE(exact);
+    CAPTURE(half);
+    CHECK(exact < half);
+  }
+  for (const char* g : {"truncated-octahedral", "hex-prism"}) {
+    CAPTURE(g);
+    const auto exact = check_forces_brute_every_step<3>(hot_melt_scene(5, 200, 1), {std::string("neighbours.geometry=\"") + g + "\""});
+    const auto half = check_forces_brute_every_step<3>(
+        hot_melt_scene(5, 200, 1), {std::string("neighbours.geometry=\"") + g + "\"", "neighbours.rebuild=\"half-skin\""});
+    CAPTURE(exact);
+    CAPTURE(half);
+    CHECK(exact < half);
+  }
+}
+
 TEST_CASE("rebuild = exact: a pair that closes the skin while neither moved the skin is caught") {
   // Two particles 2.81 apart (list radius 2.8: not listed) approach along x, one twice as fast:
   // after 11 steps of 0.02 + 0.01 they are 2.48 apart, within the cutoff 2.5, while the faster
