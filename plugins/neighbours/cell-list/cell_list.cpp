@@ -139,113 +139,124 @@ class CellList final : public NeighbourFinder<D> {
   // cheaply. The answer depends on the positions alone, not on the thread count.
   bool list_still_exact(const Particles<D>& p, const Box<D>& box, double dmax, const std::vector<std::uint32_t>& all) {
     if (dmax > skin_) return false;
-    const double tol = 1e-9;
-    const Vec<D>* x = p.x.data();
-    const std::uint32_t* pos = position_.data();
+    ExactTest e;
+    e.x = p.x.data();
+    e.box = &box;
+    e.rc2 = cutoff_ * cutoff_ * (1 + e.tol);
+    e.r2 = list_.radius * list_.radius * (1 - e.tol);
+    for (int k = 0; k < D; ++k)  // as the build had it
+      e.half_L[k] = box_.periodic(k) ? 0.5 * box_.length(k) : std::numeric_limits<double>::infinity();
+    // the conventional cells within reach of a mover (the cells of a geometry with a basis
+    // reach up to a conventional diagonal beyond their own one)
+    const Vec<D>& A = tiling_.conventional_cell();
+    e.reach = cutoff_ * (1 + e.tol) + dmax + (tiling_.simple() ? 0.0 : std::sqrt(dot<D>(A, A)));
     const int T = p.size() >= 8192 ? thread_count() : 1;
-    const double rc2 = cutoff_ * cutoff_ * (1 + tol), r2 = list_.radius * list_.radius * (1 - tol);
-    Vec<D> half_L;  // as the build had it
-    for (int k = 0; k < D; ++k)
-      half_L[k] = box_.periodic(k) ? 0.5 * box_.length(k) : std::numeric_limits<double>::infinity();
-    // The cells to look in: the conventional cells within reach of the mover (the cells of a
-    // geometry with a basis reach up to a conventional diagonal beyond their own one).
+    const std::size_t M = all.size();
+    bool bad = false;
+#pragma omp parallel for schedule(static, 4) reduction(|| : bad) if (T > 1 && M >= 16)
+    for (std::size_t q = 0; q < M; ++q)
+      if (!bad) bad = !mover_kept(e, all[q]);
+    return !bad;
+  }
+  struct ExactTest {
+    const Vec<D>* x;  // present positions
+    const Box<D>* box;
+    double tol = 1e-9, rc2 = 0, r2 = 0, reach = 0;
+    Vec<D> half_L{};
+  };
+  // The pairs of mover a with the particles within e.reach of its present position, looked up
+  // in the build's cells one row along axis 0 at a time (all its basis sites: within a pencil
+  // a run of consecutive indices, so its particles are one range of the cell order).
+  bool mover_kept(const ExactTest& e, std::uint32_t a) const {
     const Vec<D>& A = tiling_.conventional_cell();
     const Vec<D>& org = tiling_.origin();
     const auto& grid = tiling_.grid();
     const int nb = static_cast<int>(tiling_.basis_count());
-    const double reach = cutoff_ * (1 + tol) + dmax + (tiling_.simple() ? 0.0 : std::sqrt(dot<D>(A, A)));
-    const std::size_t M = all.size();
-    bool bad = false;
-#pragma omp parallel for schedule(static, 4) reduction(|| : bad) if (T > 1 && M >= 16)
-    for (std::size_t q = 0; q < M; ++q) {
-      if (bad) continue;
-      const std::uint32_t a = all[q];
-      const std::uint32_t ma = pos[a];
-      // the conventional cells within reach: per axis the first (unwrapped) and how many
-      std::array<int, D> lo, cnt;
-      for (int k = 0; k < D; ++k) {
-        lo[k] = static_cast<int>(std::floor((x[a][k] - org[k] - reach) / A[k]));
-        int hi = static_cast<int>(std::floor((x[a][k] - org[k] + reach) / A[k]));
-        if (box_.periodic(k)) {
-          if (hi - lo[k] + 1 >= grid[k]) lo[k] = 0, hi = grid[k] - 1;  // the whole axis, each cell once
-        } else {
-          lo[k] = std::max(lo[k], 0), hi = std::min(hi, grid[k] - 1);
-        }
-        cnt[k] = hi - lo[k] + 1;
+    const Vec<D>& xa = e.x[a];
+    auto wrap = [&](int u, int k) { return box_.periodic(k) ? ((u % grid[k]) + grid[k]) % grid[k] : u; };
+    // per axis the first (unwrapped) conventional cell within reach, and how many
+    std::array<int, D> lo, cnt;
+    std::size_t rows = 1;
+    for (int k = 0; k < D; ++k) {
+      lo[k] = static_cast<int>(std::floor((xa[k] - org[k] - e.reach) / A[k]));
+      int hi = static_cast<int>(std::floor((xa[k] - org[k] + e.reach) / A[k]));
+      if (box_.periodic(k)) {
+        if (hi - lo[k] + 1 >= grid[k]) lo[k] = 0, hi = grid[k] - 1;  // the whole axis, each cell once
+      } else {
+        lo[k] = std::max(lo[k], 0), hi = std::min(hi, grid[k] - 1);
       }
-      // one pass per row of cells along axis 0 (all its basis sites): within a pencil a run of
-      // consecutive indices, so its particles are one range of the cell order
-      std::size_t rows = 1;
-      for (int k = 1; k < D; ++k) rows *= static_cast<std::size_t>(std::max(cnt[k], 0));
-      if (cnt[0] <= 0) rows = 0;
-      for (std::size_t o = 0; o < rows && !bad; ++o) {
-        std::array<int, D> cc;
-        double gap2 = 0;  // from the mover to the row's box across axes 1 .. D-1 (unwrapped)
-        std::size_t oo = o;
-        for (int k = 1; k < D; ++k) {
-          const int u = lo[k] + static_cast<int>(oo % static_cast<std::size_t>(cnt[k]));
-          oo /= static_cast<std::size_t>(cnt[k]);
-          if (cnt[k] < grid[k] || !box_.periodic(k)) {
-            const double b0 = org[k] + u * A[k], b1 = b0 + A[k];
-            const double g = std::max({0.0, b0 - x[a][k], x[a][k] - b1});
-            gap2 += g * g;
-          }
-          cc[k] = box_.periodic(k) ? ((u % grid[k]) + grid[k]) % grid[k] : u;
+      cnt[k] = hi - lo[k] + 1;
+      if (cnt[k] <= 0) return true;
+      if (k > 0) rows *= static_cast<std::size_t>(cnt[k]);
+    }
+    for (std::size_t o = 0; o < rows; ++o) {
+      std::array<int, D> cc;
+      double gap2 = 0;  // from the mover to the row's box across axes 1 .. D-1 (unwrapped)
+      std::size_t oo = o;
+      for (int k = 1; k < D; ++k) {
+        const int u = lo[k] + static_cast<int>(oo % static_cast<std::size_t>(cnt[k]));
+        oo /= static_cast<std::size_t>(cnt[k]);
+        if (cnt[k] < grid[k] || !box_.periodic(k)) {
+          const double b0 = org[k] + u * A[k];
+          const double g = std::max({0.0, b0 - xa[k], xa[k] - b0 - A[k]});
+          gap2 += g * g;
         }
-        if (gap2 > reach * reach) continue;
-        // the row's cells along axis 0 within reach, in pieces that do not wrap
-        int u0 = lo[0], u1 = lo[0] + cnt[0] - 1;
-        if (cnt[0] < grid[0] || !box_.periodic(0)) {
-          const double w = std::sqrt(reach * reach - gap2);
-          u0 = std::max(u0, static_cast<int>(std::floor((x[a][0] - org[0] - w) / A[0])));
-          u1 = std::min(u1, static_cast<int>(std::floor((x[a][0] - org[0] + w) / A[0])));
+        cc[k] = wrap(u, k);
+      }
+      if (gap2 > e.reach * e.reach) continue;
+      // the row's cells along axis 0 within reach, in pieces that do not wrap
+      int u0 = lo[0], u1 = lo[0] + cnt[0] - 1;
+      if (cnt[0] < grid[0] || !box_.periodic(0)) {
+        const double w = std::sqrt(e.reach * e.reach - gap2);
+        u0 = std::max(u0, static_cast<int>(std::floor((xa[0] - org[0] - w) / A[0])));
+        u1 = std::min(u1, static_cast<int>(std::floor((xa[0] - org[0] + w) / A[0])));
+      }
+      for (int s0 = u0; s0 <= u1;) {
+        const int w0 = wrap(s0, 0);
+        const int len = std::min(u1 - s0 + 1, grid[0] - w0);  // up to the box's face
+        s0 += len;
+        cc[0] = w0;
+        const std::uint32_t c0 = tiling_.index(cc, 0);
+        cc[0] = w0 + len - 1;
+        const std::uint32_t c1 = tiling_.index(cc, nb - 1);
+        if (c1 - c0 + 1 == static_cast<std::uint32_t>(len * nb)) {  // one run
+          if (!pairs_kept(e, a, start_[c0], start_[c1 + 1])) return false;
+          continue;
         }
-        for (int s0 = u0; s0 <= u1 && !bad;) {
-          const int w0 = box_.periodic(0) ? ((s0 % grid[0]) + grid[0]) % grid[0] : s0;
-          const int len = std::min(u1 - s0 + 1, grid[0] - w0);  // up to the box's face
-          cc[0] = w0;
-          const std::uint32_t c0 = tiling_.index(cc, 0);
-          cc[0] = w0 + len - 1;
-          const std::uint32_t c1 = tiling_.index(cc, nb - 1);
-          s0 += len;
-          // (a row crossing a pencil face is not one run: then cell by cell)
-          const bool run = c1 - c0 + 1 == static_cast<std::uint32_t>(len * nb);
-          for (int piece = 0; piece < (run ? 1 : len * nb) && !bad; ++piece) {
-            std::uint32_t m0, m1;
-            if (run) {
-              m0 = start_[c0], m1 = start_[c1 + 1];
-            } else {
-              cc[0] = w0 + piece / nb;
-              const std::uint32_t c = tiling_.index(cc, piece % nb);
-              m0 = start_[c], m1 = start_[c + 1];
-            }
-            for (std::uint32_t m = m0; m < m1; ++m) {
-              const std::uint32_t j = members_[m];
-              Vec<D> dn;
-              for (int k = 0; k < D; ++k) dn[k] = x[a][k] - x[j][k];
-              Vec<D> dm = dn;
-              box.minimum_image(dm);
-              if (j == a || dot<D>(dm, dm) >= rc2) continue;  // beyond the cutoff now
-              Vec<D> db;
-              bool plain = true;  // as the build computed it
-              for (int k = 0; k < D; ++k) {
-                db[k] = xs_[k][ma] - xs_[k][m];
-                plain &= std::fabs(db[k]) <= half_L[k];
-              }
-              box_.minimum_image(db);
-              bool miss = !(dot<D>(db, db) < r2);  // not in the list
-              if (plain)  // listed without minimum image: its plain difference must still be the nearest image
-                for (int k = 0; k < D; ++k) miss |= !(std::fabs(dn[k]) < half_L[k] * (1 - tol));
-              if (miss) {
-                bad = true;
-                break;
-              }
-            }
-          }
+        for (int piece = 0; piece < len * nb; ++piece) {  // a row crossing a pencil face: cell by cell
+          cc[0] = w0 + piece / nb;
+          const std::uint32_t c = tiling_.index(cc, piece % nb);
+          if (!pairs_kept(e, a, start_[c], start_[c + 1])) return false;
         }
       }
     }
-    return !bad;
+    return true;
+  }
+  // Mover a against the particles m0 .. m1-1 of the cell order: false if one of them is within
+  // the cutoff now and missing from the list, or listed plain while its plain difference is no
+  // longer the nearest image (the comparisons lean towards false by e.tol).
+  bool pairs_kept(const ExactTest& e, std::uint32_t a, std::uint32_t m0, std::uint32_t m1) const {
+    const std::uint32_t ma = position_[a];
+    for (std::uint32_t m = m0; m < m1; ++m) {
+      const std::uint32_t j = members_[m];
+      Vec<D> dn;
+      for (int k = 0; k < D; ++k) dn[k] = e.x[a][k] - e.x[j][k];
+      Vec<D> dm = dn;
+      e.box->minimum_image(dm);
+      if (j == a || dot<D>(dm, dm) >= e.rc2) continue;  // beyond the cutoff now
+      Vec<D> db;
+      bool plain = true;  // as the build computed it
+      for (int k = 0; k < D; ++k) {
+        db[k] = xs_[k][ma] - xs_[k][m];
+        plain &= std::fabs(db[k]) <= e.half_L[k];
+      }
+      box_.minimum_image(db);
+      if (!(dot<D>(db, db) < e.r2)) return false;  // not in the list
+      if (plain)
+        for (int k = 0; k < D; ++k)
+          if (!(std::fabs(dn[k]) < e.half_L[k] * (1 - e.tol))) return false;
+    }
+    return true;
   }
 
   // The bounding box of n positions (x(i, k): coordinate k of position i) on the open axes of
