@@ -45,7 +45,8 @@ std::set<std::pair<std::int64_t, std::int64_t>> all_pairs(const Particles<D>& p,
   return s;
 }
 // An LJ melt from an fcc lattice (in.lj's state) with the given list form; `extra` goes before [run].
-std::string lj_melt_scene(int cells, const char* compact, int steps, int threads, const std::string& extra = "") {
+std::string lj_melt_scene(int cells, const char* compact, int steps, int threads, const std::string& extra = "",
+                          double temperature = 1.44) {
   return fmt::format(R"(
 [[init]]
 plugin = "lattice"
@@ -54,7 +55,7 @@ cells = [{cells}, {cells}, {cells}]
 density = 0.8442
 [[init]]
 plugin = "maxwell-boltzmann"
-temperature = 1.44
+temperature = {temperature}
 [neighbours]
 plugin = "cell-list"
 compact = {compact}
@@ -69,7 +70,7 @@ steps = {steps}
 threads = {threads}
 )",
                      fmt::arg("cells", cells), fmt::arg("compact", compact), fmt::arg("extra", extra),
-                     fmt::arg("steps", steps), fmt::arg("threads", threads));
+                     fmt::arg("steps", steps), fmt::arg("threads", threads), fmt::arg("temperature", temperature));
 }
 // Positions indexed by particle id (the order the particles had at the start).
 std::vector<Vec<3>> positions_by_id(const Particles<3>& p) {
@@ -183,6 +184,11 @@ steps = 300
   for (const auto& pr : within_rc) CHECK(got.count(pr) == 1);
 }
 
+// |F| / r of the 12-6 pair at squared distance r2 (epsilon = sigma = 1).
+double lj_force_over_r(double r2) {
+  const double s6 = 1.0 / (r2 * r2 * r2);
+  return 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
+}
 // The reference of the rebuild tests: 12-6 LJ forces (epsilon = sigma = 1, truncated at r_c)
 // summed over every pair within r_c, found through a grid of cells at least r_c wide with the
 // exact minimum image (no list, no skin, no rebuild rule).
@@ -213,19 +219,35 @@ std::vector<Vec<3>> lj_forces_all_pairs(const Particles<3>& p, const Box<3>& box
             const Vec<3> d = box.displacement_exact(p.x[i], p.x[j]);
             const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             if (r2 >= rc * rc) continue;
-            const double s6 = 1.0 / (r2 * r2 * r2);
-            const double fr = 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
+            const double fr = lj_force_over_r(r2);
             for (int k = 0; k < 3; ++k) f[i][k] += fr * d[k];
           }
         }
   }
   return f;
 }
-// Runs `scene` and compares the forces after every step with lj_forces_all_pairs; returns the
-// list builds.
+// The same in any dimension, all pairs directly (small systems).
+template <int D>
+std::vector<Vec<D>> lj_forces_brute(const Particles<D>& p, const Box<D>& box, double rc) {
+  std::vector<Vec<D>> f(p.size(), Vec<D>{});
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      if (j == i) continue;
+      const Vec<D> d = box.displacement_exact(p.x[i], p.x[j]);
+      double r2 = 0;
+      for (int k = 0; k < D; ++k) r2 += d[k] * d[k];
+      if (r2 >= rc * rc) continue;
+      const double fr = lj_force_over_r(r2);
+      for (int k = 0; k < D; ++k) f[i][k] += fr * d[k];
+    }
+  return f;
+}
+// Runs `scene` and compares the forces after every step (the thermo samples) with
+// reference(particles, box, 2.5); returns the list builds and counts the steps checked.
+template <int D, class Reference>
 std::uint64_t check_forces_every_step(const std::string& scene, const std::vector<std::string>& overrides,
-                                      std::uint64_t& steps_checked) {
-  Simulation<3> sim(test::scene_from(scene, overrides));
+                                      std::uint64_t& steps_checked, Reference reference) {
+  Simulation<D> sim(test::scene_from(scene, overrides));
   sim.initialize();
   RunOptions opts;
   double worst = 0;
@@ -233,42 +255,55 @@ std::uint64_t check_forces_every_step(const std::string& scene, const std::vecto
   opts.on_scalar = [&](const std::string& name, std::uint64_t, double, double) {
     if (name != "temperature") return;
     const auto& p = sim.particles();
-    const auto want = lj_forces_all_pairs(p, sim.box(), 2.5);
+    const auto want = reference(p, sim.box(), 2.5);
     for (std::size_t i = 0; i < p.size(); ++i)
-      for (int k = 0; k < 3; ++k) worst = std::max(worst, std::fabs(p.f[i][k] - want[i][k]) / (1.0 + std::fabs(want[i][k])));
+      for (int k = 0; k < D; ++k) worst = std::max(worst, std::fabs(p.f[i][k] - want[i][k]) / (1.0 + std::fabs(want[i][k])));
     ++steps_checked;
   };
   const auto sum = sim.run(opts);
   CHECK(worst < 1e-9);
   return sum.neighbour_builds;
 }
+std::uint64_t check_forces_every_step(const std::string& scene, const std::vector<std::string>& overrides,
+                                      std::uint64_t& steps_checked) {
+  return check_forces_every_step<3>(scene, overrides, steps_checked, lj_forces_all_pairs);
+}
+template <int D>
+std::uint64_t check_forces_brute_every_step(const std::string& scene, const std::vector<std::string>& overrides) {
+  std::uint64_t checked = 0;
+  return check_forces_every_step<D>(scene, overrides, checked, lj_forces_brute<D>);
+}
+// Every step sampled (the checks run in the sampling callback), no trajectory.
+const char* const sampled_every_step = R"([[analyzer]]
+plugin = "thermo"
+every = 1
+[output]
+trajectory_every = 0)";
 std::string hot_melt_scene(int cells, int steps, int threads) {
+  return lj_melt_scene(cells, "\"auto\"", steps, threads, sampled_every_step, 3.0);
+}
+// Two particles in a periodic cube of side L, LJ, no re-sorting, every step sampled.
+std::string pair_scene(double L, const std::string& positions, const std::string& velocities, int steps) {
   return fmt::format(R"(
+[box]
+lengths = [{0}, {0}, {0}]
 [[init]]
-plugin = "lattice"
-lattice = "fcc"
-cells = [{0}, {0}, {0}]
-density = 0.8442
-[[init]]
-plugin = "maxwell-boltzmann"
-temperature = 3.0
+plugin = "particles"
+positions = [{1}]
+velocities = [{2}]
 [neighbours]
 plugin = "cell-list"
+sort_every = 0
 [[force]]
 plugin = "lennard-jones"
 [integrator]
 plugin = "velocity-verlet"
 dt = 0.005
-[[analyzer]]
-plugin = "thermo"
-every = 1
-[output]
-trajectory_every = 0
+{3}
 [run]
-steps = {1}
-threads = {2}
+steps = {4}
 )",
-                     cells, steps, threads);
+                     L, positions, velocities, sampled_every_step, steps);
 }
 
 TEST_CASE("rebuild = exact: the forces equal an all-pairs sum after every step, with fewer builds than half-skin") {
@@ -290,41 +325,6 @@ TEST_CASE("rebuild = exact: the forces equal an all-pairs sum after every step, 
     CHECK(exact > 1);
     CHECK(double(exact) < 0.85 * double(half));  // the point of the exact test: fewer builds
   }
-}
-
-// The same in any dimension, all pairs directly (small systems).
-template <int D>
-std::vector<Vec<D>> lj_forces_brute(const Particles<D>& p, const Box<D>& box, double rc) {
-  std::vector<Vec<D>> f(p.size(), Vec<D>{});
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = 0; j < p.size(); ++j) {
-      if (j == i) continue;
-      const Vec<D> d = box.displacement_exact(p.x[i], p.x[j]);
-      double r2 = 0;
-      for (int k = 0; k < D; ++k) r2 += d[k] * d[k];
-      if (r2 >= rc * rc) continue;
-      const double s6 = 1.0 / (r2 * r2 * r2);
-      const double fr = 24.0 * s6 * (2.0 * s6 - 1.0) / r2;
-      for (int k = 0; k < D; ++k) f[i][k] += fr * d[k];
-    }
-  return f;
-}
-template <int D>
-std::uint64_t check_forces_brute_every_step(const std::string& scene, const std::vector<std::string>& overrides) {
-  Simulation<D> sim(test::scene_from(scene, overrides));
-  sim.initialize();
-  RunOptions opts;
-  double worst = 0;
-  opts.on_scalar = [&](const std::string& name, std::uint64_t, double, double) {
-    if (name != "temperature") return;
-    const auto& p = sim.particles();
-    const auto want = lj_forces_brute<D>(p, sim.box(), 2.5);
-    for (std::size_t i = 0; i < p.size(); ++i)
-      for (int k = 0; k < D; ++k) worst = std::max(worst, std::fabs(p.f[i][k] - want[i][k]) / (1.0 + std::fabs(want[i][k])));
-  };
-  const auto sum = sim.run(opts);
-  CHECK(worst < 1e-9);
-  return sum.neighbour_builds;
 }
 
 TEST_CASE("rebuild = exact: 2D and cells with a basis (hexagonal, truncated octahedra), forces of all pairs") {
@@ -349,11 +349,7 @@ plugin = "lennard-jones"
 [integrator]
 plugin = "velocity-verlet"
 dt = 0.005
-[[analyzer]]
-plugin = "thermo"
-every = 1
-[output]
-trajectory_every = 0
+)" + std::string(sampled_every_step) + R"(
 [run]
 steps = 300
 )";
@@ -382,29 +378,7 @@ TEST_CASE("rebuild = exact: a pair that closes the skin while neither moved the 
   // after 11 steps of 0.02 + 0.01 they are 2.48 apart, within the cutoff 2.5, while the faster
   // has moved 0.22 (more than skin/2, less than the skin) and the slower 0.11. Only the pair
   // test can see it. Reference: lj_forces_all_pairs after every step.
-  const std::string scene = R"(
-[box]
-lengths = [20, 20, 20]
-[[init]]
-plugin = "particles"
-positions = [5, 10, 10, 7.81, 10, 10]
-velocities = [4, 0, 0, -2, 0, 0]
-[neighbours]
-plugin = "cell-list"
-sort_every = 0
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-[[analyzer]]
-plugin = "thermo"
-every = 1
-[output]
-trajectory_every = 0
-[run]
-steps = 14
-)";
+  const std::string scene = pair_scene(20, "5, 10, 10, 7.81, 10, 10", "4, 0, 0, -2, 0, 0", 14);
   std::uint64_t checked = 0;
   const auto exact = check_forces_every_step(scene, {}, checked);
   CHECK(checked == 15);
@@ -422,29 +396,7 @@ TEST_CASE("rebuild = exact: a pair listed without minimum image that gets a near
   // plain difference is 3.13 > L/2 and the image across the face is 2.47 apart, within the
   // cutoff, while A has moved 0.26 (less than the skin). The force loop takes listed-plain pairs
   // without minimum image, so the list must be rebuilt. Reference: lj_forces_all_pairs.
-  const std::string scene = R"(
-[box]
-lengths = [5.6, 5.6, 5.6]
-[[init]]
-plugin = "particles"
-positions = [0.05, 2.8, 2.8, 2.79, 2.8, 2.8]
-velocities = [-4, 0, 0, 2, 0, 0]
-[neighbours]
-plugin = "cell-list"
-sort_every = 0
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-[[analyzer]]
-plugin = "thermo"
-every = 1
-[output]
-trajectory_every = 0
-[run]
-steps = 14
-)";
+  const std::string scene = pair_scene(5.6, "0.05, 2.8, 2.8, 2.79, 2.8, 2.8", "-4, 0, 0, 2, 0, 0", 14);
   std::uint64_t checked = 0;
   CHECK(check_forces_every_step(scene, {}, checked) == 2);
   CHECK(checked == 15);
