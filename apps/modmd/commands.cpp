@@ -3,10 +3,14 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <memory>
 #include <iostream>
 
 #include <modmd/checkpoint.hpp>
@@ -129,7 +133,28 @@ int cmd_run(const RunArgs& a) {
     std::signal(SIGTERM, on_stop_signal);
     std::signal(SIGUSR1, on_checkpoint_signal);
     std::signal(SIGXFSZ, SIG_IGN);  // a file-size limit: writes fail with EFBIG and are reported
+    // --step-times: "step seconds" lines, the Unix time (system clock, microseconds) when the
+    // loop starts (the step before the first) and after every step; written as the run goes
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> times(nullptr, &std::fclose);
+    if (!a.step_times.empty()) {
+      times.reset(std::fopen(a.step_times.c_str(), "w"));
+      if (!times) {
+        std::fprintf(stderr, "modmd: error: --step-times %s: cannot open the file for writing: %s\n",
+                     a.step_times.c_str(), std::strerror(errno));
+        return 2;
+      }
+      std::fprintf(times.get(), "# step unix_seconds (the first line: the step loop starts)\n");
+      opts.on_step = [f = times.get()](std::uint64_t step) {
+        const double t = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+        std::fprintf(f, "%llu %.6f\n", static_cast<unsigned long long>(step), t);
+      };
+    }
     const RunSummary s = run_scene(scene, opts, restart);
+    if (times && (std::fflush(times.get()) != 0 || std::ferror(times.get()))) {
+      std::fprintf(stderr, "modmd: error: --step-times %s: writing failed: %s\n", a.step_times.c_str(),
+                   std::strerror(errno));
+      return 1;
+    }
     if (s.interrupted) {
       std::fprintf(stderr, "modmd: stopped by a signal after step %llu; %s\n", (unsigned long long)s.steps,
                    s.last_checkpoint.empty()

@@ -17,6 +17,7 @@ struct RunArgs {
   std::string restart;    // --restart CHECKPOINT
   std::string continue_;  // --continue OUTPUT (its newest checkpoint)
   bool overwrite = false;
+  std::string step_times;  // --step-times FILE
 };
 // Exit status of a run stopped by SIGINT/SIGTERM after writing its checkpoint (EX_TEMPFAIL).
 inline constexpr int exit_interrupted = 75;

@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
                                  "OUTPUT.ckpt.prev.h5)");
   rs->excludes(ct);
   run_cmd->add_flag("--overwrite", run.overwrite, "replace an existing output file");
+  run_cmd->add_option("--step-times", run.step_times,
+                      "write the wall-clock time (Unix seconds) when the step loop starts and after every step "
+                      "to this file, one line 'step seconds' (for benchmarks)");
 
   modmd::app::RunArgs val;
   auto* val_cmd = app.add_subcommand("validate", "check a scene without running it");

@@ -902,6 +902,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   resize_large(st.good_v, st.p.size());
   if (st.p.has_image()) st.good_image.resize(st.p.size());
   const bool tty = opts.progress && isatty(STDERR_FILENO);
+  if (opts.on_step) opts.on_step(first - 1);
   const auto t0 = Clock::now();
   auto last_print = t0, last_checkpoint = t0;
   bool interrupted = false;
@@ -941,6 +942,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
         if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
         st.sample(s);
       }
+      if (opts.on_step) opts.on_step(s);
       // Checkpoints at the end of a step: on schedule, on request (SIGUSR1), and before stopping.
       if (opts.stop && *opts.stop) {
         st.write_checkpoint_now();

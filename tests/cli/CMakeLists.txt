@@ -14,3 +14,7 @@ add_test(NAME cli.bad-plugins
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bad_plugins.py $<TARGET_FILE:modmd>
           --plugin-root ${MODMD_CLI_PLUGIN_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/work-bad-plugins)
 set_tests_properties(cli.bad-scenes cli.plugin-loading cli.bad-plugins PROPERTIES TIMEOUT 120)
+add_test(NAME cli.step-times
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/step_times.py $<TARGET_FILE:modmd>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/work-step-times)
+set_tests_properties(cli.step-times PROPERTIES TIMEOUT 120)

@@ -28,6 +28,10 @@ struct RunOptions {
   // a checkpoint and go on (then cleared by the pipeline).
   volatile std::sig_atomic_t* stop = nullptr;
   volatile std::sig_atomic_t* checkpoint = nullptr;
+  // Called right before the step loop starts, with the step before its first (0, or the
+  // checkpoint's step), and after every step, with its number (benchmarks time the steps this
+  // way: `modmd run --step-times`). Not called per particle: the cost is one call per step.
+  std::function<void(std::uint64_t step)> on_step;
 };
 
 struct RunSummary {
