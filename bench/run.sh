@@ -17,7 +17,9 @@
 #                  per atom) and compared with in.lj's 32000 atoms over the same steps, run right
 #                  before each run of the size (paired against the host's slow phases, +20 - 40 %
 #                  at any size; the size's time against the median of all references is printed
-#                  too): time per atom-step and peak memory; LAMMPS at the
+#                  too; from 5e5 atoms on, the run is also stopped every 3 s for a reference,
+#                  so that its references sample the host over the same minutes: matched_run):
+#                  time per atom-step and peak memory; LAMMPS at the
 #                  same size up to --lammps-max-n (default 1e6)
 #                  (every size REPEATS runs, 10^7 too: one run of it is ~4 min)
 #   granular       bench/granular/run.sh: capillary bridges vs LJ on the same list vs LAMMPS
@@ -90,15 +92,21 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
 }
 
 # ---- in.lj, 1 and 2 threads ----
-# One repeat = modmd 1 thread, LAMMPS serial, modmd 2 threads, LAMMPS -np 2, back to back; the
-# 2-thread efficiency is printed from the medians and as the median of the per-repeat ratios
-# (the host's slow phases change within seconds: neither estimator is safe alone).
+# One repeat = modmd 1 thread, modmd 2 threads, LAMMPS serial, LAMMPS -np 2, back to back (the
+# two modmd runs next to each other, ~3 s, so that a repeat's ratio sees one phase of the host
+# more often; odd repeats run the 2-thread one first); the 2-thread efficiency is printed from
+# the medians and as the median of the per-repeat ratios (the host's slow phases change within
+# seconds: neither estimator is safe alone).
 # (REPEATS + 4 repeats: one takes ~20 s, and the host's noise is of the order of the effect)
 m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=()
 for r in $(seq $((reps + 4))); do
-  read -r a kb <<<"$(modmd_run 1)"; m1+=("$a"); k1+=("$kb")
+  if [ $((r % 2)) = 0 ]; then
+    read -r a kb1 <<<"$(modmd_run 1)"; read -r b kb2 <<<"$(modmd_run 2)"
+  else
+    read -r b kb2 <<<"$(modmd_run 2)"; read -r a kb1 <<<"$(modmd_run 1)"
+  fi
+  m1+=("$a"); k1+=("$kb1"); m2+=("$b"); k2+=("$kb2")
   [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
-  read -r b kb <<<"$(modmd_run 2)"; m2+=("$b"); k2+=("$kb")
   [ $have_mpi = 1 ] && { read -r t kb <<<"$(lammps_run 2 20 500)"; l2+=("$t"); }
   eff+=("$(echo "50 * $a / $b" | bc -l)")
 done
@@ -132,15 +140,51 @@ printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled st
 # ratios, and its median time against the median of all references is printed as well.
 steps=$scaling_steps
 ref() { modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d' ' -f1; }
+# matched_run ARGS...: a 1-thread run of the size, stopped (SIGSTOP) every $pause_every s of its
+# own time while a reference (in.lj, the same steps) runs, then continued. The references so
+# sample the host's phases over the same minutes as the run itself, instead of one moment
+# before it. The run's step loop (modmd --step-times) minus the pauses in it is its time; the
+# references taken within the loop give the reference time as a harmonic mean (the run's time
+# is total work over its mean rate, so the references' rates are averaged).
+# Prints "loop_seconds peak_kb reference_seconds references".
+pause_every=3
+matched_run() {
+  OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -o "$work/mtime.txt" "$modmd" run "$here/lj/lj.toml" --overwrite \
+    -o "$work/big.h5" --set run.threads=1 --step-times "$work/steps.txt" "$@" > "$work/mout.txt" &
+  local tp=$! pid="" a b t k
+  while [ -z "$pid" ] && kill -0 "$tp" 2>/dev/null; do pid=$(pgrep -P "$tp" || true); sleep 0.05; done
+  : > "$work/pauses.txt"
+  while [ -n "$pid" ]; do
+    for k in $(seq $((pause_every * 10))); do kill -0 "$pid" 2>/dev/null || break 2; sleep 0.1; done
+    kill -STOP "$pid" 2>/dev/null || break
+    a=$(date +%s.%N); t=$(ref); b=$(date +%s.%N)
+    kill -CONT "$pid"
+    echo "$a $b $t" >> "$work/pauses.txt"
+  done
+  wait "$tp"
+  awk -v kb="$(sed -n 's/rss //p' "$work/mtime.txt")" '
+    FNR == NR { if ($1 !~ /^#/) { if (s == "") s = $2; e = $2 } next }
+    { a[++m] = $1; b[m] = $2; t[m] = $3 }
+    END { p = 0; n = 0; inv = 0
+          for (k = 1; k <= m; ++k) {
+            lo = a[k] > s ? a[k] : s; hi = b[k] < e ? b[k] : e; if (hi > lo) p += hi - lo
+            if (a[k] >= s && b[k] <= e) { n++; inv += 1 / t[k] } }
+          printf "%.6f %s %.6f %d\n", e - s - p, kb, n ? n / inv : 0, n }' "$work/steps.txt" "$work/pauses.txt"
+}
 allref=(); sn=(); st=()
 for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
   [ "$n" -le "$max_n" ] || continue
-  m=(); mk=(); l=(); q=(); rr=()
+  m=(); mk=(); l=(); q=(); rr=(); qm=(); nm=()
   nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4))
   for r in $(seq "$nrep"); do
     t0=$(ref); rr+=("$t0"); allref+=("$t0")
-    read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
+    if [ "$n" -ge 500000 ]; then  # runs of 20 s and more: references while it pauses as well
+      read -r t kb tm nr <<<"$(matched_run --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
+      [ "$nr" -gt 0 ] && qm+=("$(echo "$t * 32000 / ($tm * $n)" | bc -l)") && nm+=("$nr")
+    else
+      read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
+    fi
     m+=("$t"); mk+=("$kb")
     q+=("$(echo "$t * 32000 / ($t0 * $n)" | bc -l)")
     if [ $have_lmp = 1 ] && [ "$n" -le "$lammps_max_n" ]; then
@@ -152,6 +196,8 @@ for c in 7 14 29 63 136; do
   row "lj N=$n, $steps steps" "$n" "$steps" "$tm" "$(med "${mk[@]}")" "$lt"
   printf '  time per atom-step / in.lj value (same steps, paired): %.3f  (repeats %s; references %s s)\n' \
     "$(med "${q[@]}")" "$(printf '%.3f ' "${q[@]}")" "${rr[*]}"
+  [ ${#qm[@]} -gt 0 ] && printf '  time per atom-step / in.lj value (references while it paused, every %d s): %.3f  (repeats %s; references per repeat %s)\n' \
+    "$pause_every" "$(med "${qm[@]}")" "$(printf '%.3f ' "${qm[@]}")" "${nm[*]}"
   sn+=("$n"); st+=("$tm")
 done
 if [ ${#allref[@]} -gt 0 ]; then
