@@ -130,21 +130,25 @@ hits = 0
 for t in range(args.trials):
     out = f"k{t}.h5"
     p = start("lj.toml", "-q", "-o", out)
-    time.sleep(rng.uniform(0.05, 0.95) * t_ref)
+    dt_kill = rng.uniform(0.05, 0.95) * t_ref
+    time.sleep(dt_kill)
     p.kill()
     p.wait()
     killed = p.returncode == -signal.SIGKILL
     hits += killed
+    left = sorted(f for f in os.listdir(".") if f.startswith(f"k{t}."))
     if os.path.exists(out.replace(".h5", ".ckpt.h5")) or os.path.exists(out.replace(".h5", ".ckpt.prev.h5")):
         c = run("--continue", out, "-q")
         how = "continued"
     else:  # killed before the first checkpoint: nothing to continue, start again
         c = run("lj.toml", "-q", "-o", out, "--overwrite")
         how = "restarted from scratch"
-    ok, why = same("ref.h5", out) if c.returncode == 0 else (False, c.stderr.strip())
+    ok, why = same("ref.h5", out) if c.returncode == 0 else (False, f"exit status {c.returncode}: {c.stderr.strip()}")
     _, complete = datasets(out) if c.returncode == 0 else (None, None)
+    # (on a failure: the kill time and the files it left, so that a rare case can be replayed)
     check(ok and complete == 1, f"kill -9 trial {t} ({'killed' if killed else 'had finished'}, {how}): "
-          f"identical to the uninterrupted run {why}")
+          f"identical to the uninterrupted run {why}" +
+          ("" if ok and complete == 1 else f" (complete = {complete}; killed after {dt_kill:.3f} s of {t_ref:.3f}; files then: {left})"))
 check(hits >= args.trials // 2, f"{hits} of {args.trials} trials were really killed mid-run")
 
 # ---- SIGTERM ----
