@@ -56,12 +56,17 @@ have_mpi=0
 if [ $have_lmp = 1 ] && command -v mpirun >/dev/null &&
    mpirun -np 2 --oversubscribe lmp -h >/dev/null 2>&1; then have_mpi=1; fi
 
+# modmd_lj NAME THREADS ARGS...: the LJ scene under /usr/bin/time, into $work/NAME.h5, its
+# summary in $work/NAME.out and its peak memory in $work/NAME.time
+modmd_lj() {
+  local name=$1 t=$2; shift 2
+  OMP_NUM_THREADS=$t /usr/bin/time -f "rss %M" -o "$work/$name.time" \
+    "$modmd" run "$here/lj/lj.toml" --overwrite -o "$work/$name.h5" --set run.threads="$t" "$@" > "$work/$name.out"
+}
 # modmd_run THREADS ARGS...: prints "seconds peak_kb" (step-loop wall time, peak RSS)
 modmd_run() {
-  local t=$1; shift
-  OMP_NUM_THREADS=$t /usr/bin/time -f "rss %M" -o "$work/time.txt" \
-    "$modmd" run "$here/lj/lj.toml" --overwrite -o "$work/lj.h5" --set run.threads="$t" "$@" > "$work/out.txt"
-  echo "$(sed -n 's/.* in \([0-9.]*\) s .*/\1/p' "$work/out.txt") $(sed -n 's/rss //p' "$work/time.txt")"
+  modmd_lj lj "$@"
+  echo "$(sed -n 's/.* in \([0-9.]*\) s .*/\1/p' "$work/lj.out") $(sed -n 's/rss //p' "$work/lj.time")"
 }
 # lammps_run NP CELLS STEPS: prints "loop_seconds peak_kb"
 lammps_run() {
@@ -149,10 +154,10 @@ ref() { modmd_run 1 --set run.steps=$steps --set analyzer.every=1000000 | cut -d
 # Prints "loop_seconds peak_kb reference_seconds references".
 pause_every=3
 matched_run() {
-  OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -o "$work/mtime.txt" "$modmd" run "$here/lj/lj.toml" --overwrite \
-    -o "$work/big.h5" --set run.threads=1 --step-times "$work/steps.txt" "$@" > "$work/mout.txt" &
+  modmd_lj big 1 --step-times "$work/steps.txt" "$@" &
   local tp=$! pid="" a b t k
-  while [ -z "$pid" ] && kill -0 "$tp" 2>/dev/null; do pid=$(pgrep -P "$tp" || true); sleep 0.05; done
+  # (the modmd process itself, not the subshell or /usr/bin/time around it)
+  while [ -z "$pid" ] && kill -0 "$tp" 2>/dev/null; do pid=$(pgrep -n -f "^$modmd run .*$work/big.h5" || true); sleep 0.05; done
   : > "$work/pauses.txt"
   while [ -n "$pid" ]; do
     for k in $(seq $((pause_every * 10))); do kill -0 "$pid" 2>/dev/null || break 2; sleep 0.1; done
@@ -162,7 +167,7 @@ matched_run() {
     echo "$a $b $t" >> "$work/pauses.txt"
   done
   wait "$tp"
-  awk -v kb="$(sed -n 's/rss //p' "$work/mtime.txt")" '
+  awk -v kb="$(sed -n 's/rss //p' "$work/big.time")" '
     FNR == NR { if ($1 !~ /^#/) { if (s == "") s = $2; e = $2 } next }
     { a[++m] = $1; b[m] = $2; t[m] = $3 }
     END { p = 0; n = 0; inv = 0
@@ -179,11 +184,12 @@ for c in 7 14 29 63 136; do
   nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4))
   for r in $(seq "$nrep"); do
     t0=$(ref); rr+=("$t0"); allref+=("$t0")
+    size=(--set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)
     if [ "$n" -ge 500000 ]; then  # runs of 20 s and more: references while it pauses as well
-      read -r t kb tm nr <<<"$(matched_run --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
+      read -r t kb tm nr <<<"$(matched_run "${size[@]}")"
       [ "$nr" -gt 0 ] && qm+=("$(echo "$t * 32000 / ($tm * $n)" | bc -l)") && nm+=("$nr")
     else
-      read -r t kb <<<"$(modmd_run 1 --set "init.0.cells=[$c,$c,$c]" --set run.steps=$steps --set analyzer.every=1000000)"
+      read -r t kb <<<"$(modmd_run 1 "${size[@]}")"
     fi
     m+=("$t"); mk+=("$kb")
     q+=("$(echo "$t * 32000 / ($t0 * $n)" | bc -l)")
