@@ -447,7 +447,7 @@ TEST_CASE("re-sorting into several pencils keeps every pair and the trajectory")
   const double L = std::cbrt(4000 / 0.8442);
   auto final_state = [&](const char* sort, const char* compact) {
     Simulation<3> sim(test::scene_from(lj_melt_scene(10, compact, 80, 1),
-                                       {std::string("neighbours.sort_every=") + sort, "neighbours.pencil_particles=100"}));
+                                       {std::string("neighbours.sort_every=") + sort, "neighbours.pencil_particles=150"}));
     sim.initialize();
     const auto sum = sim.run();
     auto& p = sim.particles();
@@ -511,7 +511,7 @@ steps = 0
   for (auto& x : P.x)
     for (int k = 0; k < 3; ++k) x[k] = rng.uniform(0.0, L);
   SetupContext<3> ctx{P, box, rng, 0.005};
-  auto grouped = make("3000");
+  auto grouped = make("5000");
   grouped->setup(ctx, 2.5);
   grouped->allow_compact(true);
   grouped->build(P, box);
@@ -710,7 +710,7 @@ TEST_CASE("compact list form through a checkpoint: the continued run is bit-iden
   // Reference: the uninterrupted run. The checkpoint holds the list in its compact form; the
   // continued run must use the very same pairs in the same order (with 2 x 2 pencils: the rows
   // of later builds grouped by the pencils of the sort before the checkpoint).
-  for (const std::string pencils : {"neighbours.pencil_particles=16384", "neighbours.pencil_particles=100"}) {
+  for (const std::string pencils : {"neighbours.pencil_particles=16384", "neighbours.pencil_particles=150"}) {
     CAPTURE(pencils);
     auto scene = [&](int steps) {
       return test::scene_from(lj_melt_scene(6, "\"always\"", steps, 1, R"([output]

@@ -96,7 +96,7 @@ TEST_CASE("relative stencil = per-cell table, every geometry, periodic boxes") {
   }
   // cells numbered in pencils: 2 x 2 (mostly interior cells) and ~10 x 10 pencils (about as
   // wide as the stencil's reach: the rows split at pencil faces)
-  for (double pp : {1000.0, 50.0}) {
+  for (double pp : {1500.0, 50.0}) {
     compare_modes<3>({31.0, 29.5, 30.0}, 1.0 / 3.0, 2.8, pp);
     compare_modes<2>({41.0, 37.5}, 1.0 / 3.0, 2.8, pp / 10);
   }

@@ -860,7 +860,7 @@ class CellList final : public NeighbourFinder<D> {
   bool exact_rebuild_ = true;
   double cutoff_ = 0;  // the largest pair cutoff (setup)
   std::vector<std::vector<std::uint32_t>> movers_;  // per thread (list_still_exact)
-  double pencil_particles_ = 16384;
+  double pencil_particles_ = 65536;
   std::uint64_t sorted_at_ = 0;
   // first index of each pencil in the particle order of the last sort, and the end (empty: one
   // pencil, or the order has changed since); valid while the particles' generation is pencil_gen_
@@ -915,7 +915,7 @@ MODMD_PLUGIN(modmd::PluginManifest{
                       "(at a build that was due anyway; 0: never)",
                       0),
      modmd::positive(modmd::param_float(
-         "pencil_particles", 16384, "",
-         "cell numbering and sort order: pencils (blocks of cells across all axes but the last) as wide as a slab "
-         "of them two list radii thick holds this many particles on average"))},
+         "pencil_particles", 65536, "particles",
+         "cell numbering and sort order: pencils (blocks of cells across all axes but the last), as few as can be "
+         "with a slab of each two list radii thick holding at most this many particles on average"))},
     modmd::factory2<CellList>(), modmd::factory3<CellList>()})

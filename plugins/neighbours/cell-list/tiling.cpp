@@ -310,9 +310,9 @@ void Tiling<D>::make_pencils(double pencil_particles, std::size_t particles, dou
     for (int k = 0; k < D; ++k) volume *= n_[k] * A_[k];
     const double rho = static_cast<double>(particles) / volume;
     const double area = pencil_particles / (2.0 * r * rho);  // a slab two list radii thick
-    const double width = D == 3 ? std::sqrt(area) : area;
+    const double width = D == 3 ? std::sqrt(area) : area;   // the widest pencil allowed
     for (int k = 0; k + 1 < D; ++k)
-      parts_[k] = static_cast<int>(std::clamp(std::floor(n_[k] * A_[k] / width), 1.0, static_cast<double>(n_[k])));
+      parts_[k] = static_cast<int>(std::clamp(std::ceil(n_[k] * A_[k] / width), 1.0, static_cast<double>(n_[k])));
   }
   std::size_t npencils = 1;
   for (int k = 0; k < D; ++k) {
@@ -328,6 +328,9 @@ void Tiling<D>::make_pencils(double pencil_particles, std::size_t particles, dou
     wmin_[k] = n_[k] / parts_[k];
     npencils *= static_cast<std::size_t>(parts_[k]);
   }
+  const std::size_t nb = geom_.basis.size();
+  pen_of_pos_.resize(static_cast<std::size_t>(n_[0]) * nb);
+  for (std::size_t a = 0; a < pen_of_pos_.size(); ++a) pen_of_pos_[a] = pen_of_[0][a / nb];
   pen_base_.assign(npencils + 1, 0);
   pen_shape_.assign(npencils, 0);
   for (std::size_t P = 0; P < npencils; ++P) {
@@ -368,10 +371,10 @@ void Tiling<D>::decode(std::uint32_t c, std::array<int, D>& cc, int& b, std::siz
   std::uint32_t rest = c - pen_base_[P];
   b = nb == 1 ? 0 : static_cast<int>(rest % nb);
   if (nb != 1) rest /= nb;
-  std::size_t qrest = P;
+  std::uint32_t qrest = static_cast<std::uint32_t>(P);
   for (int k = 0; k + 1 < D; ++k) {
-    const std::size_t q = qrest % static_cast<std::size_t>(parts_[k]);
-    qrest /= static_cast<std::size_t>(parts_[k]);
+    const std::uint32_t q = qrest % static_cast<std::uint32_t>(parts_[k]);
+    qrest /= static_cast<std::uint32_t>(parts_[k]);
     const auto& lo = pen_lo_[static_cast<std::size_t>(k)];
     const std::uint32_t w = static_cast<std::uint32_t>(lo[q + 1] - lo[q]);
     const std::uint32_t quot = rest / w;
@@ -493,9 +496,9 @@ const Run* Tiling<D>::stencil(std::uint32_t c, Run* out, std::size_t& n) const {
         return;
       }
       const int* lo0 = pen_lo_[0].data();
-      const int* of0 = pen_of_[0].data();
+      const int* of0 = pen_of_pos_.data();
       while (a <= e) {
-        const int q = of0[a / nb];
+        const int q = of0[a];
         const long x0 = static_cast<long>(lo0[q]) * nb, x1 = static_cast<long>(lo0[q + 1]) * nb;
         const long end = std::min(e, x1 - 1);
         const std::uint32_t first = pen_base_[prow * static_cast<std::size_t>(parts_[0]) + static_cast<std::size_t>(q)] +

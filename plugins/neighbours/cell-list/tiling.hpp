@@ -43,8 +43,8 @@ class Tiling {
   // non-periodic axes cover [lo, hi] (the particles' extent) with one spare cell each side.
   // Cell numbering: pencils, blocks of cells across axes 0 .. D-2 that run the whole length of
   // axis D-1, one after another (axis 0 fastest); within a pencil the cells in grid order (axis
-  // 0 fastest, the basis innermost). A pencil is about as wide as a slab of it two list radii
-  // thick holds `pencil_particles` of the `particles` (uniform density); 0: one pencil, the
+  // 0 fastest, the basis innermost). Pencils are as few as can be with a slab of each two list
+  // radii thick holding at most `pencil_particles` of the `particles` (uniform density); 0: one pencil, the
   // plain grid order. (Why: a row's partners lie within a few cell layers of its pencil, not of
   // the whole box: docs/performance.md.)
   void setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
@@ -116,6 +116,9 @@ class Tiling {
   // end), the pencil of each coordinate; per pencil the first cell index (and the end)
   std::array<int, D> parts_{};
   std::array<std::vector<int>, D> pen_lo_, pen_of_;
+  // per in-row position (cell along axis 0 times basis count plus basis site) its pencil along
+  // axis 0 (stencil(): the faces a row's range crosses, without a division per piece)
+  std::vector<int> pen_of_pos_;
   std::array<int, D> wmin_{};  // the narrower pencil width per axis (a shape's index bit: wider)
   std::vector<std::uint32_t> pen_base_{0};
   std::vector<std::uint8_t> pen_shape_;  // per pencil: its shape (index into shift_)
