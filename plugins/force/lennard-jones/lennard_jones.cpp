@@ -332,8 +332,11 @@ class LennardJones final : public Force<D> {
     }
   }
   // Partners of words [q, q1) of one part of row i, as offsets 3j into out (which has 8
-  // spare entries); returns their number. 8 words at a time: without an escape among them the
-  // partners are i plus a prefix sum of the words; a chunk with an escape goes one by one.
+  // spare entries); returns their number. 8 words at a time: the partners before the first
+  // escape among them are i plus a prefix sum of the words, then the escape (its 32-bit
+  // partner), and the next chunk starts after it. (An escape is where a row crosses into
+  // another pencil or a periodic face; decoding such a chunk word by word cost a mispredicted
+  // branch per word: 10^7 atoms, the pencil faces.)
   // Row r into b: its plain part, then the part across a face from `split` on.
   __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline void decode_row(
       const Kernel& k, std::size_t r, std::uint32_t* b, std::uint32_t& split, std::uint32_t& total) {
@@ -353,20 +356,22 @@ class LennardJones final : public Force<D> {
       // then the lanes past the part zeroed (a masked load here measured slower)
       __m256i w = _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(code + q)));
       if (cnt < 8) w = _mm256_maskz_mov_epi32(static_cast<__mmask8>((1u << cnt) - 1u), w);
-      if (_mm256_cmpeq_epi32_mask(w, esc) == 0) {
+      const unsigned e = _mm256_cmpeq_epi32_mask(w, esc);  // (zeroed lanes are never escapes)
+      const std::uint32_t take = e ? static_cast<std::uint32_t>(__builtin_ctz(e)) : cnt;
+      if (take) {  // the words before the first escape
+        if (e) w = _mm256_maskz_mov_epi32(static_cast<__mmask8>((1u << take) - 1u), w);
         __m256i ps = _mm256_add_epi32(w, _mm256_alignr_epi32(w, z, 7));
         ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 6));
         ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 4));
         const __m256i j = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(prev)), ps);
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_add_epi32(_mm256_slli_epi32(j, 1), j));
-        prev += avx512::lane_u32(ps, cnt - 1);
-        q += cnt;
-        n += cnt;
-      } else {
-        for (std::uint32_t l = 0; l < 8 && q < q1; ++l) {
-          prev = PairList::decode(code, q, prev);
-          out[n++] = 3 * prev;
-        }
+        prev += avx512::lane_u32(ps, take - 1);
+        q += take;
+        n += take;
+      }
+      if (e) {  // the escape and its partner (three words)
+        prev = PairList::decode(code, q, prev);
+        out[n++] = 3 * prev;
       }
     }
     return n;
