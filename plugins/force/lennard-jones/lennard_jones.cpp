@@ -347,7 +347,11 @@ class LennardJones final : public Force<D> {
       const std::uint16_t* code, std::uint32_t q, std::uint32_t q1, std::uint32_t i, std::uint32_t* out) {
     const __m256i z = _mm256_setzero_si256(),
                   esc = _mm256_set1_epi32(static_cast<std::int16_t>(PairList::escape));
-    std::uint32_t prev = i, n = 0;
+    // the previous partner, in every lane: it stays in a vector register from chunk to chunk
+    // (taking it out as a number and broadcasting it again put ~10 cycles per chunk on the
+    // row's dependency chain: 10^6 atoms -2 % per step, docs/performance.md)
+    __m256i pv = _mm256_set1_epi32(static_cast<int>(i));
+    std::uint32_t n = 0;
     // (the lanes past the last partner repeat it: the buffer never holds anything but offsets
     // of particles, which the chunk loop relies on)
     while (q < q1) {
@@ -363,15 +367,17 @@ class LennardJones final : public Force<D> {
         __m256i ps = _mm256_add_epi32(w, _mm256_alignr_epi32(w, z, 7));
         ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 6));
         ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 4));
-        const __m256i j = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(prev)), ps);
+        const __m256i j = _mm256_add_epi32(pv, ps);
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_add_epi32(_mm256_slli_epi32(j, 1), j));
-        prev += avx512::lane_u32(ps, take - 1);
+        pv = _mm256_permutexvar_epi32(_mm256_set1_epi32(static_cast<int>(take - 1)), j);
         q += take;
         n += take;
       }
       if (e) {  // the escape and its partner (three words)
-        prev = PairList::decode(code, q, prev);
-        out[n++] = 3 * prev;
+        const std::uint32_t p = static_cast<std::uint32_t>(code[q + 1]) | (static_cast<std::uint32_t>(code[q + 2]) << 16);
+        q += 3;
+        out[n++] = 3 * p;
+        pv = _mm256_set1_epi32(static_cast<int>(p));
       }
     }
     return n;
