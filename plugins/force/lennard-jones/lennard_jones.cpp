@@ -374,8 +374,7 @@ class LennardJones final : public Force<D> {
         n += take;
       }
       if (e) {  // the escape and its partner (three words)
-        const std::uint32_t p = static_cast<std::uint32_t>(code[q + 1]) | (static_cast<std::uint32_t>(code[q + 2]) << 16);
-        q += 3;
+        const std::uint32_t p = PairList::decode(code, q, 0);  // (an escape: q advances by 3)
         out[n++] = 3 * p;
         pv = _mm256_set1_epi32(static_cast<int>(p));
       }
