@@ -577,9 +577,11 @@ steps = 0
     }
     return e;
   };
-  // grouped: at most one escape per block (the own pencil's block begins near i: none there)
+  // grouped: at most one escape per block (the own pencil's block begins near i: none there);
+  // in the stencil's order each switch back and forth between pencils is one (measured: 0.29
+  // against 0.55 per row; with the earlier form of differences 0.39 against 1.49)
   CHECK(escapes(lg) <= blocks);
-  CHECK(escapes(lg) * 2 < escapes(lp));
+  CHECK(escapes(lg) * 3 < escapes(lp) * 2);
   MESSAGE("escapes per row: grouped ", double(escapes(lg)) / n, ", in the stencil's order ", double(escapes(lp)) / n);
   // on 2 threads (each starts its rows in its own pencil): the same rows, word for word
   const std::vector<std::uint16_t> one = lg.code;
@@ -745,4 +747,105 @@ checkpoint_every = 1000)"),
     }
     CHECK(whole == continued);
   }
+}
+
+TEST_CASE("compact list form: a checkpoint of the earlier form (differences) is read as the same pairs") {
+  // Checkpoints written before the compact form became offsets from a base (no "code_form"
+  // entry) hold each word as the difference from the previous partner, "previous" starting at
+  // i in each part, with the same escape. Reference: that form written here from the list's
+  // partners, independently of the plugin's encoder; loading it must give the same partners in
+  // the same order (and so the same forces: the test of the two forms above).
+  const std::size_t n = 80000;  // (differences beyond 16 bits in random order)
+  const double L = std::cbrt(n / 0.8442);
+  auto scene = test::scene_from(fmt::format(R"(
+[box]
+lengths = [{L}, {L}, {L}]
+[neighbours]
+plugin = "cell-list"
+compact = "always"
+[[force]]
+plugin = "lennard-jones"
+[run]
+steps = 0
+)",
+                                            fmt::arg("L", L)));
+  const ComponentSpec* spec = scene.find(Kind::NeighbourFinder);
+  REQUIRE(spec);
+  auto make = [&] {
+    auto* f = dynamic_cast<NeighbourFinder<3>*>(spec->plugin->manifest->make3(spec->params));
+    REQUIRE(f);
+    return std::unique_ptr<NeighbourFinder<3>>(f);
+  };
+  Box<3> box({L, L, L}, {true, true, true});
+  Particles<3> P;
+  P.resize(n);
+  Rng rng(23);
+  for (auto& x : P.x)
+    for (int k = 0; k < 3; ++k) x[k] = rng.uniform(0.0, L);  // random order: escapes too
+  SetupContext<3> ctx{P, box, rng, 0.005};
+  auto a = make();
+  a->setup(ctx, 2.5);
+  a->allow_compact(true);
+  a->build(P, box);
+  const PairList& la = a->pairs();
+  REQUIRE(la.compact);
+  StateArchive saved;
+  a->save_state(saved);
+  REQUIRE(saved.has("code_form"));
+  // the earlier form of the same rows
+  std::vector<std::uint64_t> words, offset(n + 1), image(n);
+  std::size_t escapes = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::array<std::vector<std::uint32_t>, 2> part;
+    la.partners(i, [&](std::uint32_t j, bool across) { part[across].push_back(j); });
+    offset[i] = words.size();
+    for (int k = 0; k < 2; ++k) {
+      if (k == 1) image[i] = words.size();
+      std::int64_t prev = static_cast<std::int64_t>(i);
+      for (const std::uint32_t j : part[k]) {
+        const std::int64_t d = static_cast<std::int64_t>(j) - prev;
+        if (d >= -32767 && d <= 32767) {
+          words.push_back(static_cast<std::uint16_t>(static_cast<std::int16_t>(d)));
+        } else {
+          words.insert(words.end(), {0x8000u, j & 0xFFFFu, j >> 16});
+          ++escapes;
+        }
+        prev = j;
+      }
+    }
+  }
+  offset[n] = words.size();
+  CHECK(escapes > 100);
+  words.insert(words.end(), 8, 0);
+  StateArchive legacy;
+  for (const auto& [key, value] : saved.items())
+    if (key != "code_form") legacy.set(key, value);
+  legacy.put("code", words);
+  legacy.put("offset", offset);
+  legacy.put("image", image);
+  auto b = make();
+  b->setup(ctx, 2.5);
+  b->allow_compact(true);
+  b->load_state(legacy);
+  const PairList& lb = b->pairs();
+  CHECK_FALSE(lb.compact);  // read as the plain form; the next build chooses the form anew
+  CHECK(lb.pairs() == la.pairs());
+  bool same = true;
+  for (std::size_t i = 0; i < n && same; ++i) {
+    std::vector<std::pair<std::uint32_t, bool>> ra, rb;
+    la.partners(i, [&](std::uint32_t j, bool across) { ra.emplace_back(j, across); });
+    lb.partners(i, [&](std::uint32_t j, bool across) { rb.emplace_back(j, across); });
+    same = ra == rb;
+  }
+  CHECK(same);
+  // a form this version does not know, and a truncated list: errors, not a wrong list
+  StateArchive future = saved;
+  future.put_count("code_form", 3);
+  auto c = make();
+  c->setup(ctx, 2.5);
+  c->allow_compact(true);
+  CHECK_THROWS_WITH_AS(c->load_state(future), doctest::Contains("form 3"), std::runtime_error);
+  StateArchive cut = legacy;
+  cut.put("code", std::vector<std::uint64_t>(words.begin(), words.begin() + static_cast<std::ptrdiff_t>(words.size() / 2)));
+  CHECK_THROWS_WITH_AS(c->load_state(cut), doctest::Contains("malformed"), std::runtime_error);
 }

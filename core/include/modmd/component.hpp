@@ -83,10 +83,13 @@ class Initializer : public Component {
 // Compact form (compact == true; only when every pair force of the scene reads it, see
 // Force::reads_compact_pairs): j is empty, offset and image count 16-bit words of `code`, and
 // each part of a row (plain, then across a face) holds its partners, in the same order as the
-// plain form would, as differences: a word w != 0x8000, read as a signed 16-bit number, means
-// j = previous + w; the word 0x8000 (escape) is followed by two words with j itself (low half
-// first). "previous" starts at i in each part. Partners close in memory to i and to each other
-// (particles in lattice or cell order) mostly fit in one word: 2 bytes per pair instead of 4.
+// plain form would, as offsets from a base: a word w != 0x8000, read as a signed 16-bit number,
+// means j = base + w; the word 0x8000 (escape) is followed by two words with j itself (low half
+// first), and base becomes j + bias. base starts at i + bias in each part, so a word reaches
+// i - 16383 ... i + 49151: a half stencil of particles in cell order mostly lies ahead of i
+// (cell-list: up to two cell layers of its pencil). Partners close in memory to i (particles in
+// lattice or cell order) mostly fit in one word: 2 bytes per pair instead of 4. The words of a
+// chunk decode independently of each other (no running sum), so a kernel decodes 8 at once.
 // Hot loops decode inline; other readers call partners().
 struct PairList {
   std::vector<std::uint32_t> offset;  // size N+1
@@ -108,43 +111,49 @@ struct PairList {
       for (std::uint32_t q = offset[i]; q < offset[i + 1]; ++q) f(j[q], q >= image[i]);
       return;
     }
-    std::uint32_t prev = static_cast<std::uint32_t>(i);
-    for (std::uint32_t q = offset[i]; q < offset[i + 1];) {
-      if (q == image[i]) prev = static_cast<std::uint32_t>(i);
-      const bool across = q >= image[i];
-      prev = decode(code.data(), q, prev);
-      f(prev, across);
+    for (int part = 0; part < 2; ++part) {
+      const std::uint32_t q0 = part ? image[i] : offset[i], q1 = part ? offset[i + 1] : image[i];
+      std::uint32_t base = start(i);
+      for (std::uint32_t q = q0; q < q1;) f(decode(code.data(), q, base), part == 1);
     }
   }
   static constexpr std::uint16_t escape = 0x8000;
-  // The words of one part of a row: partners p[0..n) after `prev` (i for the part's first);
-  // w needs room for 3 n. Returns the words written.
-  static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t prev, std::uint16_t* w) {
+  static constexpr std::uint32_t bias = 16384;  // base - i at the start of a part
+  // The base at the start of each part of row i.
+  static std::uint32_t start(std::size_t i) { return static_cast<std::uint32_t>(i) + bias; }
+  // The words of one part of a row: partners p[0..n), from `base` on (start(i) for a part's
+  // first; it is left where the part ends). w needs room for 3 n. Returns the words written.
+  static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t& base, std::uint16_t* w) {
     std::size_t k = 0;
     for (std::size_t q = 0; q < n; ++q) {
       const std::uint32_t jq = p[q];
-      const std::int64_t d = static_cast<std::int64_t>(jq) - static_cast<std::int64_t>(prev);
+      const std::int64_t d = static_cast<std::int64_t>(jq) - static_cast<std::int64_t>(base);
       if (d >= -32767 && d <= 32767) {
         w[k++] = static_cast<std::uint16_t>(static_cast<std::int16_t>(d));
       } else {
         w[k++] = escape;
         w[k++] = static_cast<std::uint16_t>(jq & 0xFFFFu);
         w[k++] = static_cast<std::uint16_t>(jq >> 16);
+        base = jq + bias;
       }
-      prev = jq;
     }
     return k;
   }
-  // One partner from word q on (q advances by 1 or 3), given the previous partner.
-  static std::uint32_t decode(const std::uint16_t* c, std::uint32_t& q, std::uint32_t prev) {
+  // One partner from word q on (q advances by 1 or 3; an escape moves base).
+  static std::uint32_t decode(const std::uint16_t* c, std::uint32_t& q, std::uint32_t& base) {
     const std::uint16_t w = c[q];
     if (w != escape) {
       ++q;
-      return prev + static_cast<std::uint32_t>(static_cast<std::int32_t>(static_cast<std::int16_t>(w)));
+      return base + static_cast<std::uint32_t>(static_cast<std::int32_t>(static_cast<std::int16_t>(w)));
     }
-    const std::uint32_t j = static_cast<std::uint32_t>(c[q + 1]) | (static_cast<std::uint32_t>(c[q + 2]) << 16);
+    const std::uint32_t j = escaped(c, q);
     q += 3;
+    base = j + bias;
     return j;
+  }
+  // The partner of the escape at word q.
+  static std::uint32_t escaped(const std::uint16_t* c, std::uint32_t q) {
+    return static_cast<std::uint32_t>(c[q + 1]) | (static_cast<std::uint32_t>(c[q + 2]) << 16);
   }
 };
 

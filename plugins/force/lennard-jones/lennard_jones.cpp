@@ -214,19 +214,19 @@ class LennardJones final : public Force<D> {
     for (std::size_t i = lo; i < hi; ++i) {
       const Vec<D> xi = x[i];
       Vec<D> fi{};
-      std::uint32_t prev = static_cast<std::uint32_t>(i);  // compact form: the previous partner
+      std::uint32_t base = PairList::start(i);  // compact form: the base of the offsets
       for (std::uint32_t q = k.off[i]; q < k.img[i];) {  // plain differences
         std::uint32_t j;
-        if constexpr (C) j = prev = PairList::decode(k.code, q, prev);
+        if constexpr (C) j = PairList::decode(k.code, q, base);
         else j = k.nb[q++];
         Vec<D> d;
         for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
         pair(i, j, d, fi);
       }
-      prev = static_cast<std::uint32_t>(i);
+      base = PairList::start(i);
       for (std::uint32_t q = k.img[i]; q < k.off[i + 1];) {  // across a periodic face
         std::uint32_t j;
-        if constexpr (C) j = prev = PairList::decode(k.code, q, prev);
+        if constexpr (C) j = PairList::decode(k.code, q, base);
         else j = k.nb[q++];
         Vec<D> d;
         for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
@@ -333,50 +333,41 @@ class LennardJones final : public Force<D> {
   }
   // Partners of words [q, q1) of one part of row i, as offsets 3j into out (which has 8
   // spare entries); returns their number. 8 words at a time: the partners before the first
-  // escape among them are i plus a prefix sum of the words, then the escape (its 32-bit
-  // partner), and the next chunk starts after it. (An escape is where a row crosses into
-  // another pencil or a periodic face; decoding such a chunk word by word cost a mispredicted
-  // branch per word: 10^7 atoms, the pencil faces.)
+  // escape among them are the base plus each word (no running sum: the words of a chunk are
+  // independent), then the escape (its 32-bit partner, which moves the base), and the next
+  // chunk starts after it. (An escape is where a row crosses into another pencil or a periodic
+  // face.)
   // Row r into b: its plain part, then the part across a face from `split` on.
   __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline void decode_row(
       const Kernel& k, std::size_t r, std::uint32_t* b, std::uint32_t& split, std::uint32_t& total) {
-    split = decode_part(k.code, k.off[r], k.img[r], static_cast<std::uint32_t>(r), b);
-    total = split + decode_part(k.code, k.img[r], k.off[r + 1], static_cast<std::uint32_t>(r), b + split);
+    split = decode_part(k.code, k.off[r], k.img[r], r, b);
+    total = split + decode_part(k.code, k.img[r], k.off[r + 1], r, b + split);
+    // the 8 entries after the row: the chunk loop reads them (masked lanes), and decode_part
+    // may have left words that are no partners' there; r's own offset instead
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b + total), _mm256_set1_epi32(static_cast<int>(3 * r)));
   }
   __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline std::uint32_t decode_part(
-      const std::uint16_t* code, std::uint32_t q, std::uint32_t q1, std::uint32_t i, std::uint32_t* out) {
-    const __m256i z = _mm256_setzero_si256(),
-                  esc = _mm256_set1_epi32(static_cast<std::int16_t>(PairList::escape));
-    // the previous partner, in every lane: it stays in a vector register from chunk to chunk
-    // (taking it out as a number and broadcasting it again put ~10 cycles per chunk on the
-    // row's dependency chain: 10^6 atoms -2 % per step, docs/performance.md)
-    __m256i pv = _mm256_set1_epi32(static_cast<int>(i));
+      const std::uint16_t* code, std::uint32_t q, std::uint32_t q1, std::size_t i, std::uint32_t* out) {
+    const __m256i esc = _mm256_set1_epi32(static_cast<std::int16_t>(PairList::escape));
+    std::uint32_t base = PairList::start(i);
+    __m256i bv = _mm256_set1_epi32(static_cast<int>(base));
     std::uint32_t n = 0;
-    // (the lanes past the last partner repeat it: the buffer never holds anything but offsets
-    // of particles, which the chunk loop relies on)
+    // (a chunk's lanes from the first escape on are stored too, and overwritten by what comes
+    // after them; decode_row overwrites those past the row's end)
     while (q < q1) {
       const std::uint32_t cnt = q1 - q < 8 ? q1 - q : 8;
-      // a plain load (the list keeps 8 spare words at its end, so it never leaves the list),
-      // then the lanes past the part zeroed (a masked load here measured slower)
-      __m256i w = _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(code + q)));
-      if (cnt < 8) w = _mm256_maskz_mov_epi32(static_cast<__mmask8>((1u << cnt) - 1u), w);
-      const unsigned e = _mm256_cmpeq_epi32_mask(w, esc);  // (zeroed lanes are never escapes)
+      // a plain load (the list keeps 8 spare words at its end, so it never leaves the list)
+      const __m256i w = _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(code + q)));
+      const unsigned e = _mm256_cmpeq_epi32_mask(w, esc) & ((1u << cnt) - 1u);
       const std::uint32_t take = e ? static_cast<std::uint32_t>(__builtin_ctz(e)) : cnt;
-      if (take) {  // the words before the first escape
-        if (e) w = _mm256_maskz_mov_epi32(static_cast<__mmask8>((1u << take) - 1u), w);
-        __m256i ps = _mm256_add_epi32(w, _mm256_alignr_epi32(w, z, 7));
-        ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 6));
-        ps = _mm256_add_epi32(ps, _mm256_alignr_epi32(ps, z, 4));
-        const __m256i j = _mm256_add_epi32(pv, ps);
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_add_epi32(_mm256_slli_epi32(j, 1), j));
-        pv = _mm256_permutexvar_epi32(_mm256_set1_epi32(static_cast<int>(take - 1)), j);
-        q += take;
-        n += take;
-      }
+      const __m256i j = _mm256_add_epi32(bv, w);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n), _mm256_add_epi32(_mm256_slli_epi32(j, 1), j));
+      q += take;
+      n += take;
       if (e) {  // the escape and its partner (three words)
-        const std::uint32_t p = PairList::decode(code, q, 0);  // (an escape: q advances by 3)
+        const std::uint32_t p = PairList::decode(code, q, base);  // (q advances by 3, base moves)
         out[n++] = 3 * p;
-        pv = _mm256_set1_epi32(static_cast<int>(p));
+        bv = _mm256_set1_epi32(static_cast<int>(base));
       }
     }
     return n;

@@ -537,8 +537,8 @@ class CellList final : public NeighbourFinder<D> {
         const bool room = used + 3 * (a + w) + 8 <= cap;
         if (!room && words.size() < 3 * (a + w) + 8) words.resize(2 * (3 * (a + w) + 8));
         std::uint16_t* dst = room ? wregion + used : words.data();
-        const std::size_t wa = encode<Simd>(out, a, static_cast<std::uint32_t>(i), dst);
-        const std::size_t ww = encode<Simd>(out + a, w, static_cast<std::uint32_t>(i), dst + wa);
+        const std::size_t wa = encode<Simd>(out, a, i, dst);
+        const std::size_t ww = encode<Simd>(out + a, w, i, dst + wa);
         if (!room) {
           if (used + wa + ww > cap) return short_of_room(wa + ww);
           std::copy(words.data(), words.data() + wa + ww, wregion + used);
@@ -586,39 +586,43 @@ class CellList final : public NeighbourFinder<D> {
     }
   }
 
-  // The compact form of partners p[0..n) of row `prev` (PairList::encode, with a vector fast
-  // path while the differences fit): returns the words written (w has room for 3 n + 8: the
-  // vector path stores whole chunks).
+  // The compact form of partners p[0..n) of one part of row i (PairList::encode, with a vector
+  // fast path): returns the words written (w has room for 3 n + 8: the vector path stores whole
+  // chunks).
   template <bool Simd>
-  static std::size_t encode(const std::uint32_t* p, std::size_t n, std::uint32_t prev, std::uint16_t* w) {
-    std::size_t k = 0, q = 0;
-    if constexpr (Simd && D == 3) q = encode_avx512(p, n, prev, w, k);
-    return k + PairList::encode(p + q, n - q, prev, w + k);
+  static std::size_t encode(const std::uint32_t* p, std::size_t n, std::size_t i, std::uint16_t* w) {
+    std::uint32_t base = PairList::start(i);
+    if constexpr (Simd && D == 3) return encode_avx512(p, n, base, w);
+    return PairList::encode(p, n, base, w);
   }
 #if MODMD_CELLS_AVX512
-  // 8 partners at a time while their differences all fit in a word; returns where it stopped
-  // (the scalar loop goes on from there), with k words written and prev the last partner.
-  __attribute__((target("avx512f,avx512dq,avx512vl"))) static std::size_t encode_avx512(
-      const std::uint32_t* p, std::size_t n, std::uint32_t& prev, std::uint16_t* w, std::size_t& k) {
+  // 8 partners at a time: the words before the first partner out of the base's reach are
+  // stored as a vector, that partner goes through PairList::encode (an escape, which moves the
+  // base), and the next chunk starts after it.
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) static std::size_t encode_avx512(const std::uint32_t* p,
+                                                                                        std::size_t n,
+                                                                                        std::uint32_t& base,
+                                                                                        std::uint16_t* w) {
     const __m256i lo = _mm256_set1_epi32(-32767), hi = _mm256_set1_epi32(32767);
-    std::size_t q = 0;
-    for (; q < n; q += 8) {
+    std::size_t k = 0;
+    for (std::size_t q = 0; q < n;) {
       const std::size_t cnt = n - q < 8 ? n - q : 8;
       const __mmask8 live = static_cast<__mmask8>((1u << cnt) - 1u);
       const __m256i j = _mm256_maskz_loadu_epi32(live, p + q);
-      const __m256i before = _mm256_alignr_epi32(j, _mm256_set1_epi32(static_cast<int>(prev)), 7);  // prev, j0 .. j6
-      const __m256i d = _mm256_sub_epi32(j, before);  // modulo 2^32 (the decoding adds modulo 2^32 too)
+      const __m256i d = _mm256_sub_epi32(j, _mm256_set1_epi32(static_cast<int>(base)));  // modulo 2^32, like the decoding
       const __mmask8 fits = _mm256_mask_cmpge_epi32_mask(live, d, lo) & _mm256_mask_cmple_epi32_mask(live, d, hi);
-      if (fits != live) break;
-      _mm256_mask_cvtepi32_storeu_epi16(w + k, live, d);
-      k += cnt;
-      prev = p[q + cnt - 1];
+      const unsigned out = static_cast<unsigned>(live & ~fits);
+      const std::size_t take = out ? static_cast<std::size_t>(__builtin_ctz(out)) : cnt;
+      _mm256_mask_cvtepi32_storeu_epi16(w + k, static_cast<__mmask8>((1u << take) - 1u), d);
+      k += take;
+      q += take;
+      if (out) k += PairList::encode(p + q++, 1, base, w + k);  // the escape
     }
-    return q < n ? q : n;
+    return k;
   }
 #else
-  static std::size_t encode_avx512(const std::uint32_t*, std::size_t, std::uint32_t&, std::uint16_t*, std::size_t&) {
-    return 0;
+  static std::size_t encode_avx512(const std::uint32_t* p, std::size_t n, std::uint32_t& base, std::uint16_t* w) {
+    return PairList::encode(p, n, base, w);
   }
 #endif
   // Makes v at least `size` long without geometric growth. Within its capacity (the last
@@ -682,6 +686,45 @@ class CellList final : public NeighbourFinder<D> {
                          std::size_t&, std::size_t&) const {}
 #endif
 
+  // A compact list of checkpoints written before the form of PairList changed (each word a
+  // difference from the previous partner, "previous" starting at i in each part), as the plain
+  // form: the same pairs in the same order (the next build chooses the form anew).
+  void plain_from_differences(const std::vector<std::uint64_t>& w, std::size_t count) {
+    const std::size_t n = list_.image.size();
+    if (list_.offset.size() != n + 1 || (n > 0 && list_.offset[n] > w.size()))
+      throw std::runtime_error("cell-list: malformed compact list");
+    std::vector<std::uint32_t> offset(n + 1), image(n), j;
+    j.reserve(count);
+    for (std::size_t i = 0; i < n; ++i) {
+      offset[i] = static_cast<std::uint32_t>(j.size());
+      for (int part = 0; part < 2; ++part) {
+        if (part == 1) image[i] = static_cast<std::uint32_t>(j.size());
+        std::uint32_t prev = static_cast<std::uint32_t>(i);
+        const std::uint64_t q1 = part ? list_.offset[i + 1] : list_.image[i];
+        for (std::uint64_t q = part ? list_.image[i] : list_.offset[i]; q < q1;) {
+          if (w[q] == PairList::escape) {
+            if (q + 2 >= q1) throw std::runtime_error("cell-list: malformed compact list");
+            prev = static_cast<std::uint32_t>(w[q + 1] | (w[q + 2] << 16));
+            q += 3;
+          } else {
+            prev += static_cast<std::uint32_t>(static_cast<std::int32_t>(static_cast<std::int16_t>(w[q])));
+            ++q;
+          }
+          if (prev >= n) throw std::runtime_error("cell-list: malformed compact list");
+          j.push_back(prev);
+        }
+      }
+    }
+    offset[n] = static_cast<std::uint32_t>(j.size());
+    if (j.size() != count) throw std::runtime_error("cell-list: malformed compact list");
+    list_.offset = std::move(offset);
+    list_.image = std::move(image);
+    list_.j = std::move(j);
+    list_.compact = false;
+    list_.count = list_.j.size();
+    std::vector<std::uint16_t>().swap(list_.code);
+  }
+
   // Checkpoints: the list itself and the positions it was built at, so that a continued run
   // uses the very same pairs in the same order (bit-identical forces).
   void save_state(StateArchive& a) const override {
@@ -689,6 +732,7 @@ class CellList final : public NeighbourFinder<D> {
     a.put("image", widen(list_.image));
     a.put("j", widen(list_.j));
     a.put("code", std::vector<std::uint64_t>(list_.code.begin(), list_.code.end()));
+    a.put_count("code_form", 2);  // offsets from a base (PairList); 1 (no entry): differences
     a.put("members", widen(members_));
     a.put("counters", std::vector<std::uint64_t>{list_.builds, list_.candidates, list_.cells, sorted_at_, generation_,
                                                  built_ ? 1u : 0u, list_.compact ? 1u : 0u, list_.count});
@@ -719,7 +763,12 @@ class CellList final : public NeighbourFinder<D> {
       throw std::runtime_error("cell-list: the checkpoint holds the compact list form, but a pair force of this scene "
                                "reads only the plain one (the pair forces differ from the checkpointed run's)");
     list_.compact = compact;
-    if (compact) {
+    if (compact && !a.has("code_form")) {  // differences from the previous partner (before 2026-12)
+      plain_from_differences(a.u64("code"), static_cast<std::size_t>(c[7]));
+    } else if (compact) {
+      if (a.count("code_form") != 2)
+        throw std::runtime_error("cell-list: the checkpoint's compact list has form " +
+                                 std::to_string(a.count("code_form")) + "; this version reads forms 1 and 2");
       const auto& w = a.u64("code");
       list_.code.assign(w.begin(), w.end());
       list_.count = static_cast<std::size_t>(c[7]);
