@@ -848,4 +848,9 @@ steps = 0
   StateArchive cut = legacy;
   cut.put("code", std::vector<std::uint64_t>(words.begin(), words.begin() + static_cast<std::ptrdiff_t>(words.size() / 2)));
   CHECK_THROWS_WITH_AS(c->load_state(cut), doctest::Contains("malformed"), std::runtime_error);
+  StateArchive crossed = legacy;  // a row whose split lies beyond its end
+  auto bad_image = image;
+  bad_image[n / 2] = offset[n / 2 + 1] + 1;
+  crossed.put("image", bad_image);
+  CHECK_THROWS_WITH_AS(c->load_state(crossed), doctest::Contains("malformed"), std::runtime_error);
 }

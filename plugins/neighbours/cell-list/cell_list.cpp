@@ -691,8 +691,11 @@ class CellList final : public NeighbourFinder<D> {
   // form: the same pairs in the same order (the next build chooses the form anew).
   void plain_from_differences(const std::vector<std::uint64_t>& w, std::size_t count) {
     const std::size_t n = list_.image.size();
-    if (list_.offset.size() != n + 1 || (n > 0 && list_.offset[n] > w.size()))
+    if (list_.offset.size() != n + 1 || list_.offset[n] > w.size())
       throw std::runtime_error("cell-list: malformed compact list");
+    for (std::size_t i = 0; i < n; ++i)  // (each row's two parts within the words, in order)
+      if (list_.offset[i] > list_.image[i] || list_.image[i] > list_.offset[i + 1])
+        throw std::runtime_error("cell-list: malformed compact list");
     std::vector<std::uint32_t> offset(n + 1), image(n), j;
     j.reserve(count);
     for (std::size_t i = 0; i < n; ++i) {
