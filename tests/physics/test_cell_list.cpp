@@ -72,6 +72,21 @@ threads = {threads}
                      fmt::arg("cells", cells), fmt::arg("compact", compact), fmt::arg("extra", extra),
                      fmt::arg("steps", steps), fmt::arg("threads", threads), fmt::arg("temperature", temperature));
 }
+// The finder of a scene, made directly (not through a Simulation), so that a test drives its
+// setup, builds and checkpoints itself; the scene holds the plugin library and must outlive it.
+std::unique_ptr<NeighbourFinder<3>> make_finder(const Scene& scene) {
+  const ComponentSpec* spec = scene.find(Kind::NeighbourFinder);
+  REQUIRE(spec);
+  auto* f = dynamic_cast<NeighbourFinder<3>*>(spec->plugin->manifest->make3(spec->params));
+  REQUIRE(f);
+  return std::unique_ptr<NeighbourFinder<3>>(f);
+}
+// n particles at uniformly random positions in the cube [0, L)^3.
+void place_randomly(Particles<3>& P, std::size_t n, double L, Rng& rng) {
+  P.resize(n);
+  for (auto& x : P.x)
+    for (int k = 0; k < 3; ++k) x[k] = rng.uniform(0.0, L);
+}
 // Positions indexed by particle id (the order the particles had at the start).
 std::vector<Vec<3>> positions_by_id(const Particles<3>& p) {
   std::vector<Vec<3>> by_id(p.size());
@@ -498,18 +513,12 @@ plugin = "lennard-jones"
 steps = 0
 )",
                                                   fmt::arg("L", L), fmt::arg("pp", pencil_particles))));
-    const ComponentSpec* spec = scenes.back().find(Kind::NeighbourFinder);
-    REQUIRE(spec);
-    auto* f = dynamic_cast<NeighbourFinder<3>*>(spec->plugin->manifest->make3(spec->params));
-    REQUIRE(f);
-    return std::unique_ptr<NeighbourFinder<3>>(f);
+    return make_finder(scenes.back());
   };
   Box<3> box({L, L, L}, {true, true, true});
   Particles<3> P;
-  P.resize(n);
   Rng rng(17);
-  for (auto& x : P.x)
-    for (int k = 0; k < 3; ++k) x[k] = rng.uniform(0.0, L);
+  place_randomly(P, n, L, rng);
   SetupContext<3> ctx{P, box, rng, 0.005};
   auto grouped = make("5000");
   grouped->setup(ctx, 2.5);
@@ -769,19 +778,11 @@ plugin = "lennard-jones"
 steps = 0
 )",
                                             fmt::arg("L", L)));
-  const ComponentSpec* spec = scene.find(Kind::NeighbourFinder);
-  REQUIRE(spec);
-  auto make = [&] {
-    auto* f = dynamic_cast<NeighbourFinder<3>*>(spec->plugin->manifest->make3(spec->params));
-    REQUIRE(f);
-    return std::unique_ptr<NeighbourFinder<3>>(f);
-  };
+  auto make = [&] { return make_finder(scene); };
   Box<3> box({L, L, L}, {true, true, true});
   Particles<3> P;
-  P.resize(n);
   Rng rng(23);
-  for (auto& x : P.x)
-    for (int k = 0; k < 3; ++k) x[k] = rng.uniform(0.0, L);  // random order: escapes too
+  place_randomly(P, n, L, rng);  // random order: escapes too
   SetupContext<3> ctx{P, box, rng, 0.005};
   auto a = make();
   a->setup(ctx, 2.5);

@@ -25,11 +25,6 @@ inline void partner_offsets(const std::uint32_t* jq, std::uint32_t cnt, std::uin
   }
 }
 
-// Lane l of v (a permute: no trip through memory).
-MODMD_AVX512_TARGET std::uint32_t lane_u32(__m256i v, std::uint32_t l) {
-  return static_cast<std::uint32_t>(_mm256_cvtsi256_si32(_mm256_permutexvar_epi32(_mm256_set1_epi32(static_cast<int>(l)), v)));
-}
-
 // (x, y, z) of particles at offsets a and b as [xa ya za 0 | xb yb zb 0]; the masked loads never
 // touch the double after z (the last particle has none).
 MODMD_AVX512_TARGET __m512d pack(const double* X, std::uint32_t a, std::uint32_t b) {

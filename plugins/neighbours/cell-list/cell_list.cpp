@@ -689,7 +689,8 @@ class CellList final : public NeighbourFinder<D> {
   // A compact list of checkpoints written before the form of PairList changed (each word a
   // difference from the previous partner, "previous" starting at i in each part), as the plain
   // form: the same pairs in the same order (the next build chooses the form anew).
-  void plain_from_differences(const std::vector<std::uint64_t>& w, std::size_t count) {
+  void plain_from_differences(const std::vector<std::uint64_t>& words, std::size_t count) {
+    const std::vector<std::uint16_t> w(words.begin(), words.end());  // (escapes as in PairList)
     const std::size_t n = list_.image.size();
     if (list_.offset.size() != n + 1 || list_.offset[n] > w.size())
       throw std::runtime_error("cell-list: malformed compact list");
@@ -707,7 +708,7 @@ class CellList final : public NeighbourFinder<D> {
         for (std::uint64_t q = part ? list_.image[i] : list_.offset[i]; q < q1;) {
           if (w[q] == PairList::escape) {
             if (q + 2 >= q1) throw std::runtime_error("cell-list: malformed compact list");
-            prev = static_cast<std::uint32_t>(w[q + 1] | (w[q + 2] << 16));
+            prev = PairList::escaped(w.data(), static_cast<std::uint32_t>(q));
             q += 3;
           } else {
             prev += static_cast<std::uint32_t>(static_cast<std::int32_t>(static_cast<std::int16_t>(w[q])));
