@@ -8,7 +8,8 @@
 # Rows:
 #   in.lj          32000 atoms, 500 steps (bench/lj): modmd 1 thread vs LAMMPS serial, and
 #                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works), all four
-#                  back to back in every repeat; the efficiency also per repeat
+#                  back to back in every repeat; the efficiency also per repeat, and also
+#                  against the 1-thread run pinned to each processor (taskset; the mean of both)
 #   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
 #                  an unsampled step costs the same as in a run that samples nothing
 #   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; from lattice order, with
@@ -58,9 +59,11 @@ if [ $have_lmp = 1 ] && command -v mpirun >/dev/null &&
 
 # modmd_lj NAME THREADS ARGS...: the LJ scene under /usr/bin/time, into $work/NAME.h5, its
 # summary in $work/NAME.out and its peak memory in $work/NAME.time
+# (PIN=CPU: the run pinned to that processor with taskset)
 modmd_lj() {
   local name=$1 t=$2; shift 2
-  OMP_NUM_THREADS=$t /usr/bin/time -f "rss %M" -o "$work/$name.time" \
+  local pin=(); [ -n "${PIN:-}" ] && pin=(taskset -c "$PIN")
+  OMP_NUM_THREADS=$t "${pin[@]}" /usr/bin/time -f "rss %M" -o "$work/$name.time" \
     "$modmd" run "$here/lj/lj.toml" --overwrite -o "$work/$name.h5" --set run.threads="$t" "$@" > "$work/$name.out"
 }
 # modmd_run THREADS ARGS...: prints "seconds peak_kb" (step-loop wall time, peak RSS)
@@ -102,15 +105,27 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
 # more often; odd repeats run the 2-thread one first); the 2-thread efficiency is printed from
 # the medians and as the median of the per-repeat ratios (the host's slow phases change within
 # seconds: neither estimator is safe alone).
-# (REPEATS + 4 repeats: one takes ~20 s, and the host's noise is of the order of the effect)
-m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=()
+# Since session 13 each repeat also runs the 1-thread case pinned to each of the two
+# processors (before and after the pair, so that they bracket it): the host's two cores are
+# often unequal (15 - 30 %, which one is slower changes within minutes), and an unpinned
+# 1-thread run lands on either. The efficiency against the mean of the two pinned times (the
+# time of one average core) is printed beside the one against the unpinned run.
+# (REPEATS + 4 repeats: one takes ~30 s, and the host's noise is of the order of the effect)
+m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=(); p0=(); p1=(); effp=()
+ncpu=$(nproc)
 for r in $(seq $((reps + 4))); do
+  c0=""; c1=""
   if [ $((r % 2)) = 0 ]; then
+    [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
     read -r a kb1 <<<"$(modmd_run 1)"; read -r b kb2 <<<"$(modmd_run 2)"
+    [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
   else
+    [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
     read -r b kb2 <<<"$(modmd_run 2)"; read -r a kb1 <<<"$(modmd_run 1)"
+    [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
   fi
   m1+=("$a"); k1+=("$kb1"); m2+=("$b"); k2+=("$kb2")
+  if [ -n "$c0" ]; then p0+=("$c0"); p1+=("$c1"); effp+=("$(echo "25 * ($c0 + $c1) / $b" | bc -l)"); fi
   [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
   [ $have_mpi = 1 ] && { read -r t kb <<<"$(lammps_run 2 20 500)"; l2+=("$t"); }
   eff+=("$(echo "50 * $a / $b" | bc -l)")
@@ -125,6 +140,13 @@ t1=$(med "${m1[@]}"); t2=$(med "${m2[@]}")
 printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
   "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" "$(echo "50 * $t1 / $t2" | bc -l)" \
   "$(med "${eff[@]}")" "$(printf '%.0f ' "${eff[@]}")"
+if [ ${#p0[@]} -gt 0 ]; then
+  q0=$(med "${p0[@]}"); q1=$(med "${p1[@]}")
+  echo "  runs: pinned to cpu 0 ${p0[*]}  to cpu 1 ${p1[*]}" >&2
+  printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s; cpu 1 / cpu 0 %.3f)\n' \
+    "speed-up 2 threads / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2)" | bc -l)" "$(echo "25 * ($q0 + $q1) / $t2" | bc -l)" \
+    "$(med "${effp[@]}")" "$(printf '%.0f ' "${effp[@]}")" "$(echo "$q1 / $q0" | bc -l)"
+fi
 
 # ---- compute on demand ----
 a=(); b=(); c=()

@@ -171,6 +171,8 @@ int cmd_run(const RunArgs& a) {
                   s.steps ? s.seconds / (double(s.steps) * double(s.particles)) : 0.0,
                   (unsigned long long)s.force_evaluations, (unsigned long long)s.neighbour_builds, s.threads,
                   s.threads == 1 ? "" : "s");
+      std::printf("  step loop: neighbour lists %.3f s, forces %.3f s, the rest %.3f s\n", s.loop_neighbour_seconds,
+                  s.loop_force_seconds, s.seconds - s.loop_neighbour_seconds - s.loop_force_seconds);
       for (const auto& [k, v] : s.last) std::printf("  %-24s %.10g\n", k.c_str(), v);
       if (!output.empty()) std::printf("  output: %s\n", output.c_str());
     }

@@ -903,6 +903,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   if (st.p.has_image()) st.good_image.resize(st.p.size());
   const bool tty = opts.progress && isatty(STDERR_FILENO);
   if (opts.on_step) opts.on_step(first - 1);
+  const double neighbour_before = st.neighbour_seconds, force_before = st.force_seconds;
   const auto t0 = Clock::now();
   auto last_print = t0, last_checkpoint = t0;
   bool interrupted = false;
@@ -1012,6 +1013,8 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   sum.neighbour_builds = st.builds;
   sum.neighbour_seconds = st.neighbour_seconds;
   sum.force_seconds = st.force_seconds;
+  sum.loop_neighbour_seconds = st.neighbour_seconds - neighbour_before;
+  sum.loop_force_seconds = st.force_seconds - force_before;
   sum.particles = st.p.size();
   sum.threads = st.threads;
   sum.last = st.last;

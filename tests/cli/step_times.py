@@ -7,6 +7,7 @@ What is checked, against the run itself (its summary line and its own clock):
   - the span from the first to the last line is the step loop's wall time of the summary line
     (within 5 ms, of a loop of ~0.2 s: the summary's clock starts right after the first line
     and stops right after the last), and the times lie within this script's clock around the run;
+  - the summary's split of the loop (neighbour lists, forces, the rest) covers the loop alone;
   - a continued run (--continue) starts its lines at the checkpoint's step;
   - a file that cannot be written is an error (exit status 2) that names the file and writes
     no output file.
@@ -98,6 +99,16 @@ def main():
     loop = float(m.group(1)) if m else -1.0
     check(m is not None and abs((t[-1] - t[0]) - loop) < 0.005,
           f"first to last line {t[-1] - t[0]:.4f} s = the summary's step-loop time {loop:.3f} s (within 5 ms)")
+
+    # the summary's split of the loop: the list and the forces measured inside it (the first
+    # build with its stencil setup and step 0's evaluation come before the loop: counting them
+    # would leave "the rest" negative), the rest the difference
+    m = re.search(r"step loop: neighbour lists ([0-9.]+) s, forces ([0-9.]+) s, the rest (-?[0-9.]+) s", r.stdout)
+    check(m is not None, "the summary splits the step loop into neighbour lists, forces and the rest")
+    if m:
+        nb, fo, rest = (float(g) for g in m.groups())
+        check(nb > 0 and fo > 0 and rest >= 0 and nb + fo <= loop + 0.002,
+              f"the split is of the loop alone: {nb} + {fo} + {rest} s within the loop's {loop} s, each part > 0")
 
     # a continued run: extend the finished one to 240 steps; its lines start at its checkpoint (200)
     r = subprocess.run([a.modmd, "run", "--continue", "out.h5", "--set", "run.steps=240", "--step-times", "t2.txt"],

@@ -41,6 +41,8 @@ struct RunSummary {
   std::uint64_t neighbour_builds = 0;
   double neighbour_seconds = 0;  // wall time spent in neighbour-list checks and builds
   double force_seconds = 0;      // wall time spent in force evaluations (including step 0)
+  double loop_neighbour_seconds = 0;  // the step loop's share of neighbour_seconds
+  double loop_force_seconds = 0;      // the step loop's share of force_seconds
   std::size_t particles = 0;
   int threads = 1;                 // threads of the run ([run] threads, OMP_NUM_THREADS)
   std::map<std::string, double> last;  // last value of every scalar observable
