@@ -144,8 +144,12 @@ class CellList final : public NeighbourFinder<D> {
     e.box = &box;
     e.rc2 = cutoff_ * cutoff_ * (1 + e.tol);
     e.r2 = list_.radius * list_.radius * (1 - e.tol);
-    for (int k = 0; k < D; ++k)  // as the build had it
+    for (int k = 0; k < D; ++k) {  // as the build had it
       e.half_L[k] = box_.periodic(k) ? 0.5 * box_.length(k) : std::numeric_limits<double>::infinity();
+      e.Lp[k] = box_.periodic(k) ? box_.length(k) : 0.0;  // (the box lengths are the build's: else a rebuild)
+      e.invL[k] = box_.periodic(k) ? 1.0 / box_.length(k) : 0.0;
+    }
+    e.simd = D == 3 && cpu_has_avx512();
     // the conventional cells within reach of a mover (the cells of a geometry with a basis
     // reach up to a conventional diagonal beyond their own one)
     const Vec<D>& A = tiling_.conventional_cell();
@@ -162,7 +166,8 @@ class CellList final : public NeighbourFinder<D> {
     const Vec<D>* x;  // present positions
     const Box<D>* box;
     double tol = 1e-9, rc2 = 0, r2 = 0, reach = 0;
-    Vec<D> half_L{};
+    Vec<D> half_L{}, Lp{}, invL{};  // Lp, invL: L and 1/L on periodic axes, else 0
+    bool simd = false;              // 3D with AVX-512: pairs_kept_avx512
   };
   // The pairs of mover a with the particles within e.reach of its present position, looked up
   // in the build's cells one row along axis 0 at a time (all its basis sites: within a pencil
@@ -173,7 +178,11 @@ class CellList final : public NeighbourFinder<D> {
     const auto& grid = tiling_.grid();
     const int nb = static_cast<int>(tiling_.basis_count());
     const Vec<D>& xa = e.x[a];
-    auto wrap = [&](int u, int k) { return box_.periodic(k) ? ((u % grid[k]) + grid[k]) % grid[k] : u; };
+    auto wrap = [&](int u, int k) {
+      if (!box_.periodic(k)) return u;
+      if (u >= 0 && u < grid[k]) return u;  // (most cells: no division)
+      return ((u % grid[k]) + grid[k]) % grid[k];
+    };
     // per axis the first (unwrapped) conventional cell within reach, and how many
     std::array<int, D> lo, cnt;
     std::size_t rows = 1;
@@ -189,19 +198,33 @@ class CellList final : public NeighbourFinder<D> {
       if (cnt[k] <= 0) return true;
       if (k > 0) rows *= static_cast<std::size_t>(cnt[k]);
     }
+    // the candidates' runs in the cell order, checked a batch at a time
+    std::array<Span, 128> spans;
+    std::size_t ns = 0;
+    auto add = [&](std::uint32_t m0, std::uint32_t m1) {
+      if (m0 == m1) return true;
+      spans[ns++] = {m0, m1};
+      if (ns < spans.size()) return true;
+      ns = 0;
+      return kept(e, a, spans.data(), spans.size());
+    };
+    // the rows across axes 1 .. D-1: u counts them like an odometer (unwrapped, axis 1 fastest)
+    std::array<int, D> u = lo;
     for (std::size_t o = 0; o < rows; ++o) {
+      if (o > 0)
+        for (int k = 1; k < D; ++k) {
+          if (++u[k] < lo[k] + cnt[k]) break;
+          u[k] = lo[k];
+        }
       std::array<int, D> cc;
       double gap2 = 0;  // from the mover to the row's box across axes 1 .. D-1 (unwrapped)
-      std::size_t oo = o;
       for (int k = 1; k < D; ++k) {
-        const int u = lo[k] + static_cast<int>(oo % static_cast<std::size_t>(cnt[k]));
-        oo /= static_cast<std::size_t>(cnt[k]);
         if (cnt[k] < grid[k] || !box_.periodic(k)) {
-          const double b0 = org[k] + u * A[k];
+          const double b0 = org[k] + u[k] * A[k];
           const double g = std::max({0.0, b0 - xa[k], xa[k] - b0 - A[k]});
           gap2 += g * g;
         }
-        cc[k] = wrap(u, k);
+        cc[k] = wrap(u[k], k);
       }
       if (gap2 > e.reach * e.reach) continue;
       // the row's cells along axis 0 within reach, in pieces that do not wrap
@@ -220,16 +243,27 @@ class CellList final : public NeighbourFinder<D> {
         cc[0] = w0 + len - 1;
         const std::uint32_t c1 = tiling_.index(cc, nb - 1);
         if (c1 - c0 + 1 == static_cast<std::uint32_t>(len * nb)) {  // one run
-          if (!pairs_kept(e, a, start_[c0], start_[c1 + 1])) return false;
+          if (!add(start_[c0], start_[c1 + 1])) return false;
           continue;
         }
         for (int piece = 0; piece < len * nb; ++piece) {  // a row crossing a pencil face: cell by cell
           cc[0] = w0 + piece / nb;
           const std::uint32_t c = tiling_.index(cc, piece % nb);
-          if (!pairs_kept(e, a, start_[c], start_[c + 1])) return false;
+          if (!add(start_[c], start_[c + 1])) return false;
         }
       }
     }
+    return kept(e, a, spans.data(), ns);
+  }
+  struct Span {
+    std::uint32_t m0, m1;  // particles m0 .. m1-1 of the cell order
+  };
+  // Mover a against the particles of n spans (pairs_kept).
+  bool kept(const ExactTest& e, std::uint32_t a, const Span* sp, std::size_t n) const {
+    if constexpr (D == 3)
+      if (e.simd) return pairs_kept_avx512(e, a, sp, n);
+    for (std::size_t q = 0; q < n; ++q)
+      if (!pairs_kept(e, a, sp[q].m0, sp[q].m1)) return false;
     return true;
   }
   // Mover a against the particles m0 .. m1-1 of the cell order: false if one of them is within
@@ -681,9 +715,70 @@ class CellList final : public NeighbourFinder<D> {
       w += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(in & ~plain & 0xFF)));
     }
   }
+  // d minus its nearest multiple of L (iL = 1/L; L = iL = 0 on open axes)
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d image(__m512d d, __m512d L,
+                                                                                                 __m512d iL) {
+    constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+    return _mm512_sub_pd(d, _mm512_mul_pd(L, _mm512_roundscale_pd(_mm512_mul_pd(d, iL), rnd)));
+  }
+  // pairs_kept, 8 candidates at a time (3D): the present positions gathered through members_,
+  // the build's from its cell-ordered copy. Minimum images by rounding to nearest (the portable
+  // loop: a truncation of d/L + 8.5; they differ only at exact half-box ties, far inside the
+  // test's margin of e.tol). Profile, 1372 atoms: the scalar test was 10 % of the run.
+  __attribute__((target("avx512f,avx512dq,avx512vl"))) bool pairs_kept_avx512(const ExactTest& e, std::uint32_t a,
+                                                                              const Span* sp, std::size_t n) const {
+    const std::uint32_t ma = position_[a];
+    const double* X = &e.x[0][0];
+    const double *bx = xs_[0].data(), *by = xs_[1].data(), *bz = xs_[2].data();
+    const __m512d xa = _mm512_set1_pd(e.x[a][0]), ya = _mm512_set1_pd(e.x[a][1]), za = _mm512_set1_pd(e.x[a][2]);
+    const __m512d xb = _mm512_set1_pd(bx[ma]), yb = _mm512_set1_pd(by[ma]), zb = _mm512_set1_pd(bz[ma]);
+    const __m512d Lx = _mm512_set1_pd(e.Lp[0]), Ly = _mm512_set1_pd(e.Lp[1]), Lz = _mm512_set1_pd(e.Lp[2]);
+    const __m512d ix = _mm512_set1_pd(e.invL[0]), iy = _mm512_set1_pd(e.invL[1]), iz = _mm512_set1_pd(e.invL[2]);
+    const __m512d hx = _mm512_set1_pd(e.half_L[0]), hy = _mm512_set1_pd(e.half_L[1]), hz = _mm512_set1_pd(e.half_L[2]);
+    const double shrink = 1 - e.tol;
+    const __m512d sx = _mm512_set1_pd(e.half_L[0] * shrink), sy = _mm512_set1_pd(e.half_L[1] * shrink),
+                  sz = _mm512_set1_pd(e.half_L[2] * shrink);
+    const __m512d rc2 = _mm512_set1_pd(e.rc2), r2 = _mm512_set1_pd(e.r2);
+    const __m256i self = _mm256_set1_epi32(static_cast<int>(a));
+    for (std::size_t q = 0; q < n; ++q)
+    for (std::uint32_t m = sp[q].m0, m1 = sp[q].m1; m < m1; m += 8) {
+      const std::uint32_t rem = m1 - m;
+      const __mmask8 k = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
+      const __m256i j = _mm256_maskz_loadu_epi32(k, members_.data() + m);
+      const __m256i j3 = _mm256_add_epi32(_mm256_slli_epi32(j, 1), j);
+      const __m512d zero = _mm512_setzero_pd();
+      const __m512d dnx = _mm512_sub_pd(xa, _mm512_mask_i32gather_pd(zero, k, j3, X, 8));
+      const __m512d dny = _mm512_sub_pd(ya, _mm512_mask_i32gather_pd(zero, k, j3, X + 1, 8));
+      const __m512d dnz = _mm512_sub_pd(za, _mm512_mask_i32gather_pd(zero, k, j3, X + 2, 8));
+      const __m512d dx = image(dnx, Lx, ix), dy = image(dny, Ly, iy), dz = image(dnz, Lz, iz);
+      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+      const __mmask8 near = _mm512_mask_cmp_pd_mask(k & ~_mm256_cmpeq_epi32_mask(j, self), d2, rc2, _CMP_LT_OQ);
+      if (!near) continue;  // (most runs: nobody within the cutoff now)
+      const __m512d bdx = _mm512_sub_pd(xb, _mm512_maskz_loadu_pd(k, bx + m));
+      const __m512d bdy = _mm512_sub_pd(yb, _mm512_maskz_loadu_pd(k, by + m));
+      const __m512d bdz = _mm512_sub_pd(zb, _mm512_maskz_loadu_pd(k, bz + m));
+      const __mmask8 plain = _mm512_cmp_pd_mask(_mm512_abs_pd(bdx), hx, _CMP_LE_OQ) &
+                             _mm512_cmp_pd_mask(_mm512_abs_pd(bdy), hy, _CMP_LE_OQ) &
+                             _mm512_cmp_pd_mask(_mm512_abs_pd(bdz), hz, _CMP_LE_OQ);
+      const __m512d ex = image(bdx, Lx, ix), ey = image(bdy, Ly, iy), ez = image(bdz, Lz, iz);
+      const __m512d b2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)), _mm512_mul_pd(ez, ez));
+      if (_mm512_mask_cmp_pd_mask(near, b2, r2, _CMP_NLT_UQ)) return false;  // not in the list
+      // listed plain: the plain difference must still be the nearest image
+      const __mmask8 still = _mm512_cmp_pd_mask(_mm512_abs_pd(dnx), sx, _CMP_LT_OQ) &
+                             _mm512_cmp_pd_mask(_mm512_abs_pd(dny), sy, _CMP_LT_OQ) &
+                             _mm512_cmp_pd_mask(_mm512_abs_pd(dnz), sz, _CMP_LT_OQ);
+      if (near & plain & ~still) return false;
+    }
+    return true;
+  }
 #else
   void candidates_avx512(const Geometry&, std::size_t, std::uint32_t, std::uint32_t, std::uint32_t*, std::uint32_t*,
                          std::size_t&, std::size_t&) const {}
+  bool pairs_kept_avx512(const ExactTest& e, std::uint32_t a, const Span* sp, std::size_t n) const {
+    for (std::size_t q = 0; q < n; ++q)
+      if (!pairs_kept(e, a, sp[q].m0, sp[q].m1)) return false;
+    return true;
+  }
 #endif
 
   // A compact list of checkpoints written before the form of PairList changed (each word a
