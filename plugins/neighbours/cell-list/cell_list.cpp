@@ -260,8 +260,10 @@ class CellList final : public NeighbourFinder<D> {
   };
   // Mover a against the particles of n spans (pairs_kept).
   bool kept(const ExactTest& e, std::uint32_t a, const Span* sp, std::size_t n) const {
+#if MODMD_CELLS_AVX512
     if constexpr (D == 3)
       if (e.simd) return pairs_kept_avx512(e, a, sp, n);
+#endif
     for (std::size_t q = 0; q < n; ++q)
       if (!pairs_kept(e, a, sp[q].m0, sp[q].m1)) return false;
     return true;
@@ -740,45 +742,42 @@ class CellList final : public NeighbourFinder<D> {
                   sz = _mm512_set1_pd(e.half_L[2] * shrink);
     const __m512d rc2 = _mm512_set1_pd(e.rc2), r2 = _mm512_set1_pd(e.r2);
     const __m256i self = _mm256_set1_epi32(static_cast<int>(a));
-    for (std::size_t q = 0; q < n; ++q)
-    for (std::uint32_t m = sp[q].m0, m1 = sp[q].m1; m < m1; m += 8) {
-      const std::uint32_t rem = m1 - m;
-      const __mmask8 k = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
-      const __m256i j = _mm256_maskz_loadu_epi32(k, members_.data() + m);
-      const __m256i j3 = _mm256_add_epi32(_mm256_slli_epi32(j, 1), j);
-      const __m512d zero = _mm512_setzero_pd();
-      const __m512d dnx = _mm512_sub_pd(xa, _mm512_mask_i32gather_pd(zero, k, j3, X, 8));
-      const __m512d dny = _mm512_sub_pd(ya, _mm512_mask_i32gather_pd(zero, k, j3, X + 1, 8));
-      const __m512d dnz = _mm512_sub_pd(za, _mm512_mask_i32gather_pd(zero, k, j3, X + 2, 8));
-      const __m512d dx = image(dnx, Lx, ix), dy = image(dny, Ly, iy), dz = image(dnz, Lz, iz);
-      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-      const __mmask8 near = _mm512_mask_cmp_pd_mask(k & ~_mm256_cmpeq_epi32_mask(j, self), d2, rc2, _CMP_LT_OQ);
-      if (!near) continue;  // (most runs: nobody within the cutoff now)
-      const __m512d bdx = _mm512_sub_pd(xb, _mm512_maskz_loadu_pd(k, bx + m));
-      const __m512d bdy = _mm512_sub_pd(yb, _mm512_maskz_loadu_pd(k, by + m));
-      const __m512d bdz = _mm512_sub_pd(zb, _mm512_maskz_loadu_pd(k, bz + m));
-      const __mmask8 plain = _mm512_cmp_pd_mask(_mm512_abs_pd(bdx), hx, _CMP_LE_OQ) &
-                             _mm512_cmp_pd_mask(_mm512_abs_pd(bdy), hy, _CMP_LE_OQ) &
-                             _mm512_cmp_pd_mask(_mm512_abs_pd(bdz), hz, _CMP_LE_OQ);
-      const __m512d ex = image(bdx, Lx, ix), ey = image(bdy, Ly, iy), ez = image(bdz, Lz, iz);
-      const __m512d b2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)), _mm512_mul_pd(ez, ez));
-      if (_mm512_mask_cmp_pd_mask(near, b2, r2, _CMP_NLT_UQ)) return false;  // not in the list
-      // listed plain: the plain difference must still be the nearest image
-      const __mmask8 still = _mm512_cmp_pd_mask(_mm512_abs_pd(dnx), sx, _CMP_LT_OQ) &
-                             _mm512_cmp_pd_mask(_mm512_abs_pd(dny), sy, _CMP_LT_OQ) &
-                             _mm512_cmp_pd_mask(_mm512_abs_pd(dnz), sz, _CMP_LT_OQ);
-      if (near & plain & ~still) return false;
+    for (std::size_t q = 0; q < n; ++q) {
+      for (std::uint32_t m = sp[q].m0, m1 = sp[q].m1; m < m1; m += 8) {
+        const std::uint32_t rem = m1 - m;
+        const __mmask8 k = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
+        const __m256i j = _mm256_maskz_loadu_epi32(k, members_.data() + m);
+        const __m256i j3 = _mm256_add_epi32(_mm256_slli_epi32(j, 1), j);
+        const __m512d zero = _mm512_setzero_pd();
+        const __m512d dnx = _mm512_sub_pd(xa, _mm512_mask_i32gather_pd(zero, k, j3, X, 8));
+        const __m512d dny = _mm512_sub_pd(ya, _mm512_mask_i32gather_pd(zero, k, j3, X + 1, 8));
+        const __m512d dnz = _mm512_sub_pd(za, _mm512_mask_i32gather_pd(zero, k, j3, X + 2, 8));
+        const __m512d dx = image(dnx, Lx, ix), dy = image(dny, Ly, iy), dz = image(dnz, Lz, iz);
+        const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        // (not >= rc2, as in pairs_kept: a NaN distance counts as near)
+        const __mmask8 near = _mm512_mask_cmp_pd_mask(k & ~_mm256_cmpeq_epi32_mask(j, self), d2, rc2, _CMP_NGE_UQ);
+        if (!near) continue;  // (most runs: nobody within the cutoff now)
+        const __m512d bdx = _mm512_sub_pd(xb, _mm512_maskz_loadu_pd(k, bx + m));
+        const __m512d bdy = _mm512_sub_pd(yb, _mm512_maskz_loadu_pd(k, by + m));
+        const __m512d bdz = _mm512_sub_pd(zb, _mm512_maskz_loadu_pd(k, bz + m));
+        const __mmask8 plain = _mm512_cmp_pd_mask(_mm512_abs_pd(bdx), hx, _CMP_LE_OQ) &
+                               _mm512_cmp_pd_mask(_mm512_abs_pd(bdy), hy, _CMP_LE_OQ) &
+                               _mm512_cmp_pd_mask(_mm512_abs_pd(bdz), hz, _CMP_LE_OQ);
+        const __m512d ex = image(bdx, Lx, ix), ey = image(bdy, Ly, iy), ez = image(bdz, Lz, iz);
+        const __m512d b2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)), _mm512_mul_pd(ez, ez));
+        if (_mm512_mask_cmp_pd_mask(near, b2, r2, _CMP_NLT_UQ)) return false;  // not in the list
+        // listed plain: the plain difference must still be the nearest image
+        const __mmask8 still = _mm512_cmp_pd_mask(_mm512_abs_pd(dnx), sx, _CMP_LT_OQ) &
+                               _mm512_cmp_pd_mask(_mm512_abs_pd(dny), sy, _CMP_LT_OQ) &
+                               _mm512_cmp_pd_mask(_mm512_abs_pd(dnz), sz, _CMP_LT_OQ);
+        if (near & plain & ~still) return false;
+      }
     }
     return true;
   }
 #else
   void candidates_avx512(const Geometry&, std::size_t, std::uint32_t, std::uint32_t, std::uint32_t*, std::uint32_t*,
                          std::size_t&, std::size_t&) const {}
-  bool pairs_kept_avx512(const ExactTest& e, std::uint32_t a, const Span* sp, std::size_t n) const {
-    for (std::size_t q = 0; q < n; ++q)
-      if (!pairs_kept(e, a, sp[q].m0, sp[q].m1)) return false;
-    return true;
-  }
 #endif
 
   // A compact list of checkpoints written before the form of PairList changed (each word a
