@@ -144,12 +144,7 @@ class CellList final : public NeighbourFinder<D> {
     e.box = &box;
     e.rc2 = cutoff_ * cutoff_ * (1 + e.tol);
     e.r2 = list_.radius * list_.radius * (1 - e.tol);
-    for (int k = 0; k < D; ++k) {  // as the build had it
-      e.half_L[k] = box_.periodic(k) ? 0.5 * box_.length(k) : std::numeric_limits<double>::infinity();
-      e.Lp[k] = box_.periodic(k) ? box_.length(k) : 0.0;  // (the box lengths are the build's: else a rebuild)
-      e.invL[k] = box_.periodic(k) ? 1.0 / box_.length(k) : 0.0;
-    }
-    e.simd = D == 3 && cpu_has_avx512();
+    e.g = geometry_of(box_, list_.radius * list_.radius);  // as the build had it (same lengths: else a rebuild)
     // the conventional cells within reach of a mover (the cells of a geometry with a basis
     // reach up to a conventional diagonal beyond their own one)
     const Vec<D>& A = tiling_.conventional_cell();
@@ -162,12 +157,25 @@ class CellList final : public NeighbourFinder<D> {
       if (!bad) bad = !mover_kept(e, all[q]);
     return !bad;
   }
+  struct Geometry {
+    const Box<D>* box;
+    double r2;
+    Vec<D> half_L, Lp, invL;  // half the periodic lengths (inf if not periodic); L and 1/L (0 if not)
+  };
+  static Geometry geometry_of(const Box<D>& box, double r2) {
+    Geometry g{&box, r2, {}, {}, {}};
+    for (int k = 0; k < D; ++k) {
+      g.half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
+      g.Lp[k] = box.periodic(k) ? box.length(k) : 0.0;
+      g.invL[k] = box.periodic(k) ? 1.0 / box.length(k) : 0.0;
+    }
+    return g;
+  }
   struct ExactTest {
     const Vec<D>* x;  // present positions
     const Box<D>* box;
     double tol = 1e-9, rc2 = 0, r2 = 0, reach = 0;
-    Vec<D> half_L{}, Lp{}, invL{};  // Lp, invL: L and 1/L on periodic axes, else 0
-    bool simd = false;              // 3D with AVX-512: pairs_kept_avx512
+    Geometry g{};  // the build's box: half lengths, L and 1/L
   };
   // The pairs of mover a with the particles within e.reach of its present position, looked up
   // in the build's cells one row along axis 0 at a time (all its basis sites: within a pencil
@@ -262,7 +270,7 @@ class CellList final : public NeighbourFinder<D> {
   bool kept(const ExactTest& e, std::uint32_t a, const Span* sp, std::size_t n) const {
 #if MODMD_CELLS_AVX512
     if constexpr (D == 3)
-      if (e.simd) return pairs_kept_avx512(e, a, sp, n);
+      if (cpu_has_avx512()) return pairs_kept_avx512(e, a, sp, n);
 #endif
     for (std::size_t q = 0; q < n; ++q)
       if (!pairs_kept(e, a, sp[q].m0, sp[q].m1)) return false;
@@ -284,13 +292,13 @@ class CellList final : public NeighbourFinder<D> {
       bool plain = true;  // as the build computed it
       for (int k = 0; k < D; ++k) {
         db[k] = xs_[k][ma] - xs_[k][m];
-        plain &= std::fabs(db[k]) <= e.half_L[k];
+        plain &= std::fabs(db[k]) <= e.g.half_L[k];
       }
       box_.minimum_image(db);
       if (!(dot<D>(db, db) < e.r2)) return false;  // not in the list
       if (plain)
         for (int k = 0; k < D; ++k)
-          if (!(std::fabs(dn[k]) < e.half_L[k] * (1 - e.tol))) return false;
+          if (!(std::fabs(dn[k]) < e.g.half_L[k] * (1 - e.tol))) return false;
     }
     return true;
   }
@@ -316,9 +324,6 @@ class CellList final : public NeighbourFinder<D> {
   void build(const Particles<D>& p, const Box<D>& box) override {
     const std::size_t n = p.size();
     const double r = list_.radius, r2 = r * r;
-    Vec<D> half_L;
-    for (int k = 0; k < D; ++k)
-      half_L[k] = box.periodic(k) ? 0.5 * box.length(k) : std::numeric_limits<double>::infinity();
     // The tiling: for non-periodic axes it covers the particles' current extent.
     Vec<D> lo, hi;
     extent(box, n, [&](std::size_t i, int k) { return p.x[i][k]; }, lo, hi);
@@ -376,12 +381,7 @@ class CellList final : public NeighbourFinder<D> {
     words_.resize(static_cast<std::size_t>(T));
     runs_.resize(static_cast<std::size_t>(T));
     base_.resize(static_cast<std::size_t>(T) + 1);
-    Geometry g{&box, r2, {}, {}, {}};
-    for (int k = 0; k < D; ++k) {
-      g.half_L[k] = half_L[k];
-      g.Lp[k] = box.periodic(k) ? box.length(k) : 0.0;
-      g.invL[k] = box.periodic(k) ? 1.0 / box.length(k) : 0.0;
-    }
+    const Geometry g = geometry_of(box, r2);
     counts_.assign(static_cast<std::size_t>(T), 0);
     const bool simd = D == 3 && cpu_has_avx512();
     const bool compact = want_compact(n);
@@ -475,11 +475,6 @@ class CellList final : public NeighbourFinder<D> {
 
   const PairList& pairs() const override { return list_; }
 
-  struct Geometry {
-    const Box<D>* box;
-    double r2;
-    Vec<D> half_L, Lp, invL;  // half the periodic lengths (inf if not periodic); L and 1/L (0 if not)
-  };
 
   // Rows [lo, hi) into thread t's region. false: the region is too small (need_[t] says how
   // large it should be).
@@ -678,6 +673,17 @@ class CellList final : public NeighbourFinder<D> {
   }
 
 #if MODMD_CELLS_AVX512
+  // d minus its nearest multiple of L (iL = 1/L; L = iL = 0 on open axes)
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d image(__m512d d, __m512d L,
+                                                                                                 __m512d iL) {
+    constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+    return _mm512_sub_pd(d, _mm512_mul_pd(L, _mm512_roundscale_pd(_mm512_mul_pd(d, iL), rnd)));
+  }
+  // dx^2 + dy^2 + dz^2 (no fused multiply-add: the same sums as the portable loops)
+  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d norm2(__m512d dx, __m512d dy,
+                                                                                                 __m512d dz) {
+    return _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+  }
   // Candidates m0..m1-1 of particle i, 8 at a time: distances in SIMD, the partners within the
   // radius compressed into out (plain) and wout (across a periodic face) in candidate order,
   // exactly as the portable loop (same arithmetic, no fused multiply-add).
@@ -694,7 +700,6 @@ class CellList final : public NeighbourFinder<D> {
     const __m512d Lx = _mm512_set1_pd(g.Lp[0]), Ly = _mm512_set1_pd(g.Lp[1]), Lz = _mm512_set1_pd(g.Lp[2]);
     const __m512d ix = _mm512_set1_pd(g.invL[0]), iy = _mm512_set1_pd(g.invL[1]), iz = _mm512_set1_pd(g.invL[2]);
     const __m512d r2max = _mm512_set1_pd(g.r2);
-    constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
     for (std::uint32_t m = m0; m < m1; m += 8) {
       const std::uint32_t rem = m1 - m;
       const __mmask8 k = rem >= 8 ? __mmask8(0xFF) : __mmask8((1u << rem) - 1u);
@@ -704,10 +709,8 @@ class CellList final : public NeighbourFinder<D> {
       const __mmask8 plain = _mm512_cmp_pd_mask(_mm512_abs_pd(dx), hx, _CMP_LE_OQ) &
                              _mm512_cmp_pd_mask(_mm512_abs_pd(dy), hy, _CMP_LE_OQ) &
                              _mm512_cmp_pd_mask(_mm512_abs_pd(dz), hz, _CMP_LE_OQ);
-      dx = _mm512_sub_pd(dx, _mm512_mul_pd(Lx, _mm512_roundscale_pd(_mm512_mul_pd(dx, ix), rnd)));
-      dy = _mm512_sub_pd(dy, _mm512_mul_pd(Ly, _mm512_roundscale_pd(_mm512_mul_pd(dy, iy), rnd)));
-      dz = _mm512_sub_pd(dz, _mm512_mul_pd(Lz, _mm512_roundscale_pd(_mm512_mul_pd(dz, iz), rnd)));
-      const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+      dx = image(dx, Lx, ix), dy = image(dy, Ly, iy), dz = image(dz, Lz, iz);
+      const __m512d r2 = norm2(dx, dy, dz);
       const __mmask8 in = _mm512_mask_cmp_pd_mask(k, r2, r2max, _CMP_LT_OQ);
       const __m256i j = _mm256_maskz_loadu_epi32(k, members_.data() + m);
       // compress in registers, then plain stores (8 lanes; the buffers have room for them)
@@ -716,12 +719,6 @@ class CellList final : public NeighbourFinder<D> {
       a += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(in & plain)));
       w += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(in & ~plain & 0xFF)));
     }
-  }
-  // d minus its nearest multiple of L (iL = 1/L; L = iL = 0 on open axes)
-  __attribute__((target("avx512f,avx512dq,avx512vl"), always_inline)) static inline __m512d image(__m512d d, __m512d L,
-                                                                                                 __m512d iL) {
-    constexpr int rnd = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
-    return _mm512_sub_pd(d, _mm512_mul_pd(L, _mm512_roundscale_pd(_mm512_mul_pd(d, iL), rnd)));
   }
   // pairs_kept, 8 candidates at a time (3D): the present positions gathered through members_,
   // the build's from its cell-ordered copy. Minimum images by rounding to nearest (the portable
@@ -734,12 +731,12 @@ class CellList final : public NeighbourFinder<D> {
     const double *bx = xs_[0].data(), *by = xs_[1].data(), *bz = xs_[2].data();
     const __m512d xa = _mm512_set1_pd(e.x[a][0]), ya = _mm512_set1_pd(e.x[a][1]), za = _mm512_set1_pd(e.x[a][2]);
     const __m512d xb = _mm512_set1_pd(bx[ma]), yb = _mm512_set1_pd(by[ma]), zb = _mm512_set1_pd(bz[ma]);
-    const __m512d Lx = _mm512_set1_pd(e.Lp[0]), Ly = _mm512_set1_pd(e.Lp[1]), Lz = _mm512_set1_pd(e.Lp[2]);
-    const __m512d ix = _mm512_set1_pd(e.invL[0]), iy = _mm512_set1_pd(e.invL[1]), iz = _mm512_set1_pd(e.invL[2]);
-    const __m512d hx = _mm512_set1_pd(e.half_L[0]), hy = _mm512_set1_pd(e.half_L[1]), hz = _mm512_set1_pd(e.half_L[2]);
+    const __m512d Lx = _mm512_set1_pd(e.g.Lp[0]), Ly = _mm512_set1_pd(e.g.Lp[1]), Lz = _mm512_set1_pd(e.g.Lp[2]);
+    const __m512d ix = _mm512_set1_pd(e.g.invL[0]), iy = _mm512_set1_pd(e.g.invL[1]), iz = _mm512_set1_pd(e.g.invL[2]);
+    const __m512d hx = _mm512_set1_pd(e.g.half_L[0]), hy = _mm512_set1_pd(e.g.half_L[1]), hz = _mm512_set1_pd(e.g.half_L[2]);
     const double shrink = 1 - e.tol;
-    const __m512d sx = _mm512_set1_pd(e.half_L[0] * shrink), sy = _mm512_set1_pd(e.half_L[1] * shrink),
-                  sz = _mm512_set1_pd(e.half_L[2] * shrink);
+    const __m512d sx = _mm512_set1_pd(e.g.half_L[0] * shrink), sy = _mm512_set1_pd(e.g.half_L[1] * shrink),
+                  sz = _mm512_set1_pd(e.g.half_L[2] * shrink);
     const __m512d rc2 = _mm512_set1_pd(e.rc2), r2 = _mm512_set1_pd(e.r2);
     const __m256i self = _mm256_set1_epi32(static_cast<int>(a));
     for (std::size_t q = 0; q < n; ++q) {
@@ -753,7 +750,7 @@ class CellList final : public NeighbourFinder<D> {
         const __m512d dny = _mm512_sub_pd(ya, _mm512_mask_i32gather_pd(zero, k, j3, X + 1, 8));
         const __m512d dnz = _mm512_sub_pd(za, _mm512_mask_i32gather_pd(zero, k, j3, X + 2, 8));
         const __m512d dx = image(dnx, Lx, ix), dy = image(dny, Ly, iy), dz = image(dnz, Lz, iz);
-        const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+        const __m512d d2 = norm2(dx, dy, dz);
         // (not >= rc2, as in pairs_kept: a NaN distance counts as near)
         const __mmask8 near = _mm512_mask_cmp_pd_mask(k & ~_mm256_cmpeq_epi32_mask(j, self), d2, rc2, _CMP_NGE_UQ);
         if (!near) continue;  // (most runs: nobody within the cutoff now)
@@ -764,7 +761,7 @@ class CellList final : public NeighbourFinder<D> {
                                _mm512_cmp_pd_mask(_mm512_abs_pd(bdy), hy, _CMP_LE_OQ) &
                                _mm512_cmp_pd_mask(_mm512_abs_pd(bdz), hz, _CMP_LE_OQ);
         const __m512d ex = image(bdx, Lx, ix), ey = image(bdy, Ly, iy), ez = image(bdz, Lz, iz);
-        const __m512d b2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)), _mm512_mul_pd(ez, ez));
+        const __m512d b2 = norm2(ex, ey, ez);
         if (_mm512_mask_cmp_pd_mask(near, b2, r2, _CMP_NLT_UQ)) return false;  // not in the list
         // listed plain: the plain difference must still be the nearest image
         const __mmask8 still = _mm512_cmp_pd_mask(_mm512_abs_pd(dnx), sx, _CMP_LT_OQ) &
