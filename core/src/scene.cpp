@@ -98,7 +98,12 @@ const std::vector<CoreSection>& core_sections() {
                                            "threads of the force, neighbour and integration loops (default: "
                                            "OMP_NUM_THREADS if set, else 1); results are bit-reproducible for a "
                                            "fixed count",
-                                           1, 1024))}});
+                                           1, 1024)),
+                  param_string("balance", "fixed",
+                               "how loops split over the threads: fixed (by their work counts; bit-reproducible for a "
+                               "fixed count) or measured (also by each thread's measured speed, for unequal cores; "
+                               "reproducible only up to the summation order)",
+                               {"fixed", "measured"})}});
     v.push_back({"plugins", "where to look for plugins besides the built-in directory and MODMD_PLUGIN_PATH",
                  {[] {
                     ParamSpec p;
@@ -550,6 +555,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
   auto run = val.validate(section("run"), core_keys("run"), {}, "[run]", dim, nullptr);
   if (run.count("steps")) S.steps = static_cast<std::uint64_t>(std::get<std::int64_t>(run["steps"]));
   if (run.count("threads")) S.threads = static_cast<int>(std::get<std::int64_t>(run["threads"]));
+  if (run.count("balance")) S.balance_measured = std::get<std::string>(run["balance"]) == "measured";
 
   auto plug = val.validate(section("plugins"), core_keys("plugins"), {}, "[plugins]", dim, nullptr);
   const fs::path scene_dir = fs::path(source_name).has_parent_path() ? fs::path(source_name).parent_path() : fs::path(".");

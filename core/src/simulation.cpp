@@ -72,6 +72,12 @@ int resolve_threads(int requested) {
 }
 
 namespace {
+bool g_balance_measured = false;
+}  // namespace
+void set_balance_measured(bool measured) { g_balance_measured = measured; }
+bool balance_measured() { return g_balance_measured; }
+
+namespace {
 using Clock = std::chrono::steady_clock;
 
 std::string base_label(const ComponentSpec& spec) {  // "force[0]" from "force[0] (lennard-jones)"
@@ -602,6 +608,7 @@ template <int D>
 Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene)) {
   auto& st = *s_;
   st.threads = resolve_threads(st.scene.settings.threads);
+  set_balance_measured(st.scene.settings.balance_measured);
   for (const auto& spec : st.scene.components) {  // the copy: specs must outlive the caller's scene
     switch (spec.kind) {
       case Kind::Initializer: st.inits.push_back(st.template make<Initializer<D>>(spec)); break;

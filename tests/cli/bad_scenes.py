@@ -139,7 +139,7 @@ s = edit("cutoff = 2.5", "cutoff = 2.5\ncutof = 3.0")
 case("unknown-key-plugin", s, [at(s, "cutof = 3.0", "key") + r"force\[0\] \(lennard-jones\): unknown key 'cutof'; "
                                r"accepted keys: epsilon, sigma, cutoff, shift, variant, tail_correction, plugin$"])
 s = edit("steps = 10", "steps = 10\nstep = 3")
-case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps, threads$"])
+case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps, threads, balance$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
 case("unknown-key-output", s, [at(s, "fiel =", "key") + r"\[output\]: unknown key 'fiel'; accepted keys: file, "
                                r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, fields, checkpoint$"])
@@ -172,6 +172,9 @@ s = edit("steps = 10", "steps = -1")
 case("range-steps-negative", s, [at(s, "steps", "value") + r"\[run\]: 'steps' = -1 is out of range: allowed >= 0"])
 s = edit("steps = 10", "steps = 10\nthreads = 0")
 case("range-threads-zero", s, [at(s, "threads", "value") + r"\[run\]: 'threads' = 0 is out of range: allowed >= 1 and <= 1024"])
+s = edit("steps = 10", "steps = 10\nbalance = \"dynamic\"")
+case("choice-balance", s, [at(s, "balance", "value") + r"\[run\]: 'balance' = \"dynamic\" is not allowed; choose one of: "
+                           r"fixed, measured"])
 s = edit("[run]", "[box]\nlengths = [10.0, -1.0, 10.0]\n\n[run]")
 case("range-box-length-negative", s, [at(s, "lengths", "value") + r"\[box\]: 'lengths' must be positive"])
 

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <fmt/format.h>
+#include <modmd/parallel.hpp>
 
 #include "scene_helpers.hpp"
 
@@ -188,4 +189,60 @@ steps = 50
   Simulation<3> bad(test::scene_from(probe, {"analyzer.every=3"}));
   bad.initialize();
   CHECK_THROWS_WITH_AS(bad.run(), doctest::Contains("unsampled step 3"), RunError);
+}
+
+// RowSplit (parallel.hpp) against its definition: with balance "fixed" the split is
+// split_rows' (equal entries per thread) whatever was measured; with "measured" the shares
+// follow the measured speeds (entries per second) as an exponential average, so that a thread
+// twice as fast ends up with twice the rows' entries; no share falls below a fifth of the
+// equal one; RowSplit(true) follows the speeds under "fixed" too.
+TEST_CASE("RowSplit: fixed = split_rows; measured follows the threads' speeds") {
+  std::vector<std::uint32_t> off(1001);
+  for (std::size_t i = 0; i <= 1000; ++i) off[i] = static_cast<std::uint32_t>(9 * i);  // 9 entries a row: weight 10
+  std::vector<std::size_t> want, got;
+  const std::vector<double> entries{5000, 5000}, seconds{1.0, 2.0};  // thread 1 half as fast
+  auto feed = [&](RowSplit& r, int rounds) {
+    for (int k = 0; k < rounds; ++k) r.record(entries, seconds);
+  };
+  set_balance_measured(false);
+  for (int T : {2, 3}) {
+    RowSplit r;
+    split_rows(off.data(), 1000, T, want);
+    r.split(off.data(), 1000, T, got);
+    CHECK(got == want);
+    if (T == 2) {
+      feed(r, 50);
+      r.split(off.data(), 1000, T, got);
+      CHECK(got == want);  // "fixed" ignores what was measured
+      CHECK(got[1] == 500);
+    }
+  }
+  set_balance_measured(true);
+  {
+    RowSplit r;
+    r.split(off.data(), 1000, 2, got);
+    CHECK(got[1] == 500);  // nothing measured yet: equal shares
+    feed(r, 1);
+    CHECK(r.shares()[0] == doctest::Approx(0.8 * 0.5 + 0.2 * 2.0 / 3.0));  // one step of the average
+    feed(r, 100);
+    CHECK(r.shares()[0] == doctest::Approx(2.0 / 3.0).epsilon(1e-6));
+    r.split(off.data(), 1000, 2, got);
+    CHECK(got[1] == 667);  // rows weigh their entries plus one: 10 each, 2/3 of 10,000
+    r.split_even(1200, 2, got);
+    CHECK(got[1] == 800);
+    for (int k = 0; k < 100; ++k) r.record(entries, {1.0, 1000.0});  // thread 1 nearly stopped
+    CHECK(r.shares()[1] >= 0.2 / 2 - 1e-12);
+    CHECK(r.shares()[0] + r.shares()[1] == doctest::Approx(1.0));
+    r.record({5000, 0}, {1.0, 0.0});  // nothing measured for thread 1: the shares stay
+    CHECK(r.shares()[1] >= 0.1 - 1e-12);
+  }
+  set_balance_measured(false);
+  {
+    RowSplit always(true);
+    always.split_even(1000, 2, got);
+    CHECK(got[1] == 500);
+    feed(always, 100);
+    always.split_even(1000, 2, got);
+    CHECK(got[1] == 667);
+  }
 }

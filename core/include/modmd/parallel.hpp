@@ -3,10 +3,11 @@
 //
 // Threads: OpenMP. The pipeline sets the thread count once, before step 0, from `[run] threads`
 // (else OMP_NUM_THREADS, else 1: resolve_threads); a plugin's loop opens `#pragma omp parallel`
-// and asks thread_count(). Work is split into fixed contiguous ranges (split_rows), never
+// and asks thread_count(). Work is split into contiguous ranges (split_rows, RowSplit), never
 // scheduled dynamically, and per-thread partial sums are combined in thread order, so a run is
 // bit-reproducible for a fixed thread count; between counts only the floating-point summation
-// order differs.
+// order differs. `[run] balance = "measured"` (RowSplit) trades that reproducibility for
+// ranges that follow the threads' measured speeds.
 //
 // SIMD: kernels written for AVX-512 carry __attribute__((target("avx512f,avx512dq,avx512vl"))) and are
 // chosen at run time when cpu_has_avx512() says the processor has them, so one portable build
@@ -43,6 +44,13 @@ inline int thread_index() {
 // Returns the count in effect. (Defined in the core library.)
 int resolve_threads(int requested);
 
+// `[run] balance`: false ("fixed", the default) splits loops by their work counts alone; true
+// ("measured") also by the speed each thread showed in the loop's last evaluations (RowSplit).
+// Set by the pipeline before step 0, read by plugins when they split a loop. (Defined in the
+// core library; one setting per process, like the thread count.)
+void set_balance_measured(bool measured);
+bool balance_measured();
+
 // True when the processor has AVX-512 F, DQ and VL and MODMD_NO_AVX512 is not set.
 inline bool cpu_has_avx512() {
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -72,6 +80,118 @@ inline void split_rows(const std::uint32_t* offset, std::size_t n, int parts, st
     bounds[static_cast<std::size_t>(t)] = i;
   }
 }
+
+// [lo, hi) of n items for thread t of T (contiguous, fixed).
+inline void thread_range(std::size_t n, int t, int T, std::size_t& lo, std::size_t& hi) {
+  lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
+  hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+}
+
+// The rows of a half-list loop split over T threads (contiguous ranges, as split_rows), and
+// with `[run] balance = "measured"` moved towards the threads that were faster: each thread's
+// busy time in the loop (begin() .. end(), its own rows only, not the barrier) gives its speed
+// in entries per second, and the shares follow the speeds (an exponential average over
+// evaluations, so one interrupted evaluation does not swing them). On a host whose cores differ
+// in speed (10 - 30 % here, for minutes) the fixed split waits for the slower one. The split
+// then depends on timing, so the forces are reproducible only up to the summation order: that
+// is why it is not the default. With "fixed" begin() / end() / update() do nothing (unless the
+// loop's result does not depend on the split: RowSplit(true)).
+class RowSplit {
+ public:
+  // `always`: follow the measured speeds whatever the setting, for loops whose result does not
+  // depend on the split (the cell list's build: the same list from any ranges).
+  explicit RowSplit(bool always = false) : always_(always) {}
+  // bounds[t] .. bounds[t + 1]: thread t's rows. Reads the setting (balance_measured()).
+  void split(const std::uint32_t* offset, std::size_t n, int T, std::vector<std::size_t>& bounds) {
+    prepare(T);
+    bounds.assign(static_cast<std::size_t>(T) + 1, n);
+    bounds[0] = 0;
+    const double total = n ? static_cast<double>(offset[n] - offset[0]) + static_cast<double>(n) : 0.0;
+    std::size_t i = 0;
+    double at = 0;
+    for (int t = 1; t < T; ++t) {  // rows weigh their entries plus one (the row's own work)
+      at += measured_ ? share_[static_cast<std::size_t>(t - 1)] : 0.0;
+      const double target = measured_ ? total * at : total * t / T;  // (fixed: as split_rows)
+      while (i < n && static_cast<double>(offset[i] - offset[0]) + static_cast<double>(i) < target) ++i;
+      bounds[static_cast<std::size_t>(t)] = i;
+    }
+  }
+  // The same for n rows of about equal work: thread_range() when fixed.
+  void split_even(std::size_t n, int T, std::vector<std::size_t>& bounds) {
+    prepare(T);
+    bounds.assign(static_cast<std::size_t>(T) + 1, n);
+    bounds[0] = 0;
+    double at = 0;
+    for (int t = 1; t < T; ++t) {
+      const auto u = static_cast<std::size_t>(t);
+      std::size_t lo, hi;
+      thread_range(n, t, T, lo, hi);
+      at += measured_ ? share_[u - 1] : 0.0;
+      const auto cut = static_cast<std::size_t>(at * static_cast<double>(n) + 0.5);
+      bounds[u] = measured_ ? std::clamp(cut, bounds[u - 1], n) : lo;
+    }
+  }
+  void update_even(const std::vector<std::size_t>& bounds) {
+    if (!measured_) return;
+    speed_.assign(share_.size(), 0.0);
+    for (std::size_t t = 0; t < share_.size(); ++t) speed_[t] = static_cast<double>(bounds[t + 1] - bounds[t]);
+    record(speed_, busy_);
+  }
+  // Thread t starts / ends its rows (inside the parallel region).
+  void begin(int t) {
+    if (measured_) busy_[static_cast<std::size_t>(t)] = wtime();
+  }
+  void end(int t) {
+    if (measured_) busy_[static_cast<std::size_t>(t)] = wtime() - busy_[static_cast<std::size_t>(t)];
+  }
+  // After the region: the new shares from this evaluation's speeds.
+  void update(const std::uint32_t* offset, const std::vector<std::size_t>& bounds) {
+    if (!measured_) return;
+    std::vector<double>& w = speed_;
+    w.assign(share_.size(), 0.0);
+    for (std::size_t t = 0; t < share_.size(); ++t)
+      w[t] = static_cast<double>(offset[bounds[t + 1]] - offset[bounds[t]]) +
+             static_cast<double>(bounds[t + 1] - bounds[t]);
+    record(w, busy_);
+  }
+  // The shares from entries done and seconds taken per thread (update(); tests feed it directly).
+  void record(const std::vector<double>& entries, const std::vector<double>& seconds) {
+    const std::size_t T = share_.size();
+    double sum = 0;
+    std::vector<double>& v = rate_of_;
+    v.assign(T, 0.0);
+    for (std::size_t t = 0; t < T; ++t) {
+      if (!(seconds[t] > 0) || !(entries[t] > 0)) return;  // (too little to measure: keep the shares)
+      v[t] = entries[t] / seconds[t];
+      sum += v[t];
+    }
+    // the shares the speeds ask for, none below a quarter of the equal one (normalised: a fifth
+    // at least), then averaged over ~5 evaluations
+    double norm = 0;
+    for (std::size_t t = 0; t < T; ++t) norm += v[t] = std::max(v[t] / sum, 0.25 / static_cast<double>(T));
+    for (std::size_t t = 0; t < T; ++t) share_[t] = (1 - rate) * share_[t] + rate * v[t] / norm;
+  }
+  const std::vector<double>& shares() const { return share_; }
+  static constexpr double rate = 0.2;
+
+ private:
+  void prepare(int T) {
+    measured_ = T > 1 && (always_ || balance_measured());
+    if (share_.size() != static_cast<std::size_t>(T)) {
+      share_.assign(static_cast<std::size_t>(T), 1.0 / T);
+      busy_.assign(static_cast<std::size_t>(T), 0.0);
+    }
+  }
+  static double wtime() {
+#ifdef _OPENMP
+    return omp_get_wtime();
+#else
+    return 0.0;
+#endif
+  }
+  bool always_ = false, measured_ = false;
+  std::vector<double> share_, busy_, speed_, rate_of_;
+};
 
 // Per-thread force buffers for half-list pair loops: with Newton's third law a row i also
 // writes f[j] for partners j that other threads own. Thread 0 adds into the particles' forces
@@ -132,10 +252,5 @@ class ForceScratch {
   std::vector<char> zero_;  // buffer known to be zero
 };
 
-// [lo, hi) of n items for thread t of T (contiguous, fixed).
-inline void thread_range(std::size_t n, int t, int T, std::size_t& lo, std::size_t& hi) {
-  lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
-  hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
-}
 
 }  // namespace modmd

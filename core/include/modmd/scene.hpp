@@ -50,6 +50,7 @@ struct SceneSettings {
   std::string checkpoint_file;         // "" when there is no output file and none was named
   std::uint64_t steps = 0;
   int threads = 0;  // [run] threads; 0: not given (OMP_NUM_THREADS, else 1: modmd::resolve_threads)
+  bool balance_measured = false;  // [run] balance = "measured" (modmd::RowSplit)
   std::vector<std::filesystem::path> plugin_path;
 };
 
