@@ -17,7 +17,7 @@ using namespace modmd;
 
 namespace {
 
-std::string scene(int dim, int count, int threads, int steps = 0) {
+std::string scene(int dim, int count, int threads, int steps = 0, const char* balance = "fixed") {
   return fmt::format(R"(
 [system]
 dimension = {}
@@ -45,32 +45,37 @@ every = 10
 [run]
 steps = {}
 threads = {}
+balance = "{}"
 )",
                      dim, dim == 3 ? "fcc" : "hexagonal",
                      dim == 3 ? fmt::format("[{0}, {0}, {0}]", count) : fmt::format("[{0}, {0}]", count), steps,
-                     threads);
+                     threads, balance);
 }
 
 // Random displacements (the lattice alone has equal forces everywhere), and the periodic axes
 // ('1') of `periodic` ("101": x and z periodic, y not).
 template <int D>
-void shake(Simulation<D>& sim, std::uint64_t seed, const std::string& periodic) {
+void shake(Simulation<D>& sim, std::uint64_t seed, const std::string& periodic, double amplitude = 0.1) {
   auto& p = sim.particles();
   std::array<bool, D> per;
   for (int k = 0; k < D; ++k) per[k] = periodic[k] == '1';
   sim.box().set(sim.box().lengths(), per);
   Rng rng(seed);
   for (auto& x : p.x)
-    for (int k = 0; k < D; ++k) x[k] += 0.1 * (rng.uniform() - 0.5);
+    for (int k = 0; k < D; ++k) x[k] += amplitude * (rng.uniform() - 0.5);
 }
 
+// balance "measured": the forces are evaluated 20 times first, so that the split has followed
+// the threads' speeds away from the equal one (RowSplit); the last evaluation is checked.
 template <int D>
-void check_forces(int cells, const std::string& periodic) {
+void check_forces(int cells, const std::string& periodic, const char* balance = "fixed") {
   std::optional<test::LjReference<D>> ref;
   for (int threads : {1, 2, 3}) {
-    Simulation<D> sim(test::scene_from(scene(D, cells, threads)));
+    Simulation<D> sim(test::scene_from(scene(D, cells, threads, 0, balance)));
     sim.initialize();
     shake(sim, 3, periodic);
+    if (std::string(balance) == "measured")
+      for (int k = 0; k < 20; ++k) sim.evaluate(false, false);
     const ForceResult r = sim.evaluate(true, true);
     const auto& p = sim.particles();
     REQUIRE(p.size() > 5000);  // above the sizes at which the loops split
@@ -78,6 +83,7 @@ void check_forces(int cells, const std::string& periodic) {
     CAPTURE(D);
     CAPTURE(threads);
     CAPTURE(periodic);
+    CAPTURE(balance);
     CHECK(r.energy == doctest::Approx(double(ref->energy)).epsilon(1e-12));
     CHECK(r.virial == doctest::Approx(double(ref->virial)).epsilon(1e-12));
     long double fmax = 0, err = 0;
@@ -99,24 +105,38 @@ TEST_CASE("LJ forces with 1, 2, 3 threads equal an independent pair sum (3D, 2D,
   check_forces<2>(60, "01");
 }
 
-TEST_CASE("the neighbour list of 2 threads is the list of 1 thread, entry by entry") {
+TEST_CASE("LJ forces with balance = measured equal the pair sum too (the split moved by speed)") {
+  check_forces<3>(12, "111", "measured");
+  check_forces<2>(60, "01", "measured");
+}
+
+// The build's split follows the threads' measured speeds whatever [run] balance says (RowSplit
+// always): from the second build on its ranges are not the equal ones, and the list must not
+// change with them. Each round moves every particle by up to 0.25 (more than half the skin),
+// so every evaluation builds anew.
+TEST_CASE("the neighbour list of 2 threads is the list of 1 thread, entry by entry, build after build") {
   for (const char* per : {"111", "010"}) {
     Simulation<3> a(test::scene_from(scene(3, 12, 1)));
     Simulation<3> b(test::scene_from(scene(3, 12, 2)));
     a.initialize();
     b.initialize();
-    shake(a, 5, per);
-    shake(b, 5, per);
-    a.evaluate(false, false);
-    b.evaluate(false, false);
-    const PairList& la = *a.pairs();
-    const PairList& lb = *b.pairs();
-    CHECK(la.pairs() > 100000);
-    CHECK(la.offset == lb.offset);
-    CHECK(la.image == lb.image);
-    CHECK(la.j == lb.j);
-    CHECK(la.compact == lb.compact);
-    CHECK(la.code == lb.code);
+    for (int round = 0; round < 6; ++round) {
+      CAPTURE(round);
+      const std::uint64_t builds = b.pairs() ? b.pairs()->builds : 0;
+      shake(a, 5 + round, per, 0.5);
+      shake(b, 5 + round, per, 0.5);
+      a.evaluate(false, false);
+      b.evaluate(false, false);
+      const PairList& la = *a.pairs();
+      const PairList& lb = *b.pairs();
+      CHECK(lb.builds == builds + 1);
+      CHECK(la.pairs() > 100000);
+      CHECK(la.offset == lb.offset);
+      CHECK(la.image == lb.image);
+      CHECK(la.j == lb.j);
+      CHECK(la.compact == lb.compact);
+      CHECK(la.code == lb.code);
+    }
   }
 }
 
@@ -138,5 +158,23 @@ TEST_CASE("MD: bit-reproducible for a fixed thread count, 1 and 2 threads agree 
     for (int k = 0; k < 3; ++k) dmax = std::max(dmax, std::fabs(x1[i][k] - x2[i][k]));
   MESSAGE("max |x(1 thread) - x(2 threads)| after 200 steps: " << dmax);
   CHECK(dmax < 1e-8);  // summation order only (chaos amplifies it ~e^(lambda t), t = 1 here)
+  CHECK(e1 == doctest::Approx(e2).epsilon(1e-10));
+}
+
+TEST_CASE("MD with balance = measured: 1 and 2 threads agree to rounding") {
+  auto run = [](int threads, const char* balance) {
+    Simulation<3> sim(test::scene_from(scene(3, 12, threads, 200, balance)));
+    sim.initialize();
+    const RunSummary s = sim.run();
+    return std::make_pair(sim.particles().x, s.last.at("total_energy"));
+  };
+  const auto [x1, e1] = run(1, "fixed");
+  const auto [x2, e2] = run(2, "measured");
+  double dmax = 0;
+  for (std::size_t i = 0; i < x1.size(); ++i)
+    for (int k = 0; k < 3; ++k) dmax = std::max(dmax, std::fabs(x1[i][k] - x2[i][k]));
+  MESSAGE("max |x(1 thread) - x(2 threads, measured)| after 200 steps: " << dmax);
+  CHECK(dmax > 0);  // (the sums do differ in order)
+  CHECK(dmax < 1e-8);
   CHECK(e1 == doctest::Approx(e2).epsilon(1e-10));
 }

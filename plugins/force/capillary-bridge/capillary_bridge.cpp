@@ -180,7 +180,7 @@ class CapillaryBridge final : public Force<D> {
     k.on = bonds_.on().data();
     const bool per_particle = pe || be;
     const int T = per_particle || n < 2048 ? 1 : thread_count();
-    split_rows(k.off, n, T, bounds_);
+    split_.split(k.off, n, T, bounds_);  // (RowSplit: by pair counts, or also by speed, parallel.hpp)
     scratch_.prepare(n, T);
     part_.assign(2 * static_cast<std::size_t>(T), 0.0);
     if (events_.size() < static_cast<std::size_t>(T)) events_.resize(static_cast<std::size_t>(T));
@@ -205,8 +205,10 @@ class CapillaryBridge final : public Force<D> {
       kt.events = &events_[static_cast<std::size_t>(t)];
       kt.events->clear();
       const std::size_t lo = bounds_[static_cast<std::size_t>(t)], hi = bounds_[static_cast<std::size_t>(t) + 1];
+      split_.begin(t);
       if (simd) rows_avx512<M, EV, Fused>(kt, box, lo, hi);
       else rows<M, EV, Fused>(kt, box, lo, hi);
+      split_.end(t);
       part_[2 * static_cast<std::size_t>(t)] = tally.energy;
       part_[2 * static_cast<std::size_t>(t) + 1] = tally.virial;
       if (T > 1) {
@@ -217,6 +219,7 @@ class CapillaryBridge final : public Force<D> {
       }
     }
     if (T > 1) scratch_.cleared();  // every particle's range was reduced: the buffers are zero
+    split_.update(k.off, bounds_);
     if constexpr (Fused)
       for (int t = 0; t < T; ++t)  // in thread order = list order
         for (const Event& e : events_[static_cast<std::size_t>(t)]) {
@@ -521,6 +524,7 @@ class CapillaryBridge final : public Force<D> {
   bonds::PairBonds<D> bonds_;
   const PairList* list_ = nullptr;
   std::vector<std::size_t> bounds_;
+  RowSplit split_;
   ForceScratch<D> scratch_;
   std::vector<double> part_;
   std::vector<std::vector<Event>> events_;

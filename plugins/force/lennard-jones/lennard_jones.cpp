@@ -105,10 +105,12 @@ class LennardJones final : public Force<D> {
       k.invL[a] = box.periodic(a) ? 1.0 / box.length(a) : 0.0;
     }
     double* pe = PerParticle ? P.field(fields::energy).data() : nullptr;
-    // Threads: fixed ranges of rows with equal pair counts (parallel.hpp); per-particle energies
-    // (sampled steps only) in one thread, so that pe needs no per-thread copies.
+    // Threads: contiguous ranges of rows with equal pair counts, or with `[run] balance =
+    // "measured"` with counts that follow the threads' speeds (RowSplit, parallel.hpp);
+    // per-particle energies (sampled steps only) in one thread, so that pe needs no per-thread
+    // copies.
     const int T = PerParticle || n < 2048 ? 1 : thread_count();
-    split_rows(k.off, n, T, bounds_);
+    split_.split(k.off, n, T, bounds_);
     scratch_.prepare(n, T);
     part_.assign(2 * static_cast<std::size_t>(T), 0.0);
     const bool simd = D == 3 && !PerParticle && cpu_has_avx512();
@@ -131,12 +133,14 @@ class LennardJones final : public Force<D> {
       const std::size_t lo = bounds_[t], hi = bounds_[t + 1];
       Kernel kt = k;
       if (C && simd) kt.rowbuf = rowbuf_[static_cast<std::size_t>(t)].data(), kt.rowcap = rowcap_;
+      split_.begin(t);
       if constexpr (D == 3) {
         if (simd) rows_avx512<EV, FS, C>(kt, &ft->front(), lo, hi, e, w);
         else rows<EV, PerParticle, FS, C>(k, ft, pe, lo, hi, e, w);
       } else {
         rows<EV, PerParticle, FS, C>(k, ft, pe, lo, hi, e, w);
       }
+      split_.end(t);
       part_[2 * t] = e;
       part_[2 * t + 1] = w;
       if (T > 1) {
@@ -147,6 +151,7 @@ class LennardJones final : public Force<D> {
       }
     }
     if (T > 1) scratch_.cleared();  // every particle's range was reduced: the buffers are zero
+    split_.update(k.off, bounds_);
     if constexpr (EV) {
       double energy = 0, virial = 0;
       for (int t = 0; t < T; ++t) {  // in thread order: reproducible for a fixed count
@@ -380,6 +385,7 @@ class LennardJones final : public Force<D> {
 #endif
 
   std::vector<std::size_t> bounds_;
+  RowSplit split_;
   std::vector<std::vector<std::uint32_t>> rowbuf_;  // per thread (compact form, AVX-512)
   std::uint64_t scanned_ = ~std::uint64_t{0};        // the list build rowbuf_ was sized for
   std::size_t rowcap_ = 0;

@@ -405,6 +405,9 @@ class CellList final : public NeighbourFinder<D> {
       const double words = compact ? 1.07 * per_row + 2.0 : 1.07 * per_row;
       for (int t = 0; t < T; ++t) caps_[t] = static_cast<std::size_t>(words * static_cast<double>(n) / T) + 8192;
     }
+    // (rows of about equal work: particles, in ranges that follow the threads' speeds in the
+    // last builds, whatever `[run] balance` says: the list is the same for any split)
+    split_.split_even(n, T, bounds_);
     for (int attempt = 0;; ++attempt) {
       base_[0] = 0;
       for (int t = 0; t < T; ++t) base_[t + 1] = base_[t] + caps_[t];
@@ -414,10 +417,11 @@ class CellList final : public NeighbourFinder<D> {
 #pragma omp parallel num_threads(T) if (T > 1) reduction(|| : over)
       {
         const int t = T > 1 ? thread_index() : 0;
-        std::size_t i0, i1;
-        thread_range(n, t, T, i0, i1);
+        const std::size_t i0 = bounds_[static_cast<std::size_t>(t)], i1 = bounds_[static_cast<std::size_t>(t) + 1];
+        split_.begin(t);
         if (compact) over = simd ? !rows<true, true>(g, i0, i1, t) : !rows<false, true>(g, i0, i1, t);
         else over = simd ? !rows<true, false>(g, i0, i1, t) : !rows<false, false>(g, i0, i1, t);
+        split_.end(t);
       }
       if (!over) break;
       for (int t = 0; t < T; ++t) caps_[t] = std::max(caps_[t], need_[t]);
@@ -428,14 +432,13 @@ class CellList final : public NeighbourFinder<D> {
       if (compact) std::memmove(list_.code.data() + np, list_.code.data() + base_[t], used_[t] * sizeof(std::uint16_t));
       else std::memmove(list_.j.data() + np, list_.j.data() + base_[t], used_[t] * sizeof(std::uint32_t));
       const std::uint32_t shift = static_cast<std::uint32_t>(base_[t] - np);
-      std::size_t i0, i1;
-      thread_range(n, t, T, i0, i1);
-      for (std::size_t i = i0; i < i1; ++i) {
+      for (std::size_t i = bounds_[static_cast<std::size_t>(t)]; i < bounds_[static_cast<std::size_t>(t) + 1]; ++i) {
         list_.offset[i] -= shift;
         list_.image[i] -= shift;
       }
       np += used_[t];
     }
+    split_.update_even(bounds_);
     std::uint64_t examined = 0;
     std::size_t total_cap = 0;
     list_.count = 0;
@@ -1021,6 +1024,8 @@ class CellList final : public NeighbourFinder<D> {
   std::array<std::vector<double>, D> xs_;                // positions in cell order, per axis
   std::vector<std::vector<std::uint32_t>> wrapped_;       // per thread: a row's partners across a face
   std::vector<std::vector<cells::Run>> runs_;             // per thread: the stencil runs of the current cell
+  RowSplit split_{true};              // the build's rows over the threads (by measured speed)
+  std::vector<std::size_t> bounds_;   // ... thread t: particles [bounds_[t], bounds_[t + 1])
   std::vector<std::size_t> caps_, used_, need_, base_;   // per thread: region capacity, use, need, start
   std::vector<std::uint64_t> examined_, counts_;
   std::vector<std::vector<std::uint32_t>> rowbuf_;  // per thread (compact form): the current row
