@@ -9,7 +9,8 @@
 #   in.lj          32000 atoms, 500 steps (bench/lj): modmd 1 thread vs LAMMPS serial, and
 #                  modmd 2 threads vs LAMMPS `mpirun -np 2` (where mpirun works), all four
 #                  back to back in every repeat; the efficiency also per repeat, and also
-#                  against the 1-thread run pinned to each processor (taskset; the mean of both)
+#                  against the 1-thread run pinned to each processor (taskset; the mean of both);
+#                  and 2 threads with `[run] balance = "measured"` beside the default split
 #   on-demand      the same run without any analyzer, thermo every 100 and thermo every step:
 #                  an unsampled step costs the same as in a run that samples nothing
 #   lj N=...       LJ at 1.4e3 ... 1e7 atoms (fcc, rho 0.8442, T 1.44; from lattice order, with
@@ -111,21 +112,30 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
 # 1-thread run lands on either. The efficiency against the mean of the two pinned times (the
 # time of one average core) is printed beside the one against the unpinned run.
 # (REPEATS + 4 repeats: one takes ~30 s, and the host's noise is of the order of the effect)
-m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=(); p0=(); p1=(); effp=()
+# Since session 14 each repeat also runs 2 threads with `[run] balance = "measured"` (the rows'
+# split follows the threads' speeds; reproducible only up to the summation order), next to the
+# default 2-thread run, and its efficiency is printed against the same 1-thread runs.
+m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=(); p0=(); p1=(); effp=(); m2m=(); effm=(); effpm=()
 ncpu=$(nproc)
 for r in $(seq $((reps + 4))); do
   c0=""; c1=""
   if [ $((r % 2)) = 0 ]; then
     [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
     read -r a kb1 <<<"$(modmd_run 1)"; read -r b kb2 <<<"$(modmd_run 2)"
+    read -r bm _ <<<"$(modmd_run 2 --set run.balance=measured)"
     [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
   else
     [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
+    read -r bm _ <<<"$(modmd_run 2 --set run.balance=measured)"
     read -r b kb2 <<<"$(modmd_run 2)"; read -r a kb1 <<<"$(modmd_run 1)"
     [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
   fi
-  m1+=("$a"); k1+=("$kb1"); m2+=("$b"); k2+=("$kb2")
-  if [ -n "$c0" ]; then p0+=("$c0"); p1+=("$c1"); effp+=("$(echo "25 * ($c0 + $c1) / $b" | bc -l)"); fi
+  m1+=("$a"); k1+=("$kb1"); m2+=("$b"); k2+=("$kb2"); m2m+=("$bm")
+  effm+=("$(echo "50 * $a / $bm" | bc -l)")
+  if [ -n "$c0" ]; then
+    p0+=("$c0"); p1+=("$c1")
+    effp+=("$(echo "25 * ($c0 + $c1) / $b" | bc -l)"); effpm+=("$(echo "25 * ($c0 + $c1) / $bm" | bc -l)")
+  fi
   [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
   [ $have_mpi = 1 ] && { read -r t kb <<<"$(lammps_run 2 20 500)"; l2+=("$t"); }
   eff+=("$(echo "50 * $a / $b" | bc -l)")
@@ -146,6 +156,16 @@ if [ ${#p0[@]} -gt 0 ]; then
   printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s; cpu 1 / cpu 0 %.3f)\n' \
     "speed-up 2 threads / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2)" | bc -l)" "$(echo "25 * ($q0 + $q1) / $t2" | bc -l)" \
     "$(med "${effp[@]}")" "$(printf '%.0f ' "${effp[@]}")" "$(echo "$q1 / $q0" | bc -l)"
+fi
+t2m=$(med "${m2m[@]}")
+echo "  runs: modmd 2 threads, balance = measured ${m2m[*]}" >&2
+printf '%-34s %.3f (vs LAMMPS -np 2: %s; parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
+  "2 threads, balance = measured" "$t2m" "$([ -n "$lt" ] && printf '%.3f' "$(echo "$t2m / $lt" | bc -l)" || echo "-")" \
+  "$(echo "50 * $t1 / $t2m" | bc -l)" "$(med "${effm[@]}")" "$(printf '%.0f ' "${effm[@]}")"
+if [ ${#p0[@]} -gt 0 ]; then
+  printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
+    "  ... / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2m)" | bc -l)" "$(echo "25 * ($q0 + $q1) / $t2m" | bc -l)" \
+    "$(med "${effpm[@]}")" "$(printf '%.0f ' "${effpm[@]}")"
 fi
 
 # ---- compute on demand ----
