@@ -97,7 +97,7 @@ const std::vector<CoreSection>& core_sections() {
                   optional_param(param_int("threads", std::nullopt,
                                            "threads of the force, neighbour and integration loops (default: "
                                            "OMP_NUM_THREADS if set, else 1); results are bit-reproducible for a "
-                                           "fixed count",
+                                           "fixed count (with balance = fixed)",
                                            1, 1024)),
                   param_string("balance", "fixed",
                                "how loops split over the threads: fixed (by their work counts; bit-reproducible for a "

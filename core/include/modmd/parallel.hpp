@@ -67,15 +67,19 @@ inline bool cpu_has_avx512() {
 }
 
 // Splits rows 0..n-1 of a compressed-row list (offset[0..n]) into `parts` contiguous ranges
-// with about equal numbers of entries: range t is [bounds[t], bounds[t+1]).
-inline void split_rows(const std::uint32_t* offset, std::size_t n, int parts, std::vector<std::size_t>& bounds) {
+// with about equal numbers of entries: range t is [bounds[t], bounds[t+1]). With `share`
+// (parts fractions adding up to 1) range t gets share[t] of the entries instead.
+inline void split_rows(const std::uint32_t* offset, std::size_t n, int parts, std::vector<std::size_t>& bounds,
+                       const double* share = nullptr) {
   bounds.assign(static_cast<std::size_t>(parts) + 1, n);
   bounds[0] = 0;
   const double total = n ? static_cast<double>(offset[n] - offset[0]) + static_cast<double>(n) : 0.0;
   std::size_t i = 0;
+  double at = 0;
   for (int t = 1; t < parts; ++t) {
     // rows weigh their entries plus one (the row's own work)
-    const double target = total * t / parts;
+    if (share) at += share[t - 1];
+    const double target = share ? total * at : total * t / parts;
     while (i < n && static_cast<double>(offset[i] - offset[0]) + static_cast<double>(i) < target) ++i;
     bounds[static_cast<std::size_t>(t)] = i;
   }
@@ -92,7 +96,8 @@ inline void thread_range(std::size_t n, int t, int T, std::size_t& lo, std::size
 // busy time in the loop (begin() .. end(), its own rows only, not the barrier) gives its speed
 // in entries per second, and the shares follow the speeds (an exponential average over
 // evaluations, so one interrupted evaluation does not swing them). On a host whose cores differ
-// in speed (10 - 30 % here, for minutes) the fixed split waits for the slower one. The split
+// in speed (in.lj on this project's 2-vCPU hosts: by 5 - 20 % in the LJ loop, up to 60 % in the
+// list build, for minutes; docs/performance.md) the fixed split waits for the slower one. The split
 // then depends on timing, so the forces are reproducible only up to the summation order: that
 // is why it is not the default. With "fixed" begin() / end() / update() do nothing (unless the
 // loop's result does not depend on the split: RowSplit(true)).
@@ -104,17 +109,7 @@ class RowSplit {
   // bounds[t] .. bounds[t + 1]: thread t's rows. Reads the setting (balance_measured()).
   void split(const std::uint32_t* offset, std::size_t n, int T, std::vector<std::size_t>& bounds) {
     prepare(T);
-    bounds.assign(static_cast<std::size_t>(T) + 1, n);
-    bounds[0] = 0;
-    const double total = n ? static_cast<double>(offset[n] - offset[0]) + static_cast<double>(n) : 0.0;
-    std::size_t i = 0;
-    double at = 0;
-    for (int t = 1; t < T; ++t) {  // rows weigh their entries plus one (the row's own work)
-      at += measured_ ? share_[static_cast<std::size_t>(t - 1)] : 0.0;
-      const double target = measured_ ? total * at : total * t / T;  // (fixed: as split_rows)
-      while (i < n && static_cast<double>(offset[i] - offset[0]) + static_cast<double>(i) < target) ++i;
-      bounds[static_cast<std::size_t>(t)] = i;
-    }
+    split_rows(offset, n, T, bounds, measured_ ? share_.data() : nullptr);
   }
   // The same for n rows of about equal work: thread_range() when fixed.
   void split_even(std::size_t n, int T, std::vector<std::size_t>& bounds) {
@@ -131,12 +126,7 @@ class RowSplit {
       bounds[u] = measured_ ? std::clamp(cut, bounds[u - 1], n) : lo;
     }
   }
-  void update_even(const std::vector<std::size_t>& bounds) {
-    if (!measured_) return;
-    speed_.assign(share_.size(), 0.0);
-    for (std::size_t t = 0; t < share_.size(); ++t) speed_[t] = static_cast<double>(bounds[t + 1] - bounds[t]);
-    record(speed_, busy_);
-  }
+  void update_even(const std::vector<std::size_t>& bounds) { update(nullptr, bounds); }
   // Thread t starts / ends its rows (inside the parallel region).
   void begin(int t) {
     if (measured_) busy_[static_cast<std::size_t>(t)] = wtime();
@@ -144,15 +134,16 @@ class RowSplit {
   void end(int t) {
     if (measured_) busy_[static_cast<std::size_t>(t)] = wtime() - busy_[static_cast<std::size_t>(t)];
   }
-  // After the region: the new shares from this evaluation's speeds.
+  // After the region: the new shares from this evaluation's speeds (offset: the list the rows
+  // were split by; nullptr: split_even's rows of equal weight).
   void update(const std::uint32_t* offset, const std::vector<std::size_t>& bounds) {
     if (!measured_) return;
-    std::vector<double>& w = speed_;
-    w.assign(share_.size(), 0.0);
-    for (std::size_t t = 0; t < share_.size(); ++t)
-      w[t] = static_cast<double>(offset[bounds[t + 1]] - offset[bounds[t]]) +
-             static_cast<double>(bounds[t + 1] - bounds[t]);
-    record(w, busy_);
+    speed_.assign(share_.size(), 0.0);
+    for (std::size_t t = 0; t < share_.size(); ++t) {
+      speed_[t] = static_cast<double>(bounds[t + 1] - bounds[t]);
+      if (offset) speed_[t] += static_cast<double>(offset[bounds[t + 1]] - offset[bounds[t]]);
+    }
+    record(speed_, busy_);
   }
   // The shares from entries done and seconds taken per thread (update(); tests feed it directly).
   void record(const std::vector<double>& entries, const std::vector<double>& seconds) {
