@@ -117,13 +117,13 @@ class RowSplit {
     bounds.assign(static_cast<std::size_t>(T) + 1, n);
     bounds[0] = 0;
     double at = 0;
-    for (int t = 1; t < T; ++t) {
-      const auto u = static_cast<std::size_t>(t);
-      std::size_t lo, hi;
-      thread_range(n, t, T, lo, hi);
-      at += measured_ ? share_[u - 1] : 0.0;
-      const auto cut = static_cast<std::size_t>(at * static_cast<double>(n) + 0.5);
-      bounds[u] = measured_ ? std::clamp(cut, bounds[u - 1], n) : lo;
+    for (std::size_t t = 1; t < static_cast<std::size_t>(T); ++t) {
+      std::size_t hi = n * t / static_cast<std::size_t>(T);  // (fixed: thread_range)
+      if (measured_) {
+        at += share_[t - 1];
+        hi = std::clamp(static_cast<std::size_t>(at * static_cast<double>(n) + 0.5), bounds[t - 1], n);
+      }
+      bounds[t] = hi;
     }
   }
   void update_even(const std::vector<std::size_t>& bounds) { update(nullptr, bounds); }
