@@ -534,10 +534,12 @@ struct Simulation<D>::State {
     if (x.size() != v.size() || x.size() != f.size()) return finite(x) && finite(v) && finite(f);
     double s = 0;
     const std::size_t n = x.size();
-    const Vec<D>*a = x.data(), *b = v.data(), *c = f.data();
-#pragma omp parallel for schedule(static) reduction(+ : s) if (n >= parallel_min)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < D; ++k) s += a[i][k] * 0.0 + b[i][k] * 0.0 + c[i][k] * 0.0;  // NaN or inf anywhere: s NaN
+    // (each term is 0 or NaN, so the sum is 0 or NaN in any order: `simd` may reorder it, and
+    // the loop runs on vectors instead of one chain of dependent additions)
+    const double *a = x.data()->data(), *b = v.data()->data(), *c = f.data()->data();
+    const std::size_t m = n * D;
+#pragma omp parallel for simd schedule(static) reduction(+ : s) if (n >= parallel_min)
+    for (std::size_t i = 0; i < m; ++i) s += a[i] * 0.0 + b[i] * 0.0 + c[i] * 0.0;  // NaN or inf anywhere: s NaN
     return s == 0.0;
   }
   std::string culprit_energy() {

@@ -152,7 +152,7 @@ class CellList final : public NeighbourFinder<D> {
     const int T = p.size() >= 8192 ? thread_count() : 1;
     const std::size_t M = all.size();
     bool bad = false;
-#pragma omp parallel for schedule(static, 4) reduction(|| : bad) if (T > 1 && M >= 16)
+#pragma omp parallel for schedule(dynamic, 2) reduction(|| : bad) if (T > 1 && M >= 16)
     for (std::size_t q = 0; q < M; ++q)
       if (!bad) bad = !mover_kept(e, all[q]);
     return !bad;
