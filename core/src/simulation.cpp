@@ -534,6 +534,7 @@ struct Simulation<D>::State {
     if (x.size() != v.size() || x.size() != f.size()) return finite(x) && finite(v) && finite(f);
     double s = 0;
     const std::size_t n = x.size();
+    if (n == 0) return true;
     // (each term is 0 or NaN, so the sum is 0 or NaN in any order: `simd` may reorder it, and
     // the loop runs on vectors instead of one chain of dependent additions)
     const double *a = x.data()->data(), *b = v.data()->data(), *c = f.data()->data();
