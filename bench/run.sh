@@ -147,25 +147,28 @@ lt=""; [ ${#l2[@]} -gt 0 ] && lt=$(med "${l2[@]}")
 row "in.lj, 2 threads$([ -n "$lt" ] && echo " vs LAMMPS -np 2")" 32000 500 "$(med "${m2[@]}")" "$(med "${k2[@]}")" "$lt"
 echo "  runs: modmd ${m2[*]}  LAMMPS ${l2[*]:-}" >&2
 t1=$(med "${m1[@]}"); t2=$(med "${m2[@]}")
-printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
-  "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" "$(echo "50 * $t1 / $t2" | bc -l)" \
-  "$(med "${eff[@]}")" "$(printf '%.0f ' "${eff[@]}")"
+# One efficiency line: label, speed-up, what comes before and after the efficiency inside the
+# brackets ("" or "...; "), the efficiency from the medians (%), then the per-repeat ones (%).
+eff_line() {
+  local label=$1 speedup=$2 before=$3 after=$4 from_medians=$5; shift 5
+  printf '%-34s %.3f (%sparallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s%s)\n' \
+    "$label" "$speedup" "$before" "$from_medians" "$(med "$@")" "$(printf '%.0f ' "$@")" "$after"
+}
+eff_line "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" "" "" "$(echo "50 * $t1 / $t2" | bc -l)" "${eff[@]}"
 if [ ${#p0[@]} -gt 0 ]; then
   q0=$(med "${p0[@]}"); q1=$(med "${p1[@]}")
   echo "  runs: pinned to cpu 0 ${p0[*]}  to cpu 1 ${p1[*]}" >&2
-  printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s; cpu 1 / cpu 0 %.3f)\n' \
-    "speed-up 2 threads / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2)" | bc -l)" "$(echo "25 * ($q0 + $q1) / $t2" | bc -l)" \
-    "$(med "${effp[@]}")" "$(printf '%.0f ' "${effp[@]}")" "$(echo "$q1 / $q0" | bc -l)"
+  eff_line "speed-up 2 threads / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2)" | bc -l)" "" \
+    "; cpu 1 / cpu 0 $(printf '%.3f' "$(echo "$q1 / $q0" | bc -l)")" "$(echo "25 * ($q0 + $q1) / $t2" | bc -l)" "${effp[@]}"
 fi
 t2m=$(med "${m2m[@]}")
 echo "  runs: modmd 2 threads, balance = measured ${m2m[*]}" >&2
-printf '%-34s %.3f (vs LAMMPS -np 2: %s; parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
-  "2 threads, balance = measured" "$t2m" "$([ -n "$lt" ] && printf '%.3f' "$(echo "$t2m / $lt" | bc -l)" || echo "-")" \
-  "$(echo "50 * $t1 / $t2m" | bc -l)" "$(med "${effm[@]}")" "$(printf '%.0f ' "${effm[@]}")"
+eff_line "2 threads, balance = measured" "$t2m" \
+  "vs LAMMPS -np 2: $([ -n "$lt" ] && printf '%.3f' "$(echo "$t2m / $lt" | bc -l)" || echo "-"); " "" \
+  "$(echo "50 * $t1 / $t2m" | bc -l)" "${effm[@]}"
 if [ ${#p0[@]} -gt 0 ]; then
-  printf '%-34s %.3f (parallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s)\n' \
-    "  ... / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2m)" | bc -l)" "$(echo "25 * ($q0 + $q1) / $t2m" | bc -l)" \
-    "$(med "${effpm[@]}")" "$(printf '%.0f ' "${effpm[@]}")"
+  eff_line "  ... / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2m)" | bc -l)" "" "" \
+    "$(echo "25 * ($q0 + $q1) / $t2m" | bc -l)" "${effpm[@]}"
 fi
 
 # ---- compute on demand ----
