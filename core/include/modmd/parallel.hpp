@@ -3,10 +3,11 @@
 //
 // Threads: OpenMP. The pipeline sets the thread count once, before step 0, from `[run] threads`
 // (else OMP_NUM_THREADS, else 1: resolve_threads); a plugin's loop opens `#pragma omp parallel`
-// and asks thread_count(). Work is split into contiguous ranges (split_rows, RowSplit), never
-// scheduled dynamically, and per-thread partial sums are combined in thread order, so a run is
-// bit-reproducible for a fixed thread count; between counts only the floating-point summation
-// order differs. `[run] balance = "measured"` (RowSplit) trades that reproducibility for
+// and asks thread_count(). Work that sums is split into contiguous ranges (split_rows,
+// RowSplit), never scheduled dynamically, and per-thread partial sums are combined in thread
+// order, so a run is bit-reproducible for a fixed thread count; between counts only the
+// floating-point summation order differs. (A loop whose answer does not depend on the order,
+// such as the cell list's exact rebuild test, an "and" over its movers, may be dynamic.) `[run] balance = "measured"` (RowSplit) trades that reproducibility for
 // ranges that follow the threads' measured speeds.
 //
 // SIMD: kernels written for AVX-512 carry __attribute__((target("avx512f,avx512dq,avx512vl"))) and are
