@@ -519,14 +519,15 @@ struct Simulation<D>::State {
   }
 
   // ---- non-finite values ----
-  template <class V>
-  static bool finite(const std::vector<V>& a) {
-    double s = 0;
+  static bool finite(const std::vector<Vec<D>>& a) {
     const std::size_t n = a.size();
-    const V* v = a.data();
-#pragma omp parallel for schedule(static) reduction(+ : s) if (n >= parallel_min)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int k = 0; k < D; ++k) s += v[i][k] * 0.0;  // NaN or inf anywhere makes s NaN
+    if (n == 0) return true;
+    double s = 0;
+    const double* v = a.data()->data();
+    const std::size_t m = n * D;
+    // (as finite3: each term is 0 or NaN, so `simd` may reorder the sum)
+#pragma omp parallel for simd schedule(static) reduction(+ : s) if (n >= parallel_min)
+    for (std::size_t i = 0; i < m; ++i) s += v[i] * 0.0;  // NaN or inf anywhere makes s NaN
     return s == 0.0;
   }
   // x, v and f in one pass (one parallel region)

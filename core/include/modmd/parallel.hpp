@@ -7,8 +7,9 @@
 // RowSplit), never scheduled dynamically, and per-thread partial sums are combined in thread
 // order, so a run is bit-reproducible for a fixed thread count; between counts only the
 // floating-point summation order differs. (A loop whose answer does not depend on the order,
-// such as the cell list's exact rebuild test, an "and" over its movers, may be dynamic.) `[run] balance = "measured"` (RowSplit) trades that reproducibility for
-// ranges that follow the threads' measured speeds.
+// such as the cell list's exact rebuild test, an "and" over its movers, may be dynamic.)
+// `[run] balance = "measured"` (RowSplit) trades that reproducibility for ranges that follow
+// the threads' measured speeds.
 //
 // SIMD: kernels written for AVX-512 carry __attribute__((target("avx512f,avx512dq,avx512vl"))) and are
 // chosen at run time when cpu_has_avx512() says the processor has them, so one portable build
@@ -118,13 +119,15 @@ class RowSplit {
     bounds.assign(static_cast<std::size_t>(T) + 1, n);
     bounds[0] = 0;
     double at = 0;
-    for (std::size_t t = 1; t < static_cast<std::size_t>(T); ++t) {
-      std::size_t hi = n * t / static_cast<std::size_t>(T);  // (fixed: thread_range)
+    for (int t = 1; t < T; ++t) {
+      const auto u = static_cast<std::size_t>(t);
+      std::size_t lo, hi;
+      thread_range(n, t, T, lo, hi);  // (fixed)
       if (measured_) {
-        at += share_[t - 1];
-        hi = std::clamp(static_cast<std::size_t>(at * static_cast<double>(n) + 0.5), bounds[t - 1], n);
+        at += share_[u - 1];
+        lo = std::clamp(static_cast<std::size_t>(at * static_cast<double>(n) + 0.5), bounds[u - 1], n);
       }
-      bounds[t] = hi;
+      bounds[u] = lo;
     }
   }
   void update_even(const std::vector<std::size_t>& bounds) { update(nullptr, bounds); }
