@@ -5,6 +5,7 @@
 
 #include "modmd/abi.hpp"
 #include "modmd/error.hpp"
+#include "journal_vfd.hpp"
 
 namespace modmd {
 
@@ -14,10 +15,11 @@ namespace {
 // failed one is left as it is (its `complete` attribute is 0).
 const int kNoHdf5Atexit = (H5dont_atexit(), 0);
 
-// File access with a metadata cache that never evicts: metadata reaches the disk only at an
-// explicit flush, so a process killed between flushes leaves the file as of the last flush.
+// File access through the journaled driver (journal_vfd.hpp: every flush is atomic), with a
+// metadata cache that never evicts: metadata is written only at an explicit flush, so the
+// bytes the driver holds between flushes are few.
 hid_t quiet_cache_fapl() {
-  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  hid_t fapl = journal::fapl();
   H5AC_cache_config_t mdc;
   mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
   if (H5Pget_mdc_config(fapl, &mdc) >= 0) {
@@ -35,6 +37,7 @@ hid_t quiet_cache_fapl() {
 // the old file's bookkeeping does not carry over; a kill during the copy leaves the old file.
 void rewrite_copy(const std::filesystem::path& file) {
   const std::filesystem::path tmp = file.string() + ".restart.tmp";
+  journal::recover(file);  // a flush the stopped run did not finish applying
   hid_t src = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (src < 0)
     throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, e.g. by a full disk, or not "
@@ -394,14 +397,21 @@ void H5mdWriter::summary(const std::string& name, double mean, double error, std
   H5Gclose(g);
 }
 
-void H5mdWriter::flush() { check(H5Fflush(file_, H5F_SCOPE_GLOBAL), path_, "flushing"); }
+std::filesystem::path H5mdWriter::journal_of(const std::filesystem::path& file) { return journal::journal_path(file); }
+
+void H5mdWriter::flush(bool durable) {
+  if (durable) journal::set_durable(file_, true);
+  const herr_t r = H5Fflush(file_, H5F_SCOPE_GLOBAL);
+  if (durable) journal::set_durable(file_, false);
+  check(r, path_, "flushing");
+}
 
 void H5mdWriter::mark_complete() {
   const int one = 1;
   hid_t a = H5Aopen(file_, "complete", H5P_DEFAULT);
   check(H5Awrite(a, H5T_NATIVE_INT, &one), path_, "marking the file complete");
   H5Aclose(a);
-  flush();
+  flush(true);
 }
 
 }  // namespace modmd

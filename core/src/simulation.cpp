@@ -271,7 +271,7 @@ struct Simulation<D>::State {
       c.exact = false;
       if (out) {
         try {
-          out->flush();
+          out->flush(true);
         } catch (const std::exception&) {  // the output may be what failed: the checkpoint still can be written
         }
         c.output_lengths = out->rows();
@@ -286,7 +286,7 @@ struct Simulation<D>::State {
   }
   void write_checkpoint_now() {
     if (!checkpointing()) return;
-    if (out) out->flush();  // the output rows the checkpoint records are on disk first
+    if (out) out->flush(true);  // the output rows the checkpoint records are on disk first
     CheckpointData c;
     try {
       c = snapshot();

@@ -1,3 +1,8 @@
 add_test(NAME output.h5md-readers
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_h5md.py $<TARGET_FILE:modmd>
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+add_executable(test_journal test_journal.cpp)
+target_link_libraries(test_journal PRIVATE modmd_test_main ${HDF5_C_LIBRARIES})
+target_include_directories(test_journal PRIVATE ${HDF5_C_INCLUDE_DIRS})
+add_test(NAME output.journal COMMAND test_journal)

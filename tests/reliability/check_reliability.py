@@ -7,12 +7,16 @@ produce an output file whose datasets are bit-identical to the uninterrupted one
 same final state (the final checkpoints compared entry by entry).
 
   kill-9       20 runs killed (SIGKILL) at random times, continued with --continue
+  kill-flush   runs killed inside the output's flush, at each point a kill can hit (the
+               journal half written; complete and half applied; applied but not emptied:
+               MODMD_TEST_KILL_IN_FLUSH), continued with --continue; no journal is left
   sigterm      SIGTERM: exit status 75, checkpoint written, output closed and not complete;
                the continued run is identical
   sigterm-x2   a second SIGTERM ends the process at once
   sigusr1      SIGUSR1 writes a checkpoint and the run goes on to complete
   disk-full    a file-size limit (RLIMIT_FSIZE) makes the output writes fail mid-run: exit 1,
-               message naming the file, output not complete, last checkpoint readable and usable
+               message naming the file, last checkpoint readable, the output readable as of it
+               (not complete), and --continue goes on in it
   no-overwrite an existing output is not replaced without --overwrite
   failing      a plugin throws in step 150: the failure checkpoint holds the state before it
                (step 149, exact = 0), the regular one (step 100) restarts the fixed scene; a
@@ -123,6 +127,7 @@ t_ref = time.time() - t0
 check(r.returncode == 0, f"reference run ({t_ref:.2f} s): {r.stderr.strip()}")
 ref_out, ref_complete = datasets("ref.h5")
 check(ref_complete == 1, "reference output complete")
+check(not os.path.exists("ref.h5.journal"), "a finished run leaves no journal file")
 
 # ---- kill -9 at random times ----
 rng = random.Random(5)
@@ -146,10 +151,31 @@ for t in range(args.trials):
     ok, why = same("ref.h5", out) if c.returncode == 0 else (False, f"exit status {c.returncode}: {c.stderr.strip()}")
     _, complete = datasets(out) if c.returncode == 0 else (None, None)
     # (on a failure: the kill time and the files it left, so that a rare case can be replayed)
+    ok = ok and not os.path.exists(out + ".journal")
     check(ok and complete == 1, f"kill -9 trial {t} ({'killed' if killed else 'had finished'}, {how}): "
           f"identical to the uninterrupted run {why}" +
           ("" if ok and complete == 1 else f" (complete = {complete}; killed after {dt_kill:.3f} s of {t_ref:.3f}; files then: {left})"))
 check(hits >= args.trials // 2, f"{hits} of {args.trials} trials were really killed mid-run")
+
+# ---- kill -9 inside the output's flush (the window in which the file was once left damaged) ----
+# The journaled driver (core/src/journal_vfd.cpp) kills itself at the point named, in the k-th
+# flush that writes a journal (one per checkpoint here: 30 of them); the continued run (without
+# the hook) must apply or drop the journal and then be the uninterrupted run.
+for point in ("journal", "applying", "applied"):
+    for k in (2, 17):
+        out = f"f_{point}_{k}.h5"
+        env = dict(os.environ, MODMD_TEST_KILL_IN_FLUSH=f"{point}:{k}")
+        p = subprocess.run([args.modmd, "run", "lj.toml", "-q", "-o", out], capture_output=True, text=True, env=env)
+        jfile = out + ".journal"
+        jsize = os.path.getsize(jfile) if os.path.exists(jfile) else -1
+        # a complete journal is left where the file itself is (or may be) half-updated
+        check(p.returncode == -signal.SIGKILL and jsize > 0,
+              f"kill in flush {k} at '{point}': killed (status {p.returncode}), journal of {jsize} bytes left")
+        c = run("--continue", out, "-q")
+        ok, why = same("ref.h5", out) if c.returncode == 0 else (False, f"exit status {c.returncode}: {c.stderr.strip()}")
+        _, complete = datasets(out) if c.returncode == 0 else (None, None)
+        check(ok and complete == 1 and not os.path.exists(jfile),
+              f"kill in flush {k} at '{point}', continued: identical to the uninterrupted run, no journal left {why}")
 
 # ---- SIGTERM ----
 def wait_for(path, timeout=30):
@@ -206,25 +232,25 @@ def limit():
 r = subprocess.run([args.modmd, "run", "lj.toml", "-q", "-o", "full.h5", "--set", "output.trajectory_every=2"],
                    capture_output=True, text=True, preexec_fn=limit)
 check(r.returncode == 1 and "full.h5" in r.stderr, f"disk full: exit 1 naming the file: {r.stderr.strip()[:300]}")
+ck_step = -1
 try:
     with h5py.File("full.ckpt.h5", "r") as f:
         ck_step = int(f.attrs["step"])
     check(ck_step > 0, f"disk full: the last checkpoint (step {ck_step}) is readable")
 except Exception as e:  # noqa: BLE001
     check(False, f"disk full: the last checkpoint is readable ({e})")
+# the failed flush commits nothing (core/src/journal_vfd.cpp): the output is the last checkpoint's
 try:
     _, complete = datasets("full.h5")
-    check(complete != 1, "disk full: the output is not marked complete")
+    with h5py.File("full.h5", "r") as f:
+        frames = f["particles/all/position/step"][()]
+    check(complete == 0 and frames[-1] == ck_step,
+          f"disk full: the output is readable as of the last checkpoint (last frame {frames[-1]}, checkpoint "
+          f"{ck_step}) and not marked complete ({complete})")
 except Exception as e:  # noqa: BLE001
-    check(True, f"disk full: the output is not marked complete (unreadable: {type(e).__name__})")
+    check(False, f"disk full: the output is readable as of the last checkpoint ({type(e).__name__}: {e})")
 c = run("--continue", "full.h5", "-q", "--set", "output.trajectory_every=2")
-if c.returncode != 0:  # the full disk damaged the output: go on into a new file
-    check("--restart CHECKPOINT -o NEW.h5" in c.stderr, f"disk full: a damaged output is reported with the way "
-          f"out: {c.stderr.strip()[:300]}")
-    c = run("--restart", "full.ckpt.h5", "-o", "full2.h5", "-q", "--set", "output.trajectory_every=2")
-    cont = "full2.h5"
-else:
-    cont = "full.h5"
+cont = "full.h5"
 _, complete = datasets(cont) if c.returncode == 0 else (None, None)
 check(c.returncode == 0 and complete == 1, f"disk full: with space again the run goes on from the checkpoint "
       f"into {cont} {c.stderr.strip()[:200]}")
@@ -233,7 +259,9 @@ r = run("lj.toml", "-q", "-o", "full_ref.h5", "--set", "output.trajectory_every=
 with h5py.File(cont.replace(".h5", ".ckpt.h5"), "r") as a, h5py.File("full_ref.ckpt.h5", "r") as b:
     ok = all(np.array_equal(a["particles/" + k][()], b["particles/" + k][()]) for k in ("x", "v", "f", "id"))
     ok = ok and int(a.attrs["step"]) == int(b.attrs["step"]) == 3000
-check(ok, "disk full: the continued run ends in the uninterrupted run's final state (bit-identical)")
+same_out, why = same("full_ref.h5", cont) if c.returncode == 0 else (False, "")
+check(ok and same_out, f"disk full: the continued run ends in the uninterrupted run's final state, and its output "
+      f"is that run's (bit-identical) {why}")
 
 # ---- output safety ----
 r = run("lj.toml", "-q", "-o", "ref.h5")

@@ -20,6 +20,10 @@ namespace modmd {
 // step; a crashed or failed run leaves 0.
 class H5mdWriter {
  public:
+  // `<file>.journal`: non-empty only while a flush is applied, or after a process was killed
+  // then (the file may be half-updated until `--continue` applies it; docs/reliability.md).
+  static std::filesystem::path journal_of(const std::filesystem::path& file);
+
   struct Frame {
     std::uint64_t step;
     double time;
@@ -52,7 +56,9 @@ class H5mdWriter {
               const std::string& unit);
   // /observables/<name>/mean and /error: scalar datasets (the block average of the series).
   void summary(const std::string& name, double mean, double error, std::uint64_t block, const std::string& unit);
-  void flush();
+  // Everything written so far onto the disk, atomically (a process killed during the flush
+  // leaves the previous flush's file); durable: also fsynced (the flushes with a checkpoint).
+  void flush(bool durable = false);
   void mark_complete();
   const std::filesystem::path& path() const { return path_; }
 
