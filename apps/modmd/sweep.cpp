@@ -33,6 +33,7 @@
 #include <thread>
 
 #include <modmd/error.hpp>
+#include <modmd/h5md.hpp>
 #include <modmd/observables.hpp>
 
 #ifdef MODMD_HAVE_MPI
@@ -320,6 +321,9 @@ Sweep load_sweep(const SweepArgs& a) {
 
 bool output_complete(const std::string& file) {
   if (!fs::exists(file)) return false;
+  std::error_code ec;  // a run killed while its flush was applied: not complete, and not to be read
+  const fs::path journal = H5mdWriter::journal_of(file);
+  if (fs::exists(journal, ec) && fs::file_size(journal, ec) > 0) return false;
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) return false;

@@ -199,6 +199,15 @@ elif a.what == "resume":
     T = table(os.path.join(out, "resume.csv"))
     check(T[3]["f0"] == "0.45" and T[3]["granular_temperature"] != table(os.path.join(a.work, "clean", "resume.csv"))[3]["granular_temperature"],
           "its row has the new parameter and new reductions")
+    # an output with a non-empty journal next to it (its run was killed while a flush was being
+    # applied: the file may be half-updated) is not read as finished: that run is done again
+    jf = os.path.join(out, "runs", "r0001.h5.journal")
+    open(jf, "wb").write(b"MODMDJ01 left by a killed run")
+    n0 = len(open(log).read().splitlines())
+    r = sweep(p2, "--workers", "2", "-o", out)
+    again = [l.split()[1] for l in open(log).read().splitlines()[n0:] if l.startswith("start")]
+    check(r.returncode == 0 and again == ["r0001"] and not os.path.exists(jf),
+          f"an output with a journal left is run again ({again}), the journal is gone")
 
 elif a.what == "mpi":
     p = write("small.toml", SMALL)
