@@ -42,8 +42,9 @@ struct Row {
 
 void write_h5(const std::string& file, const std::vector<Row>& rows) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw RunError(fmt::format("{}: cannot create the file", file));
+  const std::string tmp = file + ".tmp";  // renamed when complete: a killed run leaves no half file
+  hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw RunError(fmt::format("{}: cannot create the file", tmp));
   hid_t g = H5Gcreate2(f, "isotherms", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const hsize_t n = rows.size();
   auto column = [&](const char* name, double Row::*m) {
@@ -64,7 +65,11 @@ void write_h5(const std::string& file, const std::vector<Row>& rows) {
   column("temperature_measured", &Row::T_meas);
   column("temperature_measured_error", &Row::T_err);
   H5Gclose(g);
-  H5Fclose(f);
+  if (H5Fclose(f) < 0) {
+    std::filesystem::remove(tmp);
+    throw RunError(fmt::format("{}: HDF5 error while writing", tmp));
+  }
+  std::filesystem::rename(tmp, file);
 }
 
 const char* kPlot = R"PY(

@@ -429,9 +429,9 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
   }
   // HDF5: /sweep/<column>, doubles or fixed-length strings
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const std::string h5 = stem.string() + ".h5";
-  hid_t f = H5Fcreate(h5.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw RunError(h5 + ": cannot create the table");
+  const std::string h5 = stem.string() + ".h5", h5tmp = h5 + ".tmp";  // (renamed when complete, as the csv)
+  hid_t f = H5Fcreate(h5tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw RunError(h5tmp + ": cannot create the table");
   hid_t g = H5Gcreate2(f, "sweep", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const hsize_t n = rows.size();
   auto numbers = [&](const std::string& name, const std::vector<double>& v) {
@@ -497,7 +497,11 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
   numbers("seconds", secs);
   strings("output", outs);
   H5Gclose(g);
-  H5Fclose(f);
+  if (H5Fclose(f) < 0) {
+    fs::remove(h5tmp);
+    throw RunError(h5tmp + ": HDF5 error while writing the table");
+  }
+  fs::rename(h5tmp, h5);
 }
 
 std::string hms(double s) {

@@ -155,6 +155,7 @@ elif a.what == "workers":
         g = f["sweep"]
         check(list(g["f0"][:]) == [0.1, 0.1, 0.6, 0.6], "HDF5 table: f0 column")
         check(abs(g["granular_temperature"][0] - float(T1[0]["granular_temperature"])) < 1e-9 * m, "HDF5 table: reductions")
+    check(not os.path.exists(os.path.join(a.work, "w1", "small.h5.tmp")), "the HDF5 table is renamed into place (no .tmp left)")
 
 elif a.what == "resume":
     text = SMALL.replace("values = [0.1, 0.6]", "values = [0.1, 0.2, 0.3, 0.4, 0.5]").replace("replicas = 2", "replicas = 1")
