@@ -320,7 +320,8 @@ void hold(File& f, haddr_t at, const unsigned char* p, std::size_t n) {
     const haddr_t lo = first->first;
     Bytes& m = first->second;
     if (m.size() < hi - lo) m.resize(static_cast<std::size_t>(hi - lo));
-    for (auto e = std::next(first); e != it; ++e) std::memcpy(m.data() + (e->first - lo), e->second.data(), e->second.size());
+    for (auto e = std::next(first); e != it; ++e)
+      std::memcpy(m.data() + (e->first - lo), e->second.data(), e->second.size());
     std::memcpy(m.data() + (at - lo), p, n);
     f.held.erase(std::next(first), it);
     return;
