@@ -17,6 +17,7 @@
 #include <cstring>
 
 #include "modmd/error.hpp"
+#include "fsync.hpp"
 
 namespace modmd {
 namespace fs = std::filesystem;
@@ -165,13 +166,6 @@ std::vector<std::string> get_text(const Ctx& c, hid_t g, const std::string& name
   return out;
 }
 
-void fsync_path(const fs::path& p, bool directory) {
-  const int fd = ::open(p.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
-}
-
 void write_file(const Ctx& c, const CheckpointData& d) {
   hid_t f = H5Fcreate(c.path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) c.fail("cannot create the checkpoint file (directory missing or not writable?)");
@@ -283,7 +277,7 @@ void write_checkpoint(const fs::path& file, const CheckpointData& d) {
   }
   fs::rename(tmp, file, ec);
   if (ec) throw RunError(fmt::format("{}: cannot move the new checkpoint into place: {}", file.string(), ec.message()));
-  fsync_path(file.has_parent_path() ? file.parent_path() : fs::path("."), true);
+  fsync_directory_of(file);
 }
 
 CheckpointData read_checkpoint(const fs::path& file) {

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "fsync.hpp"
 #include "modmd/error.hpp"
 
 // The driver interface (H5FD_class_t) changed in HDF5 1.13; this driver is written against the
@@ -232,14 +233,6 @@ bool apply(int fd, const Journal& j) {
   return ::ftruncate(fd, static_cast<off_t>(j.size)) == 0;
 }
 
-void fsync_dir_of(const std::filesystem::path& p) {
-  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
-}
-
 // ---- a test hook: MODMD_TEST_KILL_IN_FLUSH="<point>:<k>" ----
 // kills the process (SIGKILL) inside the k-th flush that writes a journal, at one of the
 // points a real kill can hit: "journal" (half the journal written), "applying" (the journal
@@ -435,7 +428,7 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
   if (f.jfd < 0) {
     f.jfd = ::open(f.jname.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (f.jfd < 0) return -1;
-    if (f.durable) fsync_dir_of(f.jname);
+    if (f.durable) fsync_directory_of(f.jname);
   }
   KillHook& hook = kill_hook();
   if (hook.at != KillAt::none) {
@@ -601,7 +594,7 @@ bool recover(const std::filesystem::path& file) {
     applied = true;
   }
   ::unlink(jp.c_str());
-  fsync_dir_of(jp);
+  fsync_directory_of(jp);
   return applied;
 }
 
