@@ -399,12 +399,7 @@ void H5mdWriter::summary(const std::string& name, double mean, double error, std
 
 std::filesystem::path H5mdWriter::journal_of(const std::filesystem::path& file) { return journal::journal_path(file); }
 
-void H5mdWriter::flush(bool durable) {
-  if (durable) journal::set_durable(file_, true);
-  const herr_t r = H5Fflush(file_, H5F_SCOPE_GLOBAL);
-  if (durable) journal::set_durable(file_, false);
-  check(r, path_, "flushing");
-}
+void H5mdWriter::flush(bool durable) { check(journal::flush(file_, durable), path_, "flushing"); }
 
 void H5mdWriter::mark_complete() {
   const int one = 1;

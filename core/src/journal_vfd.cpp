@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <fmt/format.h>
-#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/uio.h>
 #include <unistd.h>
@@ -38,6 +37,12 @@ using Bytes = std::vector<unsigned char>;
 constexpr char kMagic[8] = {'M', 'O', 'D', 'M', 'D', 'J', '0', '1'};
 constexpr char kEnd[8] = {'M', 'O', 'D', 'M', 'D', 'E', 'N', 'D'};
 
+std::uint64_t get64(const unsigned char* p) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return v;
+}
+
 // A checksum of the journal (it has to tell a complete journal from one a kill cut short or a
 // crash tore): four 64-bit multiply-rotate lanes over 32-byte blocks, fed in pieces.
 class Checksum {
@@ -61,7 +66,7 @@ class Checksum {
     std::uint64_t l[4] = {lane_[0], lane_[1], lane_[2], lane_[3]};
     unsigned char last[32] = {};
     std::memcpy(last, tail_, nt_);
-    for (int k = 0; k < 4; ++k) l[k] = mix(l[k], load(last + 8 * k));
+    for (int k = 0; k < 4; ++k) l[k] = mix(l[k], get64(last + 8 * k));
     std::uint64_t h = len_;
     for (int k = 0; k < 4; ++k) h = (h ^ l[k]) * 0x9E3779B97F4A7C15ULL;
     h ^= h >> 33;
@@ -70,11 +75,6 @@ class Checksum {
   }
 
  private:
-  static std::uint64_t load(const unsigned char* p) {
-    std::uint64_t v;
-    std::memcpy(&v, p, 8);
-    return v;
-  }
   static std::uint64_t mix(std::uint64_t h, std::uint64_t w) {
     w *= 0x87C37B91114253D5ULL;
     w = (w << 31) | (w >> 33);
@@ -82,7 +82,7 @@ class Checksum {
     return ((h << 27) | (h >> 37)) * 5 + 0x52DCE729;
   }
   void block(const unsigned char* p) {
-    for (int k = 0; k < 4; ++k) lane_[k] = mix(lane_[k], load(p + 8 * k));
+    for (int k = 0; k < 4; ++k) lane_[k] = mix(lane_[k], get64(p + 8 * k));
   }
   std::uint64_t lane_[4] = {1, 2, 3, 4};
   std::uint64_t len_ = 0;
@@ -117,12 +117,6 @@ bool pread_zero(int fd, unsigned char* p, std::size_t n, off_t at) {
     at += r;
   }
   return true;
-}
-
-std::uint64_t get64(const unsigned char* p) {
-  std::uint64_t v;
-  std::memcpy(&v, p, 8);
-  return v;
 }
 
 // A journal: the file's size after the flush and the extents to write (address, bytes).
@@ -227,10 +221,11 @@ bool read_whole(const std::filesystem::path& p, Bytes& out) {
   return ok;
 }
 
-bool apply(int fd, const Journal& j) {
-  for (const auto& [at, bytes] : j.extents)
+// A journal's extents into the file (the flush, and recover() after a kill).
+bool write_extents(int fd, const std::map<std::uint64_t, Bytes>& extents) {
+  for (const auto& [at, bytes] : extents)
     if (!pwrite_all(fd, bytes.data(), bytes.size(), static_cast<off_t>(at))) return false;
-  return ::ftruncate(fd, static_cast<off_t>(j.size)) == 0;
+  return true;
 }
 
 // ---- a test hook: MODMD_TEST_KILL_IN_FLUSH="<point>:<k>" ----
@@ -278,11 +273,9 @@ struct File {
   bool failed = false;  // a write failed (e.g. the disk is full): no later flush commits anything
   haddr_t eoa = 0;
   haddr_t eof = 0;        // the file's size as HDF5 sees it
-  haddr_t disk = 0;       // its size on disk
   haddr_t committed = 0;  // [0, committed): the last flush's bytes, changed only through the journal
   haddr_t hole = 0;       // [hole, committed) was cut off by a truncate since: reads as zeros
   std::map<haddr_t, Bytes> held;  // writes into [0, committed) since the last flush, disjoint
-  std::vector<std::uint64_t> words;  // the journal's header words (kept: no allocation per flush)
 };
 
 // What HDF5 holds: its H5FD_t first (a standard-layout struct, so a pointer to it is a pointer to
@@ -341,7 +334,7 @@ herr_t set_eoa(H5FD_t* f, H5FD_mem_t, haddr_t a) {
 }
 haddr_t get_eof(const H5FD_t* f, H5FD_mem_t) { return as_file(f)->eof; }
 herr_t get_handle(H5FD_t* f, hid_t, void** handle) {
-  *handle = as_file(f);  // (set_durable; nothing outside this file uses it)
+  *handle = as_file(f);  // (flush(); nothing outside this file uses it)
   return 0;
 }
 
@@ -385,7 +378,6 @@ herr_t write_file(H5FD_t* h, H5FD_mem_t, hid_t, haddr_t at, size_t n, const void
       f.failed = true;  // the metadata HDF5 still holds would refer to bytes that are not there
       return -1;
     }
-    f.disk = std::max(f.disk, end);
   }
   f.eof = std::max(f.eof, end);
   return 0;
@@ -401,7 +393,6 @@ herr_t truncate_file(H5FD_t* h, hid_t, hbool_t) {
     f.failed = true;
     return -1;
   }
-  f.disk = std::max(f.eoa, f.committed);
   if (f.eoa < f.committed) f.hole = std::min(f.hole, f.eoa);
   f.eof = f.eoa;
   return 0;
@@ -417,9 +408,10 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
     f.committed = f.hole = f.eof;
     return 0;
   }
+  std::vector<std::uint64_t> words;  // (the journal's header words: the pieces point into them)
   std::vector<iovec> journal;
   try {
-    journal = encode(f.held, f.eof, f.words);
+    journal = encode(f.held, f.eof, words);
   } catch (const std::bad_alloc&) {
     return -1;
   }
@@ -457,10 +449,9 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
     }
     maybe_kill(KillAt::applying);
   }
-  for (const auto& [at, bytes] : f.held)
-    if (!pwrite_all(f.fd, bytes.data(), bytes.size(), static_cast<off_t>(at))) return fail();
-  if (f.disk != f.eof && ::ftruncate(f.fd, static_cast<off_t>(f.eof)) != 0) return fail();
-  f.disk = f.eof;
+  if (!write_extents(f.fd, f.held)) return fail();
+  // (the file on disk is max(eof, committed) long: longer only after a truncate into the committed part)
+  if (f.eof < f.committed && ::ftruncate(f.fd, static_cast<off_t>(f.eof)) != 0) return fail();
   if (f.durable && ::fdatasync(f.fd) != 0) return fail();
   maybe_kill(KillAt::applied);
   if (::ftruncate(f.jfd, 0) != 0) return fail();
@@ -503,17 +494,13 @@ H5FD_t* open_file(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
   try {
     f = new File{};
     f->jname = journal_path(name).string();
-    if (flags & H5F_ACC_TRUNC) {
-      // (a new file: an old journal of that name is not its own; removed once the file is open)
-    } else if (rw) {
-      recover(name);  // (throws when a complete journal cannot be applied)
-    } else {
-      Bytes b;  // read-only cannot apply a complete journal: the file is not readable before
-      Journal j;
-      if (read_whole(f->jname, b) && decode(b, j)) {
-        delete f;
-        return nullptr;
-      }
+    // An existing file with a complete journal is half-updated until recover() (--continue)
+    // applies the journal: it is not opened. (A new file's old journal is removed below.)
+    Bytes b;
+    Journal j;
+    if (!(flags & H5F_ACC_TRUNC) && read_whole(f->jname, b) && decode(b, j)) {
+      delete f;
+      return nullptr;
     }
     f->fd = ::open(name, o | O_CLOEXEC, 0666);
     if (f->fd < 0) {
@@ -530,7 +517,7 @@ H5FD_t* open_file(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
     f->dev = st.st_dev;
     f->ino = st.st_ino;
     f->writable = rw;
-    f->eof = f->disk = f->committed = f->hole = static_cast<haddr_t>(st.st_size);
+    f->eof = f->committed = f->hole = static_cast<haddr_t>(st.st_size);
     auto* h = new Handle{};
     h->file = f;
     return &h->pub;
@@ -585,7 +572,8 @@ bool recover(const std::filesystem::path& file) {
   bool applied = false;
   if (decode(b, j)) {
     const int fd = ::open(file.c_str(), O_RDWR | O_CLOEXEC);
-    const bool ok = fd >= 0 && apply(fd, j) && ::fsync(fd) == 0;
+    const bool ok = fd >= 0 && write_extents(fd, j.extents) && ::ftruncate(fd, static_cast<off_t>(j.size)) == 0 &&
+                    ::fsync(fd) == 0;
     if (fd >= 0) ::close(fd);
     if (!ok)
       throw RunError(fmt::format("{}: cannot apply the journal {} that a stopped run left (the file or its directory "
@@ -598,12 +586,17 @@ bool recover(const std::filesystem::path& file) {
   return applied;
 }
 
-void set_durable(hid_t file, bool durable) {
+herr_t flush(hid_t file, bool durable) {
+  if (!durable) return H5Fflush(file, H5F_SCOPE_GLOBAL);
   void* h = nullptr;
   const hid_t fa = H5Fget_access_plist(file);
   const bool ours = fa >= 0 && H5Pget_driver(fa) == driver_id();
   if (fa >= 0) H5Pclose(fa);
-  if (ours && H5Fget_vfd_handle(file, H5P_DEFAULT, &h) >= 0 && h) static_cast<File*>(h)->durable = durable;
+  File* f = ours && H5Fget_vfd_handle(file, H5P_DEFAULT, &h) >= 0 ? static_cast<File*>(h) : nullptr;
+  if (f) f->durable = true;
+  const herr_t r = H5Fflush(file, H5F_SCOPE_GLOBAL);
+  if (f) f->durable = false;
+  return r;
 }
 
 }  // namespace modmd::journal

@@ -10,8 +10,8 @@
 // journal. A process killed at any moment leaves either the previous flush's file (the
 // journal incomplete: ignored) or a complete journal that recover() applies.
 //
-// With `durable` set (set_durable, for the flushes that go with a checkpoint), a flush also
-// fsyncs: the new data before the journal, the journal before it is applied, the file after.
+// A durable flush (flush(file, true), for the flushes that go with a checkpoint) also fsyncs:
+// the new data before the journal, the journal before it is applied, the file after.
 #include <hdf5.h>
 
 #include <filesystem>
@@ -26,10 +26,11 @@ std::filesystem::path journal_path(const std::filesystem::path& file);
 
 // Applies a complete journal that a killed process left next to `file` and removes the journal
 // (an incomplete or empty one is removed without touching the file). Returns whether bytes
-// were applied; throws RunError naming the file when the journal cannot be applied.
+// were applied; throws RunError naming the file when the journal cannot be applied. Until
+// then the driver does not open the file.
 bool recover(const std::filesystem::path& file);
 
-// The next flushes of `file` (opened with fapl()) fsync (true) or not (false, the default).
-void set_durable(hid_t file, bool durable);
+// H5Fflush of `file`; with `durable` and the file opened with fapl(), also fsynced.
+herr_t flush(hid_t file, bool durable);
 
 }  // namespace modmd::journal
