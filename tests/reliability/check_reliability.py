@@ -120,6 +120,16 @@ def same(path_a, path_b):
     return True, ""
 
 
+def like_reference(c, out):
+    """(ok, why, complete) of a finished continuation c into out: its datasets bit-identical to
+    ref.h5's, and no journal left next to it."""
+    if c.returncode != 0:
+        return False, f"exit status {c.returncode}: {c.stderr.strip()}", None
+    ok, why = same("ref.h5", out)
+    _, complete = datasets(out)
+    return ok and not os.path.exists(out + ".journal"), why, complete
+
+
 # the reference
 t0 = time.time()
 r = run("lj.toml", "-q", "-o", "ref.h5")
@@ -148,10 +158,8 @@ for t in range(args.trials):
     else:  # killed before the first checkpoint: nothing to continue, start again
         c = run("lj.toml", "-q", "-o", out, "--overwrite")
         how = "restarted from scratch"
-    ok, why = same("ref.h5", out) if c.returncode == 0 else (False, f"exit status {c.returncode}: {c.stderr.strip()}")
-    _, complete = datasets(out) if c.returncode == 0 else (None, None)
+    ok, why, complete = like_reference(c, out)
     # (on a failure: the kill time and the files it left, so that a rare case can be replayed)
-    ok = ok and not os.path.exists(out + ".journal")
     check(ok and complete == 1, f"kill -9 trial {t} ({'killed' if killed else 'had finished'}, {how}): "
           f"identical to the uninterrupted run {why}" +
           ("" if ok and complete == 1 else f" (complete = {complete}; killed after {dt_kill:.3f} s of {t_ref:.3f}; files then: {left})"))
@@ -172,9 +180,8 @@ for point in ("journal", "applying", "applied"):
         check(p.returncode == -signal.SIGKILL and jsize > 0,
               f"kill in flush {k} at '{point}': killed (status {p.returncode}), journal of {jsize} bytes left")
         c = run("--continue", out, "-q")
-        ok, why = same("ref.h5", out) if c.returncode == 0 else (False, f"exit status {c.returncode}: {c.stderr.strip()}")
-        _, complete = datasets(out) if c.returncode == 0 else (None, None)
-        check(ok and complete == 1 and not os.path.exists(jfile),
+        ok, why, complete = like_reference(c, out)
+        check(ok and complete == 1,
               f"kill in flush {k} at '{point}', continued: identical to the uninterrupted run, no journal left {why}")
 
 # ---- SIGTERM ----
