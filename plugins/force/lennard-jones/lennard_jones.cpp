@@ -280,6 +280,17 @@ class LennardJones final : public Force<D> {
       if constexpr (C) {  // from here on q counts decoded partners in the row's buffer
         if (i + 1 < hi) decode_row(k, i + 1, buf[(i + 1) & 1], split[(i + 1) & 1], total[(i + 1) & 1]);
         q0 = 0, qi = split[i & 1], q1 = total[i & 1];
+        // The leading edge of the partner window: the row's last plain partner lies in the
+        // stencil's farthest run, whose particles no earlier row has touched (in a large system
+        // they come from memory). Its position and force a few particles further on are
+        // fetched now, one line each, for the rows that follow (10^6 atoms: forces -2.4 %,
+        // docs/performance.md, session 17; prefetching more runs' edges, or every partner of
+        // the next row, was slower).
+        if (qi) {
+          const std::uint32_t edge = buf[i & 1][qi - 1] + 24;  // 8 particles on
+          _mm_prefetch(reinterpret_cast<const char*>(X + edge), _MM_HINT_T0);
+          _mm_prefetch(reinterpret_cast<const char*>(F + edge), _MM_HINT_T0);
+        }
       }
       const std::uint32_t* const nb = C ? buf[i & 1] : k.nb;
       for (std::uint32_t q = q0; q < q1; q += 8) {
