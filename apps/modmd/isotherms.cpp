@@ -17,6 +17,8 @@
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
 
+#include "h5_table.hpp"
+
 #include <CLI/CLI.hpp>
 
 namespace modmd::app {
@@ -41,20 +43,12 @@ struct Row {
 };
 
 void write_h5(const std::string& file, const std::vector<Row>& rows) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const std::string tmp = file + ".tmp";  // renamed when complete: a killed run leaves no half file
-  hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw RunError(fmt::format("{}: cannot create the file", tmp));
-  hid_t g = H5Gcreate2(f, "isotherms", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  const hsize_t n = rows.size();
+  H5Table table(file);
+  hid_t g = H5Gcreate2(table.id(), "isotherms", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   auto column = [&](const char* name, double Row::*m) {
     std::vector<double> v;
     for (const auto& r : rows) v.push_back(r.*m);
-    hid_t s = H5Screate_simple(1, &n, nullptr);
-    hid_t d = H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Dclose(d);
-    H5Sclose(s);
+    write_doubles(g, name, v);
   };
   column("temperature", &Row::T);
   column("density", &Row::rho);
@@ -65,11 +59,7 @@ void write_h5(const std::string& file, const std::vector<Row>& rows) {
   column("temperature_measured", &Row::T_meas);
   column("temperature_measured_error", &Row::T_err);
   H5Gclose(g);
-  if (H5Fclose(f) < 0) {
-    std::filesystem::remove(tmp);
-    throw RunError(fmt::format("{}: HDF5 error while writing", tmp));
-  }
-  std::filesystem::rename(tmp, file);
+  table.commit();
 }
 
 const char* kPlot = R"PY(

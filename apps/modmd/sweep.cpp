@@ -36,6 +36,8 @@
 #include <modmd/h5md.hpp>
 #include <modmd/observables.hpp>
 
+#include "h5_table.hpp"
+
 #ifdef MODMD_HAVE_MPI
 #define OMPI_SKIP_MPICXX 1  // the C API only
 #define MPICH_SKIP_MPICXX 1
@@ -427,20 +429,11 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
     out.close();
     fs::rename(tmp, stem.string() + ".csv");
   }
-  // HDF5: /sweep/<column>, doubles or fixed-length strings
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const std::string h5 = stem.string() + ".h5", h5tmp = h5 + ".tmp";  // (renamed when complete, as the csv)
-  hid_t f = H5Fcreate(h5tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw RunError(h5tmp + ": cannot create the table");
-  hid_t g = H5Gcreate2(f, "sweep", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  // HDF5: /sweep/<column>, doubles or fixed-length strings (renamed into place when complete, as the csv)
+  H5Table table(stem.string() + ".h5");
+  hid_t g = H5Gcreate2(table.id(), "sweep", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const hsize_t n = rows.size();
-  auto numbers = [&](const std::string& name, const std::vector<double>& v) {
-    hid_t sp = H5Screate_simple(1, &n, nullptr);
-    hid_t d = H5Dcreate2(g, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (n) H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Dclose(d);
-    H5Sclose(sp);
-  };
+  auto numbers = [&](const std::string& name, const std::vector<double>& v) { write_doubles(g, name, v); };
   auto strings = [&](const std::string& name, const std::vector<std::string>& v) {
     std::size_t w = 1;
     for (auto& x : v) w = std::max(w, x.size() + 1);
@@ -497,11 +490,7 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
   numbers("seconds", secs);
   strings("output", outs);
   H5Gclose(g);
-  if (H5Fclose(f) < 0) {
-    fs::remove(h5tmp);
-    throw RunError(h5tmp + ": HDF5 error while writing the table");
-  }
-  fs::rename(h5tmp, h5);
+  table.commit();
 }
 
 std::string hms(double s) {

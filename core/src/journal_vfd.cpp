@@ -302,21 +302,18 @@ void hold(File& f, haddr_t at, const unsigned char* p, std::size_t n) {
     f.held.emplace_hint(it, at, Bytes(p, p + n));
     return;
   }
-  if (first->first <= at) {  // the first extent takes the others and the new bytes
-    const haddr_t lo = first->first;
-    Bytes& m = first->second;
-    if (m.size() < hi - lo) m.resize(static_cast<std::size_t>(hi - lo));
-    for (auto e = std::next(first); e != it; ++e)
-      std::memcpy(m.data() + (e->first - lo), e->second.data(), e->second.size());
-    std::memcpy(m.data() + (at - lo), p, n);
-    f.held.erase(std::next(first), it);
-    return;
-  }
-  Bytes m(static_cast<std::size_t>(hi - at));  // the new bytes start before every extent they meet
-  for (auto e = first; e != it; ++e) std::memcpy(m.data() + (e->first - at), e->second.data(), e->second.size());
-  std::memcpy(m.data(), p, n);
-  f.held.erase(first, it);
-  f.held.emplace(at, std::move(m));
+  // The extents [first, it) and the new bytes become one extent from lo: the first extent's
+  // own bytes, grown in place, when it starts at or before the new ones; else a fresh one.
+  const haddr_t lo = std::min<haddr_t>(at, first->first);
+  const bool grow = first->first == lo;
+  Bytes fresh;
+  Bytes& m = grow ? first->second : fresh;
+  if (m.size() < hi - lo) m.resize(static_cast<std::size_t>(hi - lo));
+  const auto merged = grow ? std::next(first) : first;
+  for (auto e = merged; e != it; ++e) std::memcpy(m.data() + (e->first - lo), e->second.data(), e->second.size());
+  std::memcpy(m.data() + (at - lo), p, n);
+  f.held.erase(merged, it);
+  if (!grow) f.held.emplace(lo, std::move(fresh));
 }
 
 H5FD_t* open_file(const char* name, unsigned flags, hid_t /*fapl*/, haddr_t maxaddr);

@@ -283,9 +283,9 @@ class LennardJones final : public Force<D> {
         // The leading edge of the partner window: the row's last plain partner lies in the
         // stencil's farthest run, whose particles no earlier row has touched (in a large system
         // they come from memory). Its position and force a few particles further on are
-        // fetched now, one line each, for the rows that follow (10^6 atoms: forces -2.4 %,
-        // docs/performance.md, session 17; prefetching more runs' edges, or every partner of
-        // the next row, was slower).
+        // fetched now, one line each, for the rows that follow (forces -2.3 % at 10^6 atoms,
+        // -1.9 % at 10^7: docs/performance.md, session 17; prefetching more runs' edges, or
+        // every partner of the next row, was slower).
         if (qi) {
           const std::uint32_t edge = buf[i & 1][qi - 1] + 24;  // 8 particles on
           _mm_prefetch(reinterpret_cast<const char*>(X + edge), _MM_HINT_T0);
