@@ -257,16 +257,15 @@ try:
 except Exception as e:  # noqa: BLE001
     check(False, f"disk full: the output is readable as of the last checkpoint ({type(e).__name__}: {e})")
 c = run("--continue", "full.h5", "-q", "--set", "output.trajectory_every=2")
-cont = "full.h5"
-_, complete = datasets(cont) if c.returncode == 0 else (None, None)
+_, complete = datasets("full.h5") if c.returncode == 0 else (None, None)
 check(c.returncode == 0 and complete == 1, f"disk full: with space again the run goes on from the checkpoint "
-      f"into {cont} {c.stderr.strip()[:200]}")
+      f"in full.h5 {c.stderr.strip()[:200]}")
 # and ends in the state of an uninterrupted run with the same output schedule
 r = run("lj.toml", "-q", "-o", "full_ref.h5", "--set", "output.trajectory_every=2")
-with h5py.File(cont.replace(".h5", ".ckpt.h5"), "r") as a, h5py.File("full_ref.ckpt.h5", "r") as b:
+with h5py.File("full.ckpt.h5", "r") as a, h5py.File("full_ref.ckpt.h5", "r") as b:
     ok = all(np.array_equal(a["particles/" + k][()], b["particles/" + k][()]) for k in ("x", "v", "f", "id"))
     ok = ok and int(a.attrs["step"]) == int(b.attrs["step"]) == 3000
-same_out, why = same("full_ref.h5", cont) if c.returncode == 0 else (False, "")
+same_out, why = same("full_ref.h5", "full.h5") if c.returncode == 0 else (False, "")
 check(ok and same_out, f"disk full: the continued run ends in the uninterrupted run's final state, and its output "
       f"is that run's (bit-identical) {why}")
 
