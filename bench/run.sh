@@ -3,7 +3,10 @@
 # the same run. Machines here are noisy: every figure is a median of REPEATS runs, and the
 # ratios (computed within the run) are what to compare.
 #
-#   bench/run.sh [BUILD_DIR] [REPEATS] [--max-n N] [--no-granular]
+#   bench/run.sh [BUILD_DIR] [REPEATS] [--min-n N] [--max-n N] [--no-inlj] [--no-granular]
+#
+#   (--min-n / --max-n: only the LJ sizes within; --no-inlj, --no-granular: without those rows.
+#   E.g. more repeats of the largest size alone: --min-n 5000000 --no-inlj --no-granular)
 #
 # Rows:
 #   in.lj          32000 atoms, 500 steps (bench/lj): modmd 1 thread vs LAMMPS serial, and
@@ -32,14 +35,18 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=$(cd "${1:-$here/../build}" && pwd)
 reps=${2:-3}
 shift $(( $# >= 2 ? 2 : $# )) || true
+min_n=0
 max_n=11000000
+inlj=1
 lammps_max_n=1100000
 granular=1
 scaling_steps=100
 while [ $# -gt 0 ]; do
   case $1 in
     --scaling-steps) scaling_steps=$2; shift 2 ;;
+    --min-n) min_n=$2; shift 2 ;;
     --max-n) max_n=$2; shift 2 ;;
+    --no-inlj) inlj=0; shift ;;
     --lammps-max-n) lammps_max_n=$2; shift 2 ;;
     --no-granular) granular=0; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
@@ -100,88 +107,90 @@ row() {  # name atoms steps seconds rss_kb [lammps_seconds]
   fi
 }
 
-# ---- in.lj, 1 and 2 threads ----
-# One repeat = modmd 1 thread, modmd 2 threads, LAMMPS serial, LAMMPS -np 2, back to back (the
-# two modmd runs next to each other, ~3 s, so that a repeat's ratio sees one phase of the host
-# more often; odd repeats run the 2-thread one first); the 2-thread efficiency is printed from
-# the medians and as the median of the per-repeat ratios (the host's slow phases change within
-# seconds: neither estimator is safe alone).
-# Since session 13 each repeat also runs the 1-thread case pinned to each of the two
-# processors (before and after the pair, so that they bracket it): the host's two cores are
-# often unequal (15 - 30 %, which one is slower changes within minutes), and an unpinned
-# 1-thread run lands on either. The efficiency against the mean of the two pinned times (the
-# time of one average core) is printed beside the one against the unpinned run.
-# (REPEATS + 4 repeats: one takes ~30 s, and the host's noise is of the order of the effect)
-# Since session 14 each repeat also runs 2 threads with `[run] balance = "measured"` (the rows'
-# split follows the threads' speeds; reproducible only up to the summation order), next to the
-# default 2-thread run, and its efficiency is printed against the same 1-thread runs.
-m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=(); p0=(); p1=(); effp=(); m2m=(); effm=(); effpm=()
-ncpu=$(nproc)
-for r in $(seq $((reps + 4))); do
-  c0=""; c1=""
-  if [ $((r % 2)) = 0 ]; then
-    [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
-    read -r a kb1 <<<"$(modmd_run 1)"; read -r b kb2 <<<"$(modmd_run 2)"
-    read -r bm _ <<<"$(modmd_run 2 --set run.balance=measured)"
-    [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
-  else
-    [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
-    read -r bm _ <<<"$(modmd_run 2 --set run.balance=measured)"
-    read -r b kb2 <<<"$(modmd_run 2)"; read -r a kb1 <<<"$(modmd_run 1)"
-    [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
+if [ $inlj = 1 ]; then  # (--no-inlj: without the in.lj and on-demand rows)
+  # ---- in.lj, 1 and 2 threads ----
+  # One repeat = modmd 1 thread, modmd 2 threads, LAMMPS serial, LAMMPS -np 2, back to back (the
+  # two modmd runs next to each other, ~3 s, so that a repeat's ratio sees one phase of the host
+  # more often; odd repeats run the 2-thread one first); the 2-thread efficiency is printed from
+  # the medians and as the median of the per-repeat ratios (the host's slow phases change within
+  # seconds: neither estimator is safe alone).
+  # Since session 13 each repeat also runs the 1-thread case pinned to each of the two
+  # processors (before and after the pair, so that they bracket it): the host's two cores are
+  # often unequal (15 - 30 %, which one is slower changes within minutes), and an unpinned
+  # 1-thread run lands on either. The efficiency against the mean of the two pinned times (the
+  # time of one average core) is printed beside the one against the unpinned run.
+  # (REPEATS + 4 repeats: one takes ~30 s, and the host's noise is of the order of the effect)
+  # Since session 14 each repeat also runs 2 threads with `[run] balance = "measured"` (the rows'
+  # split follows the threads' speeds; reproducible only up to the summation order), next to the
+  # default 2-thread run, and its efficiency is printed against the same 1-thread runs.
+  m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=(); p0=(); p1=(); effp=(); m2m=(); effm=(); effpm=()
+  ncpu=$(nproc)
+  for r in $(seq $((reps + 4))); do
+    c0=""; c1=""
+    if [ $((r % 2)) = 0 ]; then
+      [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
+      read -r a kb1 <<<"$(modmd_run 1)"; read -r b kb2 <<<"$(modmd_run 2)"
+      read -r bm _ <<<"$(modmd_run 2 --set run.balance=measured)"
+      [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
+    else
+      [ "$ncpu" -ge 2 ] && read -r c1 _ <<<"$(PIN=1 modmd_run 1)"
+      read -r bm _ <<<"$(modmd_run 2 --set run.balance=measured)"
+      read -r b kb2 <<<"$(modmd_run 2)"; read -r a kb1 <<<"$(modmd_run 1)"
+      [ "$ncpu" -ge 2 ] && read -r c0 _ <<<"$(PIN=0 modmd_run 1)"
+    fi
+    m1+=("$a"); k1+=("$kb1"); m2+=("$b"); k2+=("$kb2"); m2m+=("$bm")
+    effm+=("$(echo "50 * $a / $bm" | bc -l)")
+    if [ -n "$c0" ]; then
+      p0+=("$c0"); p1+=("$c1")
+      effp+=("$(echo "25 * ($c0 + $c1) / $b" | bc -l)"); effpm+=("$(echo "25 * ($c0 + $c1) / $bm" | bc -l)")
+    fi
+    [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
+    [ $have_mpi = 1 ] && { read -r t kb <<<"$(lammps_run 2 20 500)"; l2+=("$t"); }
+    eff+=("$(echo "50 * $a / $b" | bc -l)")
+  done
+  lt=""; [ ${#l1[@]} -gt 0 ] && lt=$(med "${l1[@]}")
+  row "in.lj, 1 thread$([ -n "$lt" ] && echo " vs LAMMPS serial")" 32000 500 "$(med "${m1[@]}")" "$(med "${k1[@]}")" "$lt"
+  echo "  runs: modmd ${m1[*]}  LAMMPS ${l1[*]:-}" >&2
+  lt=""; [ ${#l2[@]} -gt 0 ] && lt=$(med "${l2[@]}")
+  row "in.lj, 2 threads$([ -n "$lt" ] && echo " vs LAMMPS -np 2")" 32000 500 "$(med "${m2[@]}")" "$(med "${k2[@]}")" "$lt"
+  echo "  runs: modmd ${m2[*]}  LAMMPS ${l2[*]:-}" >&2
+  t1=$(med "${m1[@]}"); t2=$(med "${m2[@]}")
+  # One efficiency line: label, speed-up, what comes before and after the efficiency inside the
+  # brackets ("" or "...; "), the efficiency from the medians (%), then the per-repeat ones (%).
+  eff_line() {
+    local label=$1 speedup=$2 before=$3 after=$4 from_medians=$5; shift 5
+    printf '%-34s %.3f (%sparallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s%s)\n' \
+      "$label" "$speedup" "$before" "$from_medians" "$(med "$@")" "$(printf '%.0f ' "$@")" "$after"
+  }
+  eff_line "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" "" "" "$(echo "50 * $t1 / $t2" | bc -l)" "${eff[@]}"
+  if [ ${#p0[@]} -gt 0 ]; then
+    q0=$(med "${p0[@]}"); q1=$(med "${p1[@]}")
+    echo "  runs: pinned to cpu 0 ${p0[*]}  to cpu 1 ${p1[*]}" >&2
+    eff_line "speed-up 2 threads / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2)" | bc -l)" "" \
+      "; cpu 1 / cpu 0 $(printf '%.3f' "$(echo "$q1 / $q0" | bc -l)")" "$(echo "25 * ($q0 + $q1) / $t2" | bc -l)" "${effp[@]}"
   fi
-  m1+=("$a"); k1+=("$kb1"); m2+=("$b"); k2+=("$kb2"); m2m+=("$bm")
-  effm+=("$(echo "50 * $a / $bm" | bc -l)")
-  if [ -n "$c0" ]; then
-    p0+=("$c0"); p1+=("$c1")
-    effp+=("$(echo "25 * ($c0 + $c1) / $b" | bc -l)"); effpm+=("$(echo "25 * ($c0 + $c1) / $bm" | bc -l)")
+  t2m=$(med "${m2m[@]}")
+  echo "  runs: modmd 2 threads, balance = measured ${m2m[*]}" >&2
+  eff_line "2 threads, balance = measured" "$t2m" \
+    "vs LAMMPS -np 2: $([ -n "$lt" ] && printf '%.3f' "$(echo "$t2m / $lt" | bc -l)" || echo "-"); " "" \
+    "$(echo "50 * $t1 / $t2m" | bc -l)" "${effm[@]}"
+  if [ ${#p0[@]} -gt 0 ]; then
+    eff_line "  ... / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2m)" | bc -l)" "" "" \
+      "$(echo "25 * ($q0 + $q1) / $t2m" | bc -l)" "${effpm[@]}"
   fi
-  [ $have_lmp = 1 ] && { read -r t kb <<<"$(lammps_run 1 20 500)"; l1+=("$t"); }
-  [ $have_mpi = 1 ] && { read -r t kb <<<"$(lammps_run 2 20 500)"; l2+=("$t"); }
-  eff+=("$(echo "50 * $a / $b" | bc -l)")
-done
-lt=""; [ ${#l1[@]} -gt 0 ] && lt=$(med "${l1[@]}")
-row "in.lj, 1 thread$([ -n "$lt" ] && echo " vs LAMMPS serial")" 32000 500 "$(med "${m1[@]}")" "$(med "${k1[@]}")" "$lt"
-echo "  runs: modmd ${m1[*]}  LAMMPS ${l1[*]:-}" >&2
-lt=""; [ ${#l2[@]} -gt 0 ] && lt=$(med "${l2[@]}")
-row "in.lj, 2 threads$([ -n "$lt" ] && echo " vs LAMMPS -np 2")" 32000 500 "$(med "${m2[@]}")" "$(med "${k2[@]}")" "$lt"
-echo "  runs: modmd ${m2[*]}  LAMMPS ${l2[*]:-}" >&2
-t1=$(med "${m1[@]}"); t2=$(med "${m2[@]}")
-# One efficiency line: label, speed-up, what comes before and after the efficiency inside the
-# brackets ("" or "...; "), the efficiency from the medians (%), then the per-repeat ones (%).
-eff_line() {
-  local label=$1 speedup=$2 before=$3 after=$4 from_medians=$5; shift 5
-  printf '%-34s %.3f (%sparallel efficiency: %.0f %% from the medians, %.0f %% median of the repeats %s%s)\n' \
-    "$label" "$speedup" "$before" "$from_medians" "$(med "$@")" "$(printf '%.0f ' "$@")" "$after"
-}
-eff_line "speed-up 2 threads / 1 thread" "$(echo "$t1 / $t2" | bc -l)" "" "" "$(echo "50 * $t1 / $t2" | bc -l)" "${eff[@]}"
-if [ ${#p0[@]} -gt 0 ]; then
-  q0=$(med "${p0[@]}"); q1=$(med "${p1[@]}")
-  echo "  runs: pinned to cpu 0 ${p0[*]}  to cpu 1 ${p1[*]}" >&2
-  eff_line "speed-up 2 threads / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2)" | bc -l)" "" \
-    "; cpu 1 / cpu 0 $(printf '%.3f' "$(echo "$q1 / $q0" | bc -l)")" "$(echo "25 * ($q0 + $q1) / $t2" | bc -l)" "${effp[@]}"
-fi
-t2m=$(med "${m2m[@]}")
-echo "  runs: modmd 2 threads, balance = measured ${m2m[*]}" >&2
-eff_line "2 threads, balance = measured" "$t2m" \
-  "vs LAMMPS -np 2: $([ -n "$lt" ] && printf '%.3f' "$(echo "$t2m / $lt" | bc -l)" || echo "-"); " "" \
-  "$(echo "50 * $t1 / $t2m" | bc -l)" "${effm[@]}"
-if [ ${#p0[@]} -gt 0 ]; then
-  eff_line "  ... / 1 pinned core" "$(echo "($q0 + $q1) / (2 * $t2m)" | bc -l)" "" "" \
-    "$(echo "25 * ($q0 + $q1) / $t2m" | bc -l)" "${effpm[@]}"
-fi
 
-# ---- compute on demand ----
-a=(); b=(); c=()
-for r in $(seq "$reps"); do
-  a+=("$(modmd_run 1 --set analyzer.every=1000000 | cut -d' ' -f1)")  # samples step 0 only
-  b+=("$(modmd_run 1 | cut -d' ' -f1)")
-  c+=("$(modmd_run 1 --set analyzer.every=1 | cut -d' ' -f1)")
-done
-ta=$(med "${a[@]}"); tb=$(med "${b[@]}"); tc=$(med "${c[@]}")
-printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled steps %+.1f %%, sampling every step %+.1f %%\n' \
-  "on-demand energy/virial (in.lj)" "$ta" "$tb" "$tc" "$(echo "100 * ($tb - $ta) / $ta" | bc -l)" \
-  "$(echo "100 * ($tc - $ta) / $ta" | bc -l)"
+  # ---- compute on demand ----
+  a=(); b=(); c=()
+  for r in $(seq "$reps"); do
+    a+=("$(modmd_run 1 --set analyzer.every=1000000 | cut -d' ' -f1)")  # samples step 0 only
+    b+=("$(modmd_run 1 | cut -d' ' -f1)")
+    c+=("$(modmd_run 1 --set analyzer.every=1 | cut -d' ' -f1)")
+  done
+  ta=$(med "${a[@]}"); tb=$(med "${b[@]}"); tc=$(med "${c[@]}")
+  printf '%-34s none %.3f s, every 100: %.3f s, every step: %.3f s -> unsampled steps %+.1f %%, sampling every step %+.1f %%\n' \
+    "on-demand energy/virial (in.lj)" "$ta" "$tb" "$tc" "$(echo "100 * ($tb - $ta) / $ta" | bc -l)" \
+    "$(echo "100 * ($tc - $ta) / $ta" | bc -l)"
+fi
 
 # ---- LJ from 10^3 to 10^7 atoms ----
 # Every size runs the same steps from the same kind of start (fcc melting at T = 1.44), so the
@@ -224,7 +233,7 @@ matched_run() {
 allref=(); sn=(); st=()
 for c in 7 14 29 63 136; do
   n=$((4 * c * c * c))
-  [ "$n" -le "$max_n" ] || continue
+  [ "$n" -le "$max_n" ] && [ "$n" -ge "$min_n" ] || continue
   m=(); mk=(); l=(); q=(); rr=(); qm=(); nm=()
   nrep=$reps; [ "$n" -lt 20000 ] && nrep=$((reps + 4))
   for r in $(seq "$nrep"); do
