@@ -34,7 +34,7 @@ class H5mdWriter {
     const std::int64_t* id = nullptr;
     const double* radius = nullptr;
     const double* box_edges = nullptr;  // D
-    std::vector<std::pair<std::string, const double*>> fields;  // more per-particle fields (n values)
+    std::vector<std::pair<std::string, const double*>> fields = {};  // more per-particle fields (n values)
   };
 
   H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
