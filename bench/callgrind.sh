@@ -31,7 +31,7 @@ for s in 1 $((steps + 1)); do
     $2 ~ /^\(/ && $1 ~ /^[0-9,]+$/ {
       n = $1; gsub(",", "", n); f = $0
       sub(/^[^)]*\)[ \t]+/, "", f); sub(/^[^:]*:/, "", f); sub(/ \[[^]]*\]$/, "", f)
-      gsub(/\(anonymous namespace\)::/, "", f); sub(/\(.*/, "", f); sub(/ \[clone.*/, "", f)
+      gsub(/\(anonymous namespace\)::/, "", f); sub(/\(.*/, "", f)
       print n "\t" f }' > "$work/f$s.txt"
 done
 builds=$(sed -n 's/.* \([0-9]*\) neighbour-list builds.*/\1/p' "$work/cg$((steps + 1)).log")

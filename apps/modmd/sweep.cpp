@@ -433,7 +433,6 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
   H5Table table(stem.string() + ".h5");
   hid_t g = H5Gcreate2(table.id(), "sweep", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const hsize_t n = rows.size();
-  auto numbers = [&](const std::string& name, const std::vector<double>& v) { write_doubles(g, name, v); };
   auto strings = [&](const std::string& name, const std::vector<std::string>& v) {
     std::size_t w = 1;
     for (auto& x : v) w = std::max(w, x.size() + 1);
@@ -460,7 +459,7 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
     if (numeric) {
       std::vector<double> v;
       for (auto* r : rows) v.push_back(param(*r, c) ? param(*r, c)->number : std::nan(""));
-      numbers(c, v);
+      write_doubles(g, c, v);
     } else {
       std::vector<std::string> v;
       for (auto* r : rows) v.push_back(param(*r, c) ? param(*r, c)->text : "");
@@ -476,18 +475,18 @@ void write_tables(const Sweep& s, const std::vector<const Run*>& rows, const fs:
     secs.push_back(r->seconds);
     outs.push_back(fs::relative(r->output, s.outdir).string());
   }
-  numbers("replica", rep);
-  numbers("seed", seed);
+  write_doubles(g, "replica", rep);
+  write_doubles(g, "seed", seed);
   for (auto& c : vcols) {
     std::vector<double> v;
     for (auto* r : rows) {
       auto it = r->values.find(c);
       v.push_back(it == r->values.end() ? std::nan("") : it->second);
     }
-    numbers(c, v);
+    write_doubles(g, c, v);
   }
-  numbers("status", status);
-  numbers("seconds", secs);
+  write_doubles(g, "status", status);
+  write_doubles(g, "seconds", secs);
   strings("output", outs);
   H5Gclose(g);
   table.commit();
