@@ -27,6 +27,21 @@ std::optional<std::string> plugin_name_of(const fs::path& file) {
 }
 }  // namespace
 
+std::vector<std::string> simd_levels() {
+  std::vector<std::string> levels;
+#if defined(__x86_64__) && defined(__GNUC__)
+  const char* cap = std::getenv("MODMD_SIMD");
+  const std::string c = cap ? cap : "";
+  const char* no512 = std::getenv("MODMD_NO_AVX512");
+  const bool avx512_off = (no512 && *no512 && *no512 != '0') || c == "x86-64-v3" || c == "portable";
+  __builtin_cpu_init();
+  if (c == "portable") return levels;
+  if (!avx512_off && __builtin_cpu_supports("x86-64-v4")) levels.emplace_back("x86-64-v4");
+  if (__builtin_cpu_supports("x86-64-v3")) levels.emplace_back("x86-64-v3");
+#endif
+  return levels;
+}
+
 struct PluginRegistry::Library {
   boost::dll::shared_library lib;
 };
@@ -58,10 +73,17 @@ std::vector<fs::path> PluginRegistry::default_search_path(const std::vector<fs::
 std::vector<fs::path> PluginRegistry::candidates(const std::string& name) const {
   std::vector<fs::path> out;
   std::set<fs::path> seen;
+  static const std::vector<std::string> levels = simd_levels();
   for (const auto& dir : path_) {
     std::error_code ec;
-    const fs::path f = dir / (std::string(kPrefix) + name + kSuffix);
+    const std::string file = std::string(kPrefix) + name + kSuffix;
+    fs::path f = dir / file;
     if (!fs::exists(f, ec)) continue;
+    for (const auto& level : levels)  // the widest build this processor runs
+      if (fs::exists(dir / level / file, ec)) {
+        f = dir / level / file;
+        break;
+      }
     const fs::path canon = fs::weakly_canonical(f, ec);
     if (seen.insert(canon).second) out.push_back(f);  // the same directory listed twice is fine
   }

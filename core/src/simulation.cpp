@@ -14,6 +14,7 @@
 #include <set>
 
 #include "modmd/checkpoint.hpp"
+#include "modmd/pair_list.hpp"
 #include "modmd/parallel.hpp"
 #include "modmd/error.hpp"
 #include "modmd/h5md.hpp"
@@ -23,7 +24,6 @@ namespace modmd {
 // Per-step array work of the pipeline, split over the run's threads (large arrays only: below
 // that the fork costs more than the loop).
 namespace {
-constexpr std::size_t parallel_min = 8192;
 template <class T>
 void parallel_copy(std::vector<T>& dst, const std::vector<T>& src) {
   dst.resize(src.size());
@@ -70,12 +70,6 @@ int resolve_threads(int requested) {
   return 1;
 #endif
 }
-
-namespace {
-bool g_balance_measured = false;
-}  // namespace
-void set_balance_measured(bool measured) { g_balance_measured = measured; }
-bool balance_measured() { return g_balance_measured; }
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -612,7 +606,6 @@ template <int D>
 Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene)) {
   auto& st = *s_;
   st.threads = resolve_threads(st.scene.settings.threads);
-  set_balance_measured(st.scene.settings.balance_measured);
   for (const auto& spec : st.scene.components) {  // the copy: specs must outlive the caller's scene
     switch (spec.kind) {
       case Kind::Initializer: st.inits.push_back(st.template make<Initializer<D>>(spec)); break;
@@ -666,7 +659,8 @@ void Simulation<D>::State::allocate_fields() {
 template <int D>
 void Simulation<D>::State::setup_components() {
   dt = integrator ? integrator->obj->dt() : 0.0;
-  auto setup_ctx = [&](auto& e) { return SetupContext<D>{p, box, e.rng, dt}; };
+  const Threads run_threads{threads, scene.settings.balance_measured};
+  auto setup_ctx = [&](auto& e) { return SetupContext<D>{p, box, e.rng, dt, run_threads}; };
   // Forces first: a pair force may know its cutoff only from the particles (radii).
   for (auto& e : forces) {
     auto ctx = setup_ctx(e);
@@ -692,11 +686,9 @@ void Simulation<D>::State::setup_components() {
   if (finder) {
     auto& e = *finder;
     auto ctx = setup_ctx(e);
-    guard(*e.spec, [&] { e.obj->setup(ctx, cutoff > 0 ? cutoff : 0.0); });
-    bool compact = !pair_forces.empty();
-    for (const auto* f : pair_forces) compact &= f->reads_compact_pairs();
-    e.obj->allow_compact(compact);
-    const double need = e.obj->min_box_length();
+    double radius = 0;
+    guard(*e.spec, [&] { radius = e.obj->setup(ctx, cutoff > 0 ? cutoff : 0.0); });
+    const double need = 2.0 * radius;  // the minimum image must be unique
     for (int k = 0; k < D; ++k)
       if (box.periodic(k) && box.length(k) < need)
         diags.push_back({e.spec->where,

@@ -204,7 +204,6 @@ TEST_CASE("RowSplit: fixed = split_rows; measured follows the threads' speeds") 
   auto feed = [&](RowSplit& r, int rounds) {
     for (int k = 0; k < rounds; ++k) r.record(entries, seconds);
   };
-  set_balance_measured(false);
   for (int T : {2, 3}) {
     RowSplit r;
     split_rows(off.data(), 1000, T, want);
@@ -217,9 +216,9 @@ TEST_CASE("RowSplit: fixed = split_rows; measured follows the threads' speeds") 
       CHECK(got[1] == 500);
     }
   }
-  set_balance_measured(true);
   {
     RowSplit r;
+    r.set_measured(true);
     r.split(off.data(), 1000, 2, got);
     CHECK(got[1] == 500);  // nothing measured yet: equal shares
     feed(r, 1);
@@ -236,7 +235,6 @@ TEST_CASE("RowSplit: fixed = split_rows; measured follows the threads' speeds") 
     r.record({5000, 0}, {1.0, 0.0});  // nothing measured for thread 1: the shares stay
     CHECK(r.shares()[1] >= 0.1 - 1e-12);
   }
-  set_balance_measured(false);
   {
     RowSplit always(true);
     always.split_even(1000, 2, got);

@@ -3,6 +3,8 @@
 // 2 to 3 cells wide, and particles placed exactly on cell faces and box faces.
 #include <doctest/doctest.h>
 
+#include <tuple>
+
 #include <fmt/format.h>
 #include <modmd/parallel.hpp>
 #include <modmd/state.hpp>
@@ -519,10 +521,9 @@ steps = 0
   Particles<3> P;
   Rng rng(17);
   place_randomly(P, n, L, rng);
-  SetupContext<3> ctx{P, box, rng, 0.005};
+  SetupContext<3> ctx{P, box, rng, 0.005, {}};
   auto grouped = make("5000");
   grouped->setup(ctx, 2.5);
-  grouped->allow_compact(true);
   grouped->build(P, box);
   for (auto& x : P.x) x[0] = std::fmod(x[0] + 0.2, L);  // beyond 3/4 of skin / 2: the sort is due
   REQUIRE(grouped->sort_due());
@@ -540,7 +541,6 @@ steps = 0
   };
   auto plain = make("1e9");
   plain->setup(ctx, 2.5);
-  plain->allow_compact(true);
   plain->build(P, box);
   const PairList& lg = grouped->pairs();
   const PairList& lp = plain->pairs();
@@ -687,23 +687,56 @@ TEST_CASE("compact list form: the same trajectory as the plain form, 1 and 2 thr
   }
 }
 
-TEST_CASE("compact list form only when every pair force reads it") {
-  // capillary-bridge keeps per-pair history by list slot and reads the plain form only
-  const char* bridge = R"(
+TEST_CASE("compact list form with bonded forces: the plain form's bridges and trajectory, 1 and 2 threads") {
+  // Reference: the plain list. The pair layer keeps the bridges by pair ordinal in either form
+  // (and carries them by id through rebuilds and re-sorts), so the same pairs in the same order
+  // give bit-identical positions, bridge counts and dissipated energies.
+  auto run = [](const char* compact, int threads) {
+    Simulation<3> sim(test::scene_from(fmt::format(R"(
+[system]
+dimension = 3
+seed = 11
+[[init]]
+plugin = "lattice"
+lattice = "sc"
+cells = [14, 14, 14]
+spacing = 1.02
 [[init]]
 plugin = "radii"
 mean_radius = 0.5
+[[init]]
+plugin = "maxwell-boltzmann"
+temperature = 0.3
+[neighbours]
+plugin = "cell-list"
+skin = 0.2
+compact = {}
+sort_every = 20
 [[force]]
-plugin = "capillary-bridge")";
-  Simulation<3> a(test::scene_from(compact_scene(500, 12.0, "\"always\"")));
-  Simulation<3> b(test::scene_from(compact_scene(500, 12.0, "\"always\"", bridge)));
-  a.initialize();
-  b.initialize();
-  a.evaluate(false, false);
-  b.evaluate(false, false);
-  CHECK(a.pairs()->compact);
-  CHECK_FALSE(b.pairs()->compact);
-  CHECK(b.pairs()->code.empty());
+plugin = "capillary-bridge"
+f0 = 0.5
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.005
+[run]
+steps = 200
+threads = {}
+)",
+                                                   compact, threads)));
+    sim.initialize();
+    const auto sum = sim.run();
+    CHECK(sum.neighbour_builds > 3);
+    CHECK(sim.pairs()->compact == (std::string(compact) == "\"always\""));
+    const auto& P = sim.particles();
+    double bridges = 0;
+    for (double b : P.field("bridges")) bridges += b;
+    CHECK(bridges > 1000);
+    return std::tuple{P.x, P.field("bridges"), P.field("dissipated_energy")};
+  };
+  for (int t : {1, 2}) {
+    CAPTURE(t);
+    CHECK(run("\"always\"", t) == run("\"never\"", t));
+  }
 }
 
 TEST_CASE("compact list form: 'auto' chooses it from 100000 particles on") {
@@ -783,10 +816,9 @@ steps = 0
   Particles<3> P;
   Rng rng(23);
   place_randomly(P, n, L, rng);  // random order: escapes too
-  SetupContext<3> ctx{P, box, rng, 0.005};
+  SetupContext<3> ctx{P, box, rng, 0.005, {}};
   auto a = make();
   a->setup(ctx, 2.5);
-  a->allow_compact(true);
   a->build(P, box);
   const PairList& la = a->pairs();
   REQUIRE(la.compact);
@@ -826,7 +858,6 @@ steps = 0
   legacy.put("image", image);
   auto b = make();
   b->setup(ctx, 2.5);
-  b->allow_compact(true);
   b->load_state(legacy);
   const PairList& lb = b->pairs();
   CHECK_FALSE(lb.compact);  // read as the plain form; the next build chooses the form anew
@@ -844,7 +875,6 @@ steps = 0
   future.put_count("code_form", 3);
   auto c = make();
   c->setup(ctx, 2.5);
-  c->allow_compact(true);
   CHECK_THROWS_WITH_AS(c->load_state(future), doctest::Contains("form 3"), std::runtime_error);
   StateArchive cut = legacy;
   cut.put("code", std::vector<std::uint64_t>(words.begin(), words.begin() + static_cast<std::ptrdiff_t>(words.size() / 2)));

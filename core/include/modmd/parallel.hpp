@@ -1,19 +1,16 @@
 #pragma once
-// Threads and SIMD for the hot loops of plugins (docs/performance.md).
+// Threads for the loops of the SDK's pair layer (modmd/pair.hpp), the neighbour finders and the
+// pipeline's per-particle passes.
 //
-// Threads: OpenMP. The pipeline sets the thread count once, before step 0, from `[run] threads`
-// (else OMP_NUM_THREADS, else 1: resolve_threads); a plugin's loop opens `#pragma omp parallel`
-// and asks thread_count(). Work that sums is split into contiguous ranges (split_rows,
-// RowSplit), never scheduled dynamically, and per-thread partial sums are combined in thread
-// order, so a run is bit-reproducible for a fixed thread count; between counts only the
+// OpenMP. The pipeline sets the run's thread count once, before step 0, from `[run] threads`
+// (else OMP_NUM_THREADS, else 1: resolve_threads), and hands it with the balance setting to
+// every component in its SetupContext (Threads). Work that sums is split into contiguous ranges
+// (split_rows, RowSplit), never scheduled dynamically, and per-thread partial sums are combined
+// in thread order, so a run is bit-reproducible for a fixed thread count; between counts only the
 // floating-point summation order differs. (A loop whose answer does not depend on the order,
 // such as the cell list's exact rebuild test, an "and" over its movers, may be dynamic.)
 // `[run] balance = "measured"` (RowSplit) trades that reproducibility for ranges that follow
 // the threads' measured speeds.
-//
-// SIMD: kernels written for AVX-512 carry __attribute__((target("avx512f,avx512dq,avx512vl"))) and are
-// chosen at run time when cpu_has_avx512() says the processor has them, so one portable build
-// runs everywhere (MODMD_NO_AVX512=1 in the environment forces the portable kernels).
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
@@ -46,14 +43,18 @@ inline int thread_index() {
 // Returns the count in effect. (Defined in the core library.)
 int resolve_threads(int requested);
 
-// `[run] balance`: false ("fixed", the default) splits loops by their work counts alone; true
-// ("measured") also by the speed each thread showed in the loop's last evaluations (RowSplit).
-// Set by the pipeline before step 0, read by plugins when they split a loop. (Defined in the
-// core library; one setting per process, like the thread count.)
-void set_balance_measured(bool measured);
-bool balance_measured();
+// Element-wise loops over n items (the result does not depend on the split): f(i) for every i,
+// on the run's threads when n is large enough to pay for the fork.
+inline constexpr std::size_t parallel_min = 8192;
+template <class F>
+void parallel_for(std::size_t n, F&& f) {
+#pragma omp parallel for schedule(static) if (n >= parallel_min)
+  for (std::size_t i = 0; i < n; ++i) f(i);
+}
 
-// True when the processor has AVX-512 F, DQ and VL and MODMD_NO_AVX512 is not set.
+// True when the processor has AVX-512 F, DQ and VL and MODMD_NO_AVX512 is not set (the neighbour
+// finders' kernels; the pair layer is built once per instruction-set level instead, see
+// docs/writing-plugins.md).
 inline bool cpu_has_avx512() {
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool yes = [] {
@@ -108,7 +109,9 @@ class RowSplit {
   // `always`: follow the measured speeds whatever the setting, for loops whose result does not
   // depend on the split (the cell list's build: the same list from any ranges).
   explicit RowSplit(bool always = false) : always_(always) {}
-  // bounds[t] .. bounds[t + 1]: thread t's rows. Reads the setting (balance_measured()).
+  // `[run] balance = "measured"` (Threads::measured), given at setup.
+  void set_measured(bool measured) { setting_ = measured; }
+  // bounds[t] .. bounds[t + 1]: thread t's rows.
   void split(const std::uint32_t* offset, std::size_t n, int T, std::vector<std::size_t>& bounds) {
     prepare(T);
     split_rows(offset, n, T, bounds, measured_ ? share_.data() : nullptr);
@@ -171,7 +174,7 @@ class RowSplit {
 
  private:
   void prepare(int T) {
-    measured_ = T > 1 && (always_ || balance_measured());
+    measured_ = T > 1 && (always_ || setting_);
     if (share_.size() != static_cast<std::size_t>(T)) {
       share_.assign(static_cast<std::size_t>(T), 1.0 / T);
       busy_.assign(static_cast<std::size_t>(T), 0.0);
@@ -184,68 +187,8 @@ class RowSplit {
     return 0.0;
 #endif
   }
-  bool always_ = false, measured_ = false;
+  bool always_ = false, setting_ = false, measured_ = false;
   std::vector<double> share_, busy_, speed_, rate_of_;
 };
-
-// Per-thread force buffers for half-list pair loops: with Newton's third law a row i also
-// writes f[j] for partners j that other threads own. Thread 0 adds into the particles' forces
-// directly, thread t > 0 into its own zeroed buffer; reduce() then adds the buffers in thread
-// order (parallel over particles). Allocated once, resized only when N or the count changes.
-// A loop that calls reduce_and_clear() on every particle's range (each thread its share) and
-// then cleared() leaves the buffers zero, and the next target() need not zero them: the zeroing
-// then rides on the reduction's pass, split over the threads, instead of costing thread t > 0
-// alone a pass over its buffer (in.lj, 2 threads: the workers waited for it at the barrier).
-template <int D>
-class ForceScratch {
- public:
-  // Makes room for `threads` - 1 buffers of n zeroed vectors. Call outside the parallel region.
-  void prepare(std::size_t n, int threads) {
-    const std::size_t nb = threads > 1 ? static_cast<std::size_t>(threads - 1) : 0;
-    buf_.resize(nb);
-    zero_.resize(nb, 1);  // (new buffers are zero; resize() zeroes what it adds)
-    for (auto& b : buf_) b.resize(n);
-  }
-  // The array thread t adds its forces to: `f` for thread 0. Zeroes the buffer unless it is
-  // known to be zero (inside the parallel region, by the thread itself: first touch on its own
-  // memory).
-  Vec<D>* target(int t, Vec<D>* f) {
-    if (t == 0) return f;
-    const std::size_t s = static_cast<std::size_t>(t - 1);
-    auto& b = buf_[s];
-    if (!zero_[s]) std::fill(b.begin(), b.end(), Vec<D>{});
-    zero_[s] = 0;
-    return b.data();
-  }
-  // Adds the buffers into f, particles [lo, hi) (each thread calls it for its share after a
-  // barrier).
-  void reduce(Vec<D>* f, std::size_t lo, std::size_t hi) const {
-    for (const auto& b : buf_)
-      for (std::size_t i = lo; i < hi; ++i)
-        for (int k = 0; k < D; ++k) f[i][k] += b[i][k];
-  }
-  // reduce(), and the buffers' entries [lo, hi) set to zero. Same sums, same order.
-  void reduce_and_clear(Vec<D>* f, std::size_t lo, std::size_t hi) {
-    for (auto& b : buf_)
-      for (std::size_t i = lo; i < hi; ++i)
-        for (int k = 0; k < D; ++k) {
-          f[i][k] += b[i][k];
-          b[i][k] = 0.0;
-        }
-  }
-  // After reduce_and_clear() has covered every particle (outside the parallel region): the
-  // buffers are zero.
-  void cleared() { std::fill(zero_.begin(), zero_.end(), char{1}); }
-  std::size_t bytes() const {
-    std::size_t s = 0;
-    for (const auto& b : buf_) s += b.capacity() * sizeof(Vec<D>);
-    return s;
-  }
-
- private:
-  std::vector<std::vector<Vec<D>>> buf_;
-  std::vector<char> zero_;  // buffer known to be zero
-};
-
 
 }  // namespace modmd

@@ -20,8 +20,16 @@ struct PluginInfo {
   const PluginManifest* manifest = nullptr;
 };
 
+// The x86-64 instruction-set levels whose plugin builds this processor runs, widest first
+// ("x86-64-v4", "x86-64-v3"; the portable build, in the directory itself, always runs and is
+// not listed). MODMD_SIMD = portable | x86-64-v3 | x86-64-v4 caps the level, MODMD_NO_AVX512=1
+// caps it at x86-64-v3 (docs/writing-plugins.md).
+std::vector<std::string> simd_levels();
+
 // Finds plugins by file name (modmd-<name>.so) in a list of directories and loads only those
-// asked for. Libraries stay loaded as long as the registry lives: destroy every component first.
+// asked for. A plugin built per instruction-set level has its wider builds in subdirectories
+// named after the level (x86-64-v4/modmd-<name>.so); the widest that simd_levels() allows is
+// loaded. Libraries stay loaded as long as the registry lives: destroy every component first.
 class PluginRegistry {
  public:
   explicit PluginRegistry(std::vector<std::filesystem::path> search_path);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "modmd/component.hpp"
+#include "modmd/pair_list.hpp"
 #include "modmd/scene.hpp"
 
 namespace modmd {

@@ -1,1 +1,1 @@
-modmd_add_plugin(NAME hertz SOURCES hertz.cpp)
+modmd_add_plugin(NAME hertz SOURCES hertz.cpp SIMD)

@@ -1,1 +1,1 @@
-modmd_add_plugin(NAME lennard-jones SOURCES lennard_jones.cpp)
+modmd_add_plugin(NAME lennard-jones SOURCES lennard_jones.cpp SIMD)

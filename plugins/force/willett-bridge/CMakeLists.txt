@@ -1,1 +1,1 @@
-modmd_add_plugin(NAME willett-bridge SOURCES willett_bridge.cpp)
+modmd_add_plugin(NAME willett-bridge SOURCES willett_bridge.cpp SIMD)

@@ -17,233 +17,105 @@
 // starts at U_b(s) < 0, booked as a (positive) dissipation. K + U + dissipated is conserved.
 #include <algorithm>
 #include <cmath>
-#include <modmd/plugin.hpp>
+#include <modmd/pair.hpp>
 #include <numbers>
-
-#include "../common/pair_bonds.hpp"
 
 namespace {
 using namespace modmd;
 
 constexpr double kA = 2.1, kB = 10.0;
 
-struct Law {
-  double gcos, V, sc, kn;  // gamma cos(theta), volume, rupture gap, (4/3) E*
-  double w = std::sqrt(4.0 * kB - kA * kA), at0 = std::atan(kA / std::sqrt(4.0 * kB - kA * kA));
-  // Per pair: R (Derjaguin), contact force A = 2 pi R gamma cos(theta), q = sqrt(R / V) / 2,
-  // core stiffness kc = (4/3) E* sqrt(R_eff).
-  struct Pair {
-    double A, q, kc;
-  };
-  Pair pair(double Ri, double Rj) const {
-    const double Rd = 2.0 * Ri * Rj / (Ri + Rj);
-    return {2.0 * std::numbers::pi * Rd * gcos, 0.5 * std::sqrt(Rd / V), kn * std::sqrt(0.5 * Rd)};
-  }
-  // radial force, positive = repulsive; bridged = capillary part included
-  static double force(const Pair& p, double s, bool bridged) {
-    if (s <= 0) {
-      const double delta = -s;
-      return p.kc * delta * std::sqrt(delta) - (bridged ? p.A : 0.0);
-    }
-    if (!bridged) return 0.0;
-    const double x = p.q * s;
-    return -p.A / (1.0 + x * (kA + kB * x));
-  }
-  double ubridge(const Pair& p, double s) const {  // stored capillary energy, zero at contact
-    if (s <= 0) return p.A * s;
-    const double x = p.q * s;
-    return p.A / p.q * (2.0 / w) * (std::atan((2.0 * kB * x + kA) / w) - at0);
-  }
-  static double ucore(const Pair& p, double s) {
-    if (s >= 0) return 0.0;
-    const double delta = -s;
-    return 0.4 * p.kc * delta * delta * std::sqrt(delta);
-  }
-};
-
-template <int D>
-class WillettBridge final : public Force<D> {
+class WillettBridge {
  public:
+  static constexpr bool bonded = true;
+  static constexpr unsigned inputs = pair::radius;
+  static constexpr const char* energy_field = "bridge_energy";
+
   explicit WillettBridge(const Params& p) : radius_(p.has("radius") ? p.number("radius") : 0.0) {
     const double theta = p.number("contact_angle");
-    law_.gcos = p.number("surface_tension") * std::cos(theta);
-    law_.V = p.number("volume");
-    law_.sc = (1.0 + 0.5 * theta) * std::cbrt(law_.V);
-    law_.kn = 4.0 / 3.0 * p.number("modulus");
+    gcos_ = p.number("surface_tension") * std::cos(theta);
+    V_ = p.number("volume");
+    sc_ = (1.0 + 0.5 * theta) * std::cbrt(V_);
+    kn_ = 4.0 / 3.0 * p.number("modulus");
     if (!(std::cos(theta) > 0)) throw ParamError("contact_angle", "must be below pi/2 (radians) for an attractive bridge");
   }
-
-  Requirements requirements() const override {
-    Requirements r;
-    if (radius_ <= 0) r.fields.push_back(fields::radius);
-    r.provides = {"bridges", "bridge_energy", "dissipated_energy"};
-    return r;
-  }
-  void setup(const SetupContext<D>& ctx) override {
+  double radius() const { return radius_; }
+  template <int D>
+  void setup(const SetupContext<D>& ctx) {
     double rmax = radius_;
     if (radius_ <= 0)
-      for (double r : ctx.particles.field(fields::radius)) {
-        if (!(r > 0)) throw std::runtime_error("every radius must be > 0");
-        rmax = std::max(rmax, r);
-      }
-    cutoff_ = 2.0 * rmax + law_.sc;
-    dt_ = ctx.dt;
+      for (double R : ctx.particles.field(fields::radius)) rmax = std::max(rmax, R);
+    cutoff_ = 2.0 * rmax + sc_;
   }
-  double cutoff() const override { return cutoff_; }
-  bool has_history() const override { return true; }
+  double cutoff() const { return cutoff_; }
+  double rupture(double Ri, double Rj) const { return Ri + Rj + sc_; }
 
-  void compute(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) override {
-    bonds_.sync(*ctx.pairs, ctx.particles);
-    list_ = ctx.pairs;
-    if (req.energy || req.virial || req.per_particle_energy) return pairs<true>(ctx, req, out);
-    pairs<false>(ctx, req, out);
+  // At an accepted state: a bridge ruptures beyond s_c, a pair that touches forms one.
+  template <class P>
+  auto bond(const P& p) const {
+    const auto S = p.radius_i + p.radius_j;
+    return pair::select_mask(p.bonded, p.r2 <= (S + sc_) * (S + sc_), p.r2 <= S * S);
+  }
+  // The core acts on every overlapping pair, the bridge up to s_c (at a trial state; it ruptures
+  // at the next accepted step).
+  template <class P>
+  auto interacts(const P& p) const {
+    const auto S = p.radius_i + p.radius_j;
+    return pair::select_mask(p.bonded, p.r2 <= (S + sc_) * (S + sc_), p.r2 < S * S);
+  }
+  template <class P>
+  void operator()(P& p) const {
+    const auto S = p.radius_i + p.radius_j;
+    const auto r = pair::sqrt(p.r2), s = r - S;
+    const auto c = coefficients(p.radius_i, p.radius_j);
+    const auto overlap = s <= 0.0;
+    const auto delta = pair::select(overlap, -s, 0.0);
+    const auto x = c.q * pair::select(overlap, 0.0, s);
+    const auto A = pair::select(p.bonded, c.A, 0.0);
+    // core (overlap) and bridge; positive = repulsive
+    const auto Fcore = c.kc * delta * pair::sqrt(delta);
+    const auto Fcap = pair::select(overlap, A, A / (1.0 + x * (kA + kB * x)));
+    p.force = (Fcore - Fcap) / r;
+    const auto ub = pair::select(overlap, A * s, A / c.q * (2.0 / w_) * (pair::atan((2.0 * kB * x + kA) / w_) - at0_));
+    p.energy = ub + 0.4 * c.kc * delta * delta * pair::sqrt(delta);
   }
 
-  void accept(const ForceContext<D>& ctx) override {
-    bonds_.sync(*ctx.pairs, ctx.particles);
-    list_ = ctx.pairs;
-    commit(ctx);
+  // Formation at contact: U_b(s) = A s <= 0 (booked as -U_b). Rupture: U_b at the middle of the
+  // step that crossed s_c, from the separation speed (the formula continued past s_c).
+  template <int D>
+  double event(const pair::Event<D>& e) const {
+    const auto c = coefficients(e.radius_i, e.radius_j);
+    const double s = e.r - (e.radius_i + e.radius_j);
+    if (e.formed) return -ubridge(c, s);
+    const double rdot = dot<D>(e.dv, e.d) / e.r;
+    return ubridge(c, s - 0.5 * rdot * e.dt);
   }
-
-  void bonds(const Particles<D>& P, std::vector<typename Force<D>::Bond>& out) const override {
-    out.clear();
-    if (!list_) return;
-    const auto& on = bonds_.on();
-    const PairList& L = *list_;
-    if (on.size() != L.pairs()) return;
-    for (std::size_t i = 0; i < P.size(); ++i)
-      for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k)
-        if (on[k]) out.push_back({static_cast<std::uint32_t>(i), L.j[k], R(P, i) + R(P, L.j[k]) + law_.sc});
-  }
-
-  void save_state(StateArchive& a) const override { bonds_.save(a); }
-  void load_state(const StateArchive& a) override { bonds_.load(a); }
 
  private:
-  double R(const Particles<D>& P, std::size_t i) const { return radius_ > 0 ? radius_ : P.field(fields::radius)[i]; }
-
-  template <bool EV>
-  void pairs(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out) {
-    auto& P = ctx.particles;
-    const PairList& L = *ctx.pairs;
-    const Box<D>& box = ctx.box;
-    const std::uint8_t* on = bonds_.on().data();
-    const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
-    bonds::EnergyTally tally;
-    tally.pe = EV && req.per_particle_energy ? P.field(fields::energy).data() : nullptr;
-    tally.be = EV && req.energy ? P.field("bridge_energy").data() : nullptr;
-    if (tally.be) std::fill(tally.be, tally.be + P.size(), 0.0);
-    const Law law = law_;
-    const double sc = law.sc, R0 = radius_;
-    const typename Law::Pair p0 = law.pair(R0 > 0 ? R0 : 1.0, R0 > 0 ? R0 : 1.0);
-    const Vec<D>* x = P.x.data();
-    Vec<D>* f = P.f.data();
-    for (std::size_t i = 0; i < P.size(); ++i) {
-      const std::uint32_t k0 = L.offset[i], k1 = L.offset[i + 1], kimg = L.image[i];
-      const Vec<D> xi = x[i];
-      const double Ri = rad ? rad[i] : R0;
-      Vec<D> fi{};
-      for (std::uint32_t k = k0; k < k1; ++k) {
-        const std::uint32_t j = L.j[k];
-        Vec<D> d;
-        for (int a = 0; a < D; ++a) d[a] = xi[a] - x[j][a];
-        if (k >= kimg) box.minimum_image(d);
-        const double r2 = dot<D>(d, d);
-        const double S = Ri + (rad ? rad[j] : R0);
-        const bool b = on[k] != 0;
-        if (b ? r2 > (S + sc) * (S + sc) : r2 >= S * S) continue;  // nothing / ruptures at the next accept
-        const double r = std::sqrt(r2), s = r - S;
-        const typename Law::Pair p = rad ? law.pair(Ri, rad[j]) : p0;
-        const double F = Law::force(p, s, b);
-        const double q = F / r;
-        for (int a = 0; a < D; ++a) {
-          fi[a] += q * d[a];
-          f[j][a] -= q * d[a];
-        }
-        if constexpr (EV) {
-          const double u = (b ? law.ubridge(p, s) : 0.0) + Law::ucore(p, s);
-          tally.add(i, j, u, F * r);
-        }
-      }
-      for (int a = 0; a < D; ++a) f[i][a] += fi[a];
-    }
-    if constexpr (EV) tally.into(out);
+  // Per pair: R (Derjaguin), contact force A = 2 pi R gamma cos(theta), q = sqrt(R / V) / 2,
+  // core stiffness kc = (4/3) E* sqrt(R_eff).
+  template <class T>
+  struct Coefficients {
+    T A, q, kc;
+  };
+  template <class T>
+  Coefficients<T> coefficients(const T& Ri, const T& Rj) const {
+    const T Rd = 2.0 * Ri * Rj / (Ri + Rj);
+    return {(2.0 * std::numbers::pi * gcos_) * Rd, 0.5 * pair::sqrt(Rd / V_), kn_ * pair::sqrt(0.5 * Rd)};
+  }
+  double ubridge(const Coefficients<double>& c, double s) const {  // stored capillary energy, zero at contact
+    if (s <= 0) return c.A * s;
+    const double x = c.q * s;
+    return c.A / c.q * (2.0 / w_) * (std::atan((2.0 * kB * x + kA) / w_) - at0_);
   }
 
-  // The stored capillary energy a rupture removes: U_b at the middle of the step that crossed
-  // s_c (from the separation speed), the formula continued past s_c (see capillary-bridge).
-  double urupture(const Particles<D>& P, std::size_t i, std::size_t j, const Vec<D>& d, double r, double S,
-                  const typename Law::Pair& p) const {
-    double rdot = 0;
-    for (int a = 0; a < D; ++a) rdot += (P.v[i][a] - P.v[j][a]) * d[a];
-    rdot /= r;
-    return law_.ubridge(p, r - 0.5 * rdot * dt_ - S);
-  }
-
-  void commit(const ForceContext<D>& ctx) {
-    auto& P = ctx.particles;
-    const PairList& L = *ctx.pairs;
-    auto& on = bonds_.on();
-    const double* rad = radius_ > 0 ? nullptr : P.field(fields::radius).data();
-    double* diss = P.field("dissipated_energy").data();
-    double* count = P.field("bridges").data();
-    auto Rof = [&](std::size_t i) { return rad ? rad[i] : radius_; };
-    auto diff = [&](std::size_t i, std::size_t j, bool img) {
-      Vec<D> d;
-      for (int a = 0; a < D; ++a) d[a] = P.x[i][a] - P.x[j][a];
-      if (img) ctx.box.minimum_image(d);
-      return d;
-    };
-    if (!bonds_.lost().empty()) {  // fell out of a rebuilt list: beyond the list radius, ruptured
-      for (const auto& l : bonds_.lost()) {
-        const std::uint32_t i = l.i, j = l.j;
-        const Vec<D> d = diff(i, j, true);
-        const double u = urupture(P, i, j, d, std::sqrt(dot<D>(d, d)), Rof(i) + Rof(j), law_.pair(Rof(i), Rof(j)));
-        diss[i] += 0.5 * u;
-        diss[j] += 0.5 * u;
-      }
-      bonds_.lost().clear();
-    }
-    std::fill(count, count + P.size(), 0.0);
-    const double sc = law_.sc;
-    for (std::size_t i = 0; i < P.size(); ++i) {
-      const double Ri = Rof(i);
-      for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k) {
-        const std::uint32_t j = L.j[k];
-        const double S = Ri + Rof(j);
-        const Vec<D> d = diff(i, j, k >= L.image[i]);
-        const double r = std::sqrt(dot<D>(d, d)), s = r - S;
-        if (on[k]) {
-          if (s > sc) {
-            const double u = urupture(P, i, j, d, r, S, law_.pair(Ri, Rof(j)));
-            diss[i] += 0.5 * u;
-            diss[j] += 0.5 * u;
-            on[k] = 0;
-            continue;
-          }
-        } else {
-          if (s > 0) continue;
-          on[k] = 1;  // contact: the bridge forms at U_b(s) = A s <= 0
-          const double u = law_.ubridge(law_.pair(Ri, Rof(j)), s);
-          diss[i] -= 0.5 * u;
-          diss[j] -= 0.5 * u;
-        }
-        count[i] += 1.0;
-        count[j] += 1.0;
-      }
-    }
-  }
-
-  double radius_;
-  Law law_{};
-  double cutoff_ = 0, dt_ = 0;
-  bonds::PairBonds<D> bonds_;
-  const PairList* list_ = nullptr;
+  double radius_, gcos_ = 0, V_ = 0, sc_ = 0, kn_ = 0, cutoff_ = 0;
+  double w_ = std::sqrt(4.0 * kB - kA * kA), at0_ = std::atan(kA / std::sqrt(4.0 * kB - kA * kA));
 };
 }  // namespace
 
-MODMD_PLUGIN(modmd::PluginManifest{
-    "willett-bridge", modmd::Kind::Force, "1.0",
+MODMD_PAIR_PLUGIN(
+    WillettBridge, "willett-bridge", "1.0",
     "hysteretic capillary bridges with the Willett et al. (2000) force from liquid volume, surface tension and "
     "contact angle; rupture at (1 + theta/2) V^(1/3); Hertz core",
     {modmd::positive(modmd::param_float("volume", 0.01, "length^3", "liquid volume V of one bridge")),
@@ -254,5 +126,4 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::positive(modmd::param_float("modulus", 1000.0, "energy/length^3",
                                         "effective modulus E* of the Hertz core (4/3) E* sqrt(R_eff) delta^(3/2)")),
      modmd::optional_param(modmd::positive(modmd::param_float(
-         "radius", std::nullopt, "length", "one radius for all particles instead of the radius field")))},
-    modmd::factory2<WillettBridge>(), modmd::factory3<WillettBridge>()})
+         "radius", std::nullopt, "length", "one radius for all particles instead of the radius field")))})

@@ -1,6 +1,7 @@
 // Velocity Verlet (digest section 1): x += v dt + f dt^2 / 2m; v += (f(t) + f(t+dt)) dt / 2m.
 // Second order, symplectic, time reversible, one force evaluation per step. The loops split
 // over the run's threads (element-wise: the result does not depend on the count).
+#include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
 
 namespace {
@@ -20,17 +21,17 @@ class VelocityVerlet final : public Integrator<D> {
     Vec<D>* v = P.v.data();
     const Vec<D>* f = P.f.data();
     const double* im = P.inv_mass.data();
-#pragma omp parallel for schedule(static) if (n >= 8192)
-    for (std::size_t i = 0; i < n; ++i)
+    parallel_for(n, [&](std::size_t i) {
       for (int k = 0; k < D; ++k) {
         v[i][k] += h * im[i] * f[i][k];  // half kick
         x[i][k] += dt_ * v[i][k];        // drift
       }
+    });
     ctx.forces.evaluate(Stage::Final);
     f = P.f.data();
-#pragma omp parallel for schedule(static) if (n >= 8192)
-    for (std::size_t i = 0; i < n; ++i)
+    parallel_for(n, [&](std::size_t i) {
       for (int k = 0; k < D; ++k) v[i][k] += h * im[i] * f[i][k];  // second half kick
+    });
   }
 
  private:

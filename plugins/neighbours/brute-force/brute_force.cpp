@@ -1,5 +1,6 @@
 // All pairs, O(N^2), rebuilt before every force evaluation with the exact cutoff: the reference
 // the cell list is tested against.
+#include <modmd/pair_list.hpp>
 #include <modmd/plugin.hpp>
 
 namespace {

@@ -16,12 +16,9 @@
 
 #include "tiling.hpp"
 
-#include <modmd/simd.hpp>
-#if MODMD_AVX512
-#define MODMD_CELLS_AVX512 1
-#else
-#define MODMD_CELLS_AVX512 0
-#endif
+#include <modmd/pair_list.hpp>
+
+#include "avx512.hpp"
 
 namespace {
 using namespace modmd;
@@ -48,7 +45,8 @@ class CellList final : public NeighbourFinder<D> {
     if (cells_mode_) skin_ = 0;  // pairs from the cells at every evaluation: no skin needed
   }
 
-  double setup(const SetupContext<D>&, double cutoff) override {
+  double setup(const SetupContext<D>& ctx, double cutoff) override {
+    threads_ = ctx.threads.count;
     cutoff_ = cutoff;
     list_.radius = cutoff + skin_;
     return list_.radius;
@@ -58,9 +56,8 @@ class CellList final : public NeighbourFinder<D> {
   // matters only for large systems.
   static constexpr std::size_t compact_from = 100000;
   static constexpr std::size_t keep_through_sort = std::size_t{32} << 20;  // bytes, see sort_order
-  void allow_compact(bool yes) override { compact_allowed_ = yes; }
   bool want_compact(std::size_t n) const {
-    return compact_allowed_ && (compact_mode_ == "always" || (compact_mode_ == "auto" && n >= compact_from));
+    return compact_mode_ == "always" || (compact_mode_ == "auto" && n >= compact_from);
   }
 
   bool needs_rebuild(const Particles<D>& p, const Box<D>& box) override {
@@ -97,7 +94,7 @@ class CellList final : public NeighbourFinder<D> {
     const std::uint32_t* pos = position_.data();
     std::array<const double*, D> xs;
     for (int k = 0; k < D; ++k) xs[k] = xs_[k].data();
-    const int T = n >= 8192 ? thread_count() : 1;
+    const int T = n >= 8192 ? threads_ : 1;
     movers_.resize(static_cast<std::size_t>(T));
     double m2 = 0;
     bool more = false;
@@ -149,7 +146,7 @@ class CellList final : public NeighbourFinder<D> {
     // reach up to a conventional diagonal beyond their own one)
     const Vec<D>& A = tiling_.conventional_cell();
     e.reach = cutoff_ * (1 + e.tol) + dmax + (tiling_.simple() ? 0.0 : std::sqrt(dot<D>(A, A)));
-    const int T = p.size() >= 8192 ? thread_count() : 1;
+    const int T = p.size() >= 8192 ? threads_ : 1;
     const std::size_t M = all.size();
     bool bad = false;
 #pragma omp parallel for schedule(dynamic, 2) reduction(|| : bad) if (T > 1 && M >= 16)
@@ -371,7 +368,7 @@ class CellList final : public NeighbourFinder<D> {
     // overflows (the first build, or a much denser state) grows and the build is repeated.
     resize_large(list_.offset, n + 1);
     resize_large(list_.image, n);
-    const int T = n >= 4096 ? thread_count() : 1;
+    const int T = n >= 4096 ? threads_ : 1;
     if (caps_.size() != static_cast<std::size_t>(T)) caps_.assign(static_cast<std::size_t>(T), 0);
     used_.assign(static_cast<std::size_t>(T), 0);
     need_.assign(static_cast<std::size_t>(T), 0);
@@ -854,12 +851,9 @@ class CellList final : public NeighbourFinder<D> {
     members_ = narrow(a.u64("members"));
     const auto& c = a.u64("counters");
     if (c.size() != 6 && c.size() != 8) throw std::runtime_error("cell-list: malformed counters");
-    // the list in the form it was saved in (both forms are read by every force that reads the
-    // compact one); the next build chooses the form anew
+    // the list in the form it was saved in (the pair layer reads both); the next build chooses
+    // the form anew
     const bool compact = c.size() == 8 && c[6] != 0;
-    if (compact && !compact_allowed_)
-      throw std::runtime_error("cell-list: the checkpoint holds the compact list form, but a pair force of this scene "
-                               "reads only the plain one (the pair forces differ from the checkpointed run's)");
     list_.compact = compact;
     if (compact && !a.has("code_form")) {  // differences from the previous partner (before 2026-12)
       plain_from_differences(a.u64("code"), static_cast<std::size_t>(c[7]));
@@ -1002,7 +996,7 @@ class CellList final : public NeighbourFinder<D> {
   double skin_, cell_size_;
   bool cells_mode_;
   std::string compact_mode_;
-  bool compact_allowed_ = false;
+  int threads_ = 1;
   std::int64_t sort_every_ = 0;
   bool exact_rebuild_ = true;
   double cutoff_ = 0;  // the largest pair cutoff (setup)

@@ -1,0 +1,81 @@
+#pragma once
+// What an evaluator sees of a pair and what it may declare (modmd/pair.hpp has the contract).
+#include <array>
+#include <cstdint>
+
+#include "modmd/pair/simd.hpp"
+#include "modmd/vec.hpp"
+
+namespace modmd::pair {
+
+// What an evaluator reads besides the displacement (Evaluator::inputs, a sum of these).
+enum Input : unsigned {
+  radius = 1u,    // radius_i, radius_j: the "radius" field, or Evaluator::radius() for all
+  velocity = 2u,  // dv = v_i - v_j
+  mass = 4u,      // inv_mass_i, inv_mass_j
+};
+
+// One pair (T = double) or one pair per lane (T = real). K coefficients per species pair, X
+// extra per-particle outputs, H history values per bond.
+template <class T, int D, int K = 0, int X = 0, int H = 0>
+struct Pair {
+  using number = T;
+  using mask_type = mask_of<T>;
+  // ---- what the layer fills in
+  T r2{};                        // |x_i - x_j|^2, nearest image
+  std::array<T, D> d{};          // x_i - x_j, nearest image
+  T radius_i{}, radius_j{};      // Input radius
+  std::array<T, D> dv{};         // v_i - v_j (Input velocity)
+  T inv_mass_i{}, inv_mass_j{};  // Input mass
+  std::array<T, K> c{};          // the coefficients of the pair's species (Evaluator::coefficients)
+  mask_type bonded{};            // bonded evaluators: the pair's bond (after bond() at accepted states)
+  std::array<T, H> history{};    // bonded evaluators: the bond's values; bond() may change them
+  // ---- what the evaluator computes
+  T force{};                               // |F| / r: the force on i is force * d (> 0: repulsive)
+  T energy{};                              // U of the pair (read only when energy is asked for)
+  std::array<T, X> extra_i{}, extra_j{};  // Evaluator::extras: added to particle i and to j
+};
+
+// A bond that formed or broke, as the evaluator's event() sees it (at an accepted state).
+template <int D>
+struct Event {
+  std::uint32_t i, j;   // particle indices
+  bool formed;          // true: formed; false: broke (or fell out of the list)
+  Vec<D> d;             // x_i - x_j, nearest image
+  double r;             // |d|
+  double radius_i, radius_j;
+  Vec<D> dv;            // v_i - v_j
+  double dt;            // the time step
+};
+
+// ---- the evaluator's declarations, with their defaults -----------------------------------
+template <class E>
+consteval unsigned inputs_of() {
+  if constexpr (requires { E::inputs; }) return E::inputs;
+  else return 0u;
+}
+template <class E>
+consteval int coefficients_of() {
+  if constexpr (requires { E::coefficients; }) return E::coefficients;
+  else return 0;
+}
+template <class E>
+consteval int extras_of() {
+  if constexpr (requires { E::extras; }) return E::extras;
+  else return 0;
+}
+template <class E>
+consteval int history_of() {
+  if constexpr (requires { E::history; }) return E::history;
+  else return 0;
+}
+template <class E>
+consteval bool bonded_of() {
+  if constexpr (requires { E::bonded; }) return E::bonded;
+  else return false;
+}
+
+template <class T, int D, class E>
+using PairOf = Pair<T, D, coefficients_of<E>(), extras_of<E>(), history_of<E>()>;
+
+}  // namespace modmd::pair
