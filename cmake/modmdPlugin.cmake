@@ -42,6 +42,13 @@ function(_modmd_plugin_place target outdir subdir)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${MODMD_PLUGIN_OUTPUT_DIR}/${subdir}
       INSTALL_RPATH "${rpath}")
     install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/modmd/plugins/${subdir})
+  elseif(subdir)  # outside the modmd tree: the levels beside the portable build
+    if(CMAKE_LIBRARY_OUTPUT_DIRECTORY)
+      set(base ${CMAKE_LIBRARY_OUTPUT_DIRECTORY})
+    else()
+      set(base ${CMAKE_CURRENT_BINARY_DIR})
+    endif()
+    set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${base}/${subdir})
   endif()
 endfunction()
 

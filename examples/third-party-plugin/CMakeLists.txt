@@ -17,6 +17,10 @@ endif()
 find_package(modmd 0.1 REQUIRED)
 
 modmd_add_plugin(NAME constant-force SOURCES constant_force.cpp)
+# A pair force written as an evaluator (modmd/pair.hpp). SIMD: built once per instruction-set
+# level (modmd-morse.so, x86-64-v3/ and x86-64-v4/modmd-morse.so); modmd loads the widest the
+# processor runs.
+modmd_add_plugin(NAME morse SOURCES morse.cpp SIMD)
 
 # The plugin's own test: drives it through the SDK's host API (modmd/scene.hpp,
 # modmd/simulation.hpp). `ctest --test-dir build` after building.
@@ -29,4 +33,15 @@ if(CONSTANT_FORCE_BUILD_TESTS)
   # Load the plugin just built (and nothing from the caller's MODMD_PLUGIN_PATH).
   set_tests_properties(constant-force PROPERTIES
     ENVIRONMENT "MODMD_PLUGIN_PATH=$<TARGET_FILE_DIR:modmd-plugin-constant-force>")
+  # morse against an all-pairs sum, once per instruction-set build
+  add_executable(test_morse test_morse.cpp)
+  target_link_libraries(test_morse PRIVATE modmd::core)
+  foreach(level widest x86-64-v3 portable)
+    add_test(NAME morse-${level} COMMAND test_morse)
+    set(env "MODMD_PLUGIN_PATH=$<TARGET_FILE_DIR:modmd-plugin-morse>")
+    if(NOT level STREQUAL widest)
+      list(APPEND env "MODMD_SIMD=${level}")
+    endif()
+    set_tests_properties(morse-${level} PROPERTIES ENVIRONMENT "${env}")
+  endforeach()
 endif()

@@ -50,7 +50,7 @@ want_core=$(real "$prefix/lib/libmodmd_core.so")
 resolved_core() {  # the libmodmd_core.so the dynamic linker picks for $1 ("not found" if none)
   env -u LD_LIBRARY_PATH ldd "$1" | awk '$1 == "libmodmd_core.so" { print ($3 == "not" ? "not found" : $3) }'
 }
-for bin in "$prefix/bin/modmd" "$prefix"/lib/modmd/plugins/modmd-*.so; do
+for bin in "$prefix/bin/modmd" "$prefix"/lib/modmd/plugins/modmd-*.so "$prefix"/lib/modmd/plugins/x86-64-v*/modmd-*.so; do
   got=$(resolved_core "$bin")
   [[ -n $got && -e $got && $(real "$got") == "$want_core" ]] \
     || fail "$bin resolves libmodmd_core.so to '${got:-nothing}', expected $want_core (RPATH)"
@@ -87,6 +87,9 @@ step "build the example"
 "$cmake_bin" --build "$plugin_build" --verbose
 so=$plugin_build/modmd-constant-force.so
 [[ -f $so ]] || fail "modmd_add_plugin did not produce $so"
+for level in "" x86-64-v3/ x86-64-v4/; do  # the pair force's build per instruction-set level
+  [[ -f $plugin_build/${level}modmd-morse.so ]] || fail "modmd_add_plugin(... SIMD) did not produce ${level}modmd-morse.so"
+done
 nm -D --defined-only "$so" >"$work/exports.txt"
 for sym in modmd_plugin_abi modmd_plugin_manifest; do
   grep -qE " T $sym\$" "$work/exports.txt" || fail "$so does not export $sym"

@@ -12,6 +12,6 @@ add_executable(test_bridge_kernels test_bridge_kernels.cpp)
 target_link_libraries(test_bridge_kernels PRIVATE modmd_test_main)
 add_test(NAME wetgranular.bridge-kernels COMMAND test_bridge_kernels)
 set_tests_properties(wetgranular.bridge-kernels PROPERTIES TIMEOUT 600)
-# the same with the portable (non-AVX-512) kernels
-add_test(NAME wetgranular.bridge-kernels.portable COMMAND test_bridge_kernels)
-set_tests_properties(wetgranular.bridge-kernels.portable PROPERTIES TIMEOUT 600 ENVIRONMENT MODMD_NO_AVX512=1)
+# the same with the x86-64-v3 build (AVX2) against the portable one
+add_test(NAME wetgranular.bridge-kernels.x86-64-v3 COMMAND test_bridge_kernels)
+set_tests_properties(wetgranular.bridge-kernels.x86-64-v3 PROPERTIES TIMEOUT 600 ENVIRONMENT MODMD_SIMD=x86-64-v3)

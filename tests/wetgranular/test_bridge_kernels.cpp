@@ -5,15 +5,14 @@
 //  - a fixed thread count is bit-reproducible;
 //  - 1 and 2 threads: the same bridges on every particle, dissipated energies, positions and
 //    observables equal to rounding;
-//  - AVX-512 against portable: the portable run is this binary again in a child process with
-//    MODMD_NO_AVX512=1 (the switch is read once per process); the same bridges on every
-//    particle, the rest equal to rounding (both kernels decide formation and rupture with the
-//    same floating-point operations, and compute each pair's force alike; only the summation
-//    order of the force on a particle differs);
+//  - the widest instruction-set build against the portable one: the portable run is this binary
+//    again in a child process with MODMD_SIMD=portable (the registry reads it once per process);
+//    the same bridges on every particle, the rest equal to rounding (every build decides
+//    formation and rupture with the same floating-point operations, -ffp-contract=off, and
+//    computes each pair's force alike; only the summation order over the lanes differs);
 //  - in one process, at the final state: forces and virial of the steps that ask for nothing
-//    per particle (the AVX-512 kernel where available) equal those of the steps that fill
-//    per-particle fields (always the scalar code), to rounding.
-// The ctest wetgranular.bridge-kernels.portable runs all of it with MODMD_NO_AVX512=1.
+//    per particle equal those of the steps that fill per-particle fields, to rounding.
+// The ctest wetgranular.bridge-kernels.x86-64-v3 runs all of it with MODMD_SIMD=x86-64-v3.
 #include <doctest/doctest.h>
 #include <fmt/format.h>
 #include <unistd.h>
@@ -23,7 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <modmd/parallel.hpp>
+#include <modmd/registry.hpp>
 
 #include "scene_helpers.hpp"
 
@@ -190,15 +189,16 @@ TEST_CASE("bridge kernels: child run (does nothing unless started by the compari
   for (std::size_t k = 0; k < std::size(kVariants); ++k) write(run(kVariants[k], 1), fmt::format("{}.{}", out, k));
 }
 
-TEST_CASE("bridge kernels: fixed thread count bit-reproducible, 1 vs 2 threads and AVX-512 vs portable equal") {
+TEST_CASE("bridge kernels: fixed thread count bit-reproducible, 1 vs 2 threads and widest vs portable build equal") {
   if (std::getenv(kChildEnv)) return;
-  MESSAGE("AVX-512 kernel in this process: " << std::string(cpu_has_avx512() ? "yes" : "no"));
+  const auto levels = simd_levels();
+  MESSAGE("instruction-set build in this process: " << (levels.empty() ? std::string("portable") : levels.front()));
   const auto dir = std::filesystem::temp_directory_path() / fmt::format("modmd-bridge-kernels-{}", ::getpid());
   std::filesystem::create_directories(dir);
   const std::string base = (dir / "portable").string();
   const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
   const std::string cmd =
-      fmt::format("MODMD_NO_AVX512=1 {}='{}' '{}' --test-case='bridge kernels: child run*' > '{}.log' 2>&1", kChildEnv,
+      fmt::format("MODMD_SIMD=portable {}='{}' '{}' --test-case='bridge kernels: child run*' > '{}.log' 2>&1", kChildEnv,
                   base, exe, base);
   const int rc = std::system(cmd.c_str());
   REQUIRE(rc == 0);
@@ -222,15 +222,15 @@ TEST_CASE("bridge kernels: fixed thread count bit-reproducible, 1 vs 2 threads a
     CHECK(a1.builds > 3);
     MESSAGE("1 vs 2 threads");
     check_close(a1, a2);
-    MESSAGE("this process vs portable kernels (child process)");
+    MESSAGE("this process vs the portable build (child process)");
     const Outcome p = read(fmt::format("{}.{}", base, k));
     check_close(a1, p);
-    if (!cpu_has_avx512()) CHECK(identical(a1, p));  // the same code: the same numbers
+    if (levels.empty()) CHECK(identical(a1, p));  // the same build: the same numbers
   }
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("bridge kernels: forces and virial without per-particle fields equal the scalar path's") {
+TEST_CASE("bridge kernels: forces and virial without per-particle fields equal those with them") {
   if (std::getenv(kChildEnv)) return;
   for (const Variant& var : kVariants)
     for (int threads : {1, 2}) {
@@ -241,10 +241,10 @@ TEST_CASE("bridge kernels: forces and virial without per-particle fields equal t
       sim.initialize();
       sim.run();
       auto& P = sim.particles();
-      // energy requested: the bridge_energy field is filled, so the scalar code in one thread
+      // energy requested: the bridge_energy field is filled (the per-particle channel)
       const ForceResult ref = sim.evaluate(true, true);
       const std::vector<Vec<3>> fref = P.f;
-      const ForceResult r = sim.evaluate(false, true);  // no per-particle fields: SIMD, threads
+      const ForceResult r = sim.evaluate(false, true);  // no per-particle fields
       const std::vector<Vec<3>> f = P.f;
       double df = 0, fmax = 0;
       for (std::size_t i = 0; i < f.size(); ++i)
@@ -256,7 +256,7 @@ TEST_CASE("bridge kernels: forces and virial without per-particle fields equal t
       CHECK(fmax > 0.1);
       CHECK(df <= 1e-12 * fmax);
       CHECK(r.virial == doctest::Approx(ref.virial).epsilon(1e-12));
-      // (the bridge energy comes along with the virial: the kernels compute both or neither)
+      // (the bridge energy comes along with the virial: the layer computes both or neither)
       CHECK(r.energy == doctest::Approx(ref.energy).epsilon(1e-12));
       CHECK(ref.energy != 0.0);
     }

@@ -33,6 +33,7 @@
 //                                     double* per_particle_energy) const;  // e.g. tail terms
 //   static constexpr const char* energy_field = "bridge_energy";  // per-particle pair energy
 //                                            //   on energy steps, besides "energy"
+//   static constexpr bool noncentral = true; // p.fv: a force on i (-p.fv on j) besides p.force d
 // Bonded evaluators (history; static constexpr bool bonded = true) also have
 //   template <class P> auto bond(P& p) const;  // at an accepted state: the new bond mask from
 //                                            // p.bonded (the old one); may update p.history

@@ -16,8 +16,8 @@ enum Input : unsigned {
 };
 
 // One pair (T = double) or one pair per lane (T = real). K coefficients per species pair, X
-// extra per-particle outputs, H history values per bond.
-template <class T, int D, int K = 0, int X = 0, int H = 0>
+// extra per-particle outputs, H history values per bond, V = D for a non-central force.
+template <class T, int D, int K = 0, int X = 0, int H = 0, int V = 0>
 struct Pair {
   using number = T;
   using mask_type = mask_of<T>;
@@ -32,6 +32,7 @@ struct Pair {
   std::array<T, H> history{};    // bonded evaluators: the bond's values; bond() may change them
   // ---- what the evaluator computes
   T force{};                               // |F| / r: the force on i is force * d (> 0: repulsive)
+  std::array<T, V> fv{};                   // non-central evaluators: more force on i (-fv on j)
   T energy{};                              // U of the pair (read only when energy is asked for)
   std::array<T, X> extra_i{}, extra_j{};  // Evaluator::extras: added to particle i and to j
 };
@@ -74,8 +75,13 @@ consteval bool bonded_of() {
   if constexpr (requires { E::bonded; }) return E::bonded;
   else return false;
 }
+template <class E>
+consteval bool noncentral_of() {
+  if constexpr (requires { E::noncentral; }) return E::noncentral;
+  else return false;
+}
 
 template <class T, int D, class E>
-using PairOf = Pair<T, D, coefficients_of<E>(), extras_of<E>(), history_of<E>()>;
+using PairOf = Pair<T, D, coefficients_of<E>(), extras_of<E>(), history_of<E>(), noncentral_of<E>() ? D : 0>;
 
 }  // namespace modmd::pair

@@ -132,7 +132,7 @@ void rows(Loop<D, E>& k, std::size_t lo, std::size_t hi) {
   constexpr unsigned in = inputs_of<E>();
   constexpr int K = Loop<D, E>::K, X = Loop<D, E>::X, H = Loop<D, E>::H;
   constexpr bool bonded = bonded_of<E>();
-  constexpr bool noncentral = requires(P p) { p.fv; };
+  constexpr bool noncentral = noncentral_of<E>();
   const E& e = *k.e;
   const real rc2(k.rc2), safe2(k.safe2), zero(0.0), half(0.5);
   std::array<real, D> Lp, invL;
