@@ -191,16 +191,17 @@ int cmd_run(const RunArgs& a) {
 int cmd_validate(const RunArgs& a) {
   try {
     Scene scene = load(a);
-    // Instantiate and initialize too: parameter checks inside factories and combination
-    // checks (box size, fields, neighbours) run there. No output is written.
-    if (scene.settings.dimension == 2) {
-      Simulation<2> sim(scene);
-      sim.initialize();
-    } else {
-      Simulation<3> sim(scene);
-      sim.initialize();
-    }
-    std::printf("%s: valid\n", a.scene.c_str());
+    // What a run checks before its first step, without writing anything: the factories'
+    // parameter checks, the initializers (or, for a large scene, their plans) and the
+    // combination checks (box size, fields, neighbours).
+    const Validation v =
+        scene.settings.dimension == 2 ? Simulation<2>(scene).validate() : Simulation<3>(scene).validate();
+    if (v.created)
+      std::printf("%s: valid\n", a.scene.c_str());
+    else
+      std::printf("%s: valid (%zu particles, checked without creating them; what needs the particles themselves, "
+                  "such as a cutoff taken from their radii, is checked when a run starts)\n",
+                  a.scene.c_str(), v.particles);
     return 0;
   } catch (const SceneError& e) {
     print_diagnostics(e);
@@ -211,52 +212,68 @@ int cmd_validate(const RunArgs& a) {
   }
 }
 
-int cmd_plugins(const std::string& kind) {
-  PluginRegistry reg(PluginRegistry::default_search_path());
-  auto scan = reg.scan_all();
-  std::printf("%-22s %-11s %-5s %-8s %-60s %s\n", "name", "kind", "dims", "version", "description", "file");
-  for (const auto& p : scan.plugins) {
-    const auto& m = *p.manifest;
-    if (!kind.empty() && kind != to_string(m.kind)) continue;
-    std::string dims = std::string(m.make2 ? "2" : "") + (m.make2 && m.make3 ? "," : "") + (m.make3 ? "3" : "");
-    std::printf("%-22s %-11s %-5s %-8s %-60s %s\n", m.name.c_str(), to_string(m.kind), dims.c_str(),
-                m.version.c_str(), m.description.c_str(), p.file.c_str());
+namespace {
+PluginRegistry registry_with(const std::vector<std::string>& plugin_path, const std::string& scene = "") {
+  std::vector<std::filesystem::path> extra(plugin_path.begin(), plugin_path.end());
+  if (!scene.empty())
+    for (auto& d : scene_plugin_path(scene)) extra.push_back(d);
+  return PluginRegistry(PluginRegistry::default_search_path(extra));
+}
+
+std::string params_text(const std::vector<ParamSpec>& ps) {
+  std::string out;
+  for (const auto& s : ps) {
+    std::string def = s.default_value ? format_value(*s.default_value) : (s.optional ? "(optional)" : "(required)");
+    std::string range;
+    constexpr double unbounded = 9.0e18;  // int64 limits: no bound worth printing
+    if (!std::isinf(s.min) && std::fabs(s.min) < unbounded)
+      range += fmt::format(" {}{}", s.min_exclusive ? ">" : ">=", s.min);
+    if (!std::isinf(s.max) && std::fabs(s.max) < unbounded) range += fmt::format(" <={}", s.max);
+    if (!s.choices.empty()) range += fmt::format(" one of {}", fmt::join(s.choices, "|"));
+    out += fmt::format("  {:<18} {:<18} {:<14} {:<16}{}\n      {}\n", s.name, to_string(s.type), def,
+                       s.unit.empty() ? "-" : s.unit, range, s.doc);
   }
-  for (const auto& f : scan.failures) std::fprintf(stderr, "modmd: warning: %s\n", f.c_str());
+  return out;
+}
+
+std::string describe_text(const PluginInfo& p) {
+  const auto& m = *p.manifest;
+  std::string out = fmt::format("{} ({} plugin, version {}, dimensions {}{}{})\n  {}\n  file: {}\nparameters:\n", m.name,
+                                describe_kind(m.kind), m.version, m.make2 ? "2" : "", m.make2 && m.make3 ? "," : "",
+                                m.make3 ? "3" : "", m.description, p.file.string());
+  out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n", "key", "type", "default", "unit");
+  if (m.kind == Kind::Analyzer)
+    out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n      {}\n", "every", "integer", "100", "-",
+                       "sample every N steps (step 0 included)");
+  return out + params_text(m.params);
+}
+}  // namespace
+
+int cmd_plugins(const std::string& kind, const std::vector<std::string>& plugin_path) {
+  const auto list = registry_with(plugin_path).list_all();
+  std::printf("%-22s %-11s %-5s %-8s %-60s %s\n", "name", "kind", "dims", "version", "description", "file");
+  for (const auto& p : list.plugins) {
+    if (!kind.empty() && kind != to_string(p.kind)) continue;
+    const std::string dims = std::string(p.dim2 ? "2" : "") + (p.dim2 && p.dim3 ? "," : "") + (p.dim3 ? "3" : "");
+    std::printf("%-22s %-11s %-5s %-8s %-60s %s\n", p.name.c_str(), to_string(p.kind), dims.c_str(), p.version.c_str(),
+                p.description.c_str(), p.file.c_str());
+  }
+  for (const auto& f : list.failures) std::fprintf(stderr, "modmd: warning: %s\n", f.c_str());
   return 0;
 }
 
-int cmd_describe(const std::string& name) {
-  auto print_params = [](const std::vector<ParamSpec>& ps) {
-    for (const auto& s : ps) {
-      std::string def = s.default_value ? format_value(*s.default_value) : (s.optional ? "(optional)" : "(required)");
-      std::string range;
-      constexpr double unbounded = 9.0e18;  // int64 limits: no bound worth printing
-      if (!std::isinf(s.min) && std::fabs(s.min) < unbounded)
-        range += fmt::format(" {}{}", s.min_exclusive ? ">" : ">=", s.min);
-      if (!std::isinf(s.max) && std::fabs(s.max) < unbounded) range += fmt::format(" <={}", s.max);
-      if (!s.choices.empty()) range += fmt::format(" one of {}", fmt::join(s.choices, "|"));
-      std::printf("  %-18s %-18s %-14s %-16s%s\n      %s\n", s.name.c_str(), to_string(s.type), def.c_str(),
-                  s.unit.empty() ? "-" : s.unit.c_str(), range.c_str(), s.doc.c_str());
-    }
-  };
+int cmd_describe(const std::string& name, const std::vector<std::string>& plugin_path, const std::string& scene) {
   for (const auto& cs : core_sections())
     if (cs.name == name) {
-      std::printf("[%s]: %s\n", cs.name.c_str(), cs.doc.c_str());
-      print_params(cs.keys);
+      std::printf("[%s]: %s\n%s", cs.name.c_str(), cs.doc.c_str(), params_text(cs.keys).c_str());
       return 0;
     }
-  PluginRegistry reg(PluginRegistry::default_search_path());
   try {
-    const auto& p = reg.load(name);
-    const auto& m = *p.manifest;
-    std::printf("%s (%s plugin, version %s, dimensions %s%s%s)\n  %s\n  file: %s\nparameters:\n", m.name.c_str(),
-                describe_kind(m.kind), m.version.c_str(), m.make2 ? "2" : "", m.make2 && m.make3 ? "," : "",
-                m.make3 ? "3" : "", m.description.c_str(), p.file.c_str());
-    std::printf("  %-18s %-18s %-14s %-16s\n", "key", "type", "default", "unit");
-    if (m.kind == Kind::Analyzer) std::printf("  %-18s %-18s %-14s %-16s\n      %s\n", "every", "integer", "100", "-", "sample every N steps (step 0 included)");
-    print_params(m.params);
+    std::fputs(registry_with(plugin_path, scene).inspect(name, describe_text).c_str(), stdout);
     return 0;
+  } catch (const SceneError& e) {
+    print_diagnostics(e);
+    return 2;
   } catch (const PluginError& e) {
     std::fprintf(stderr, "modmd: %s\n", e.what());
     return 2;

@@ -23,8 +23,10 @@ struct RunArgs {
 inline constexpr int exit_interrupted = 75;
 int cmd_run(const RunArgs& a);
 int cmd_validate(const RunArgs& a);
-int cmd_plugins(const std::string& kind);
-int cmd_describe(const std::string& name);
+// plugin_path: --plugin-path directories, searched after MODMD_PLUGIN_PATH; scene: a scene
+// file whose [plugins] path is searched after them ("" for none).
+int cmd_plugins(const std::string& kind, const std::vector<std::string>& plugin_path);
+int cmd_describe(const std::string& name, const std::vector<std::string>& plugin_path, const std::string& scene);
 // plot, render, export: run the Python tool of that name with the remaining arguments.
 int cmd_python_tool(const std::string& tool, const std::vector<std::string>& args);
 // compare neighbours (compare_neighbours.cpp), registered under the `compare` verb

@@ -5,6 +5,10 @@
 #include <malloc.h>
 #endif
 
+#include <unistd.h>
+
+#include <cstdlib>
+
 #include "commands.hpp"
 
 namespace modmd::app {  // isotherms.cpp
@@ -28,6 +32,19 @@ namespace modmd::app {  // compare_integrators.cpp
 CLI::App* add_compare_command(CLI::App& app);
 int run_compare_command();
 }  // namespace modmd::app
+
+namespace {
+// modmd itself never calls exit() while a command runs; a plugin may (in its factory, in a
+// step). The process must not then end with status 0 as if the command had succeeded.
+bool g_command_running = false;
+extern "C" void exit_before_the_end() {
+  if (!g_command_running) return;
+  const char msg[] = "modmd: error: the process was ended by a call to exit() before the command finished (from a "
+                     "plugin?); its results are incomplete\n";
+  (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
+  _exit(1);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
 #if defined(M_MMAP_THRESHOLD)
@@ -65,12 +82,17 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--set", val.overrides, "override a scene key: section.key=value");
 
   std::string kind;
+  std::vector<std::string> plugin_path;
+  const char* plugin_path_help = "also search this directory for plugins, after MODMD_PLUGIN_PATH (repeatable)";
   auto* plug_cmd = app.add_subcommand("plugins", "list the plugins in the search path");
   plug_cmd->add_option("--kind", kind, "only this kind: init, neighbours, force, integrator, thermostat, analyzer");
+  plug_cmd->add_option("--plugin-path", plugin_path, plugin_path_help);
 
-  std::string name;
+  std::string name, describe_scene;
   auto* desc_cmd = app.add_subcommand("describe", "parameters, defaults and units of a plugin (or a core section)");
   desc_cmd->add_option("name", name, "plugin name, or one of system, box, output, run, plugins")->required();
+  desc_cmd->add_option("--plugin-path", plugin_path, plugin_path_help);
+  desc_cmd->add_option("--scene", describe_scene, "also search the [plugins] path of this scene file (after --plugin-path)");
 
   auto* cmp_cmd = modmd::app::add_compare_command(app);
   auto* nb_cmd = modmd::app::add_compare_neighbours(*cmp_cmd);
@@ -98,17 +120,23 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  if (*run_cmd) return modmd::app::cmd_run(run);
-  if (*val_cmd) return modmd::app::cmd_validate(val);
-  if (*plug_cmd) return modmd::app::cmd_plugins(kind);
-  if (*desc_cmd) return modmd::app::cmd_describe(name);
-  if (*iso_cmd) return modmd::app::cmd_isotherms();
-  if (*mink_cmd) return modmd::app::cmd_minkowski();
-  if (*sweep_cmd) return modmd::app::cmd_sweep();
-  if (*fit_cmd) return modmd::app::cmd_fit();
-  for (auto& [verb, t] : tools)
-    if (*t) return modmd::app::cmd_python_tool(verb, t->remaining());
-  if (*nb_cmd) return modmd::app::cmd_compare_neighbours();
-  if (*cmp_cmd) return modmd::app::run_compare_command();
-  return 2;
+  std::atexit(exit_before_the_end);
+  g_command_running = true;
+  const int status = [&] {
+    if (*run_cmd) return modmd::app::cmd_run(run);
+    if (*val_cmd) return modmd::app::cmd_validate(val);
+    if (*plug_cmd) return modmd::app::cmd_plugins(kind, plugin_path);
+    if (*desc_cmd) return modmd::app::cmd_describe(name, plugin_path, describe_scene);
+    if (*iso_cmd) return modmd::app::cmd_isotherms();
+    if (*mink_cmd) return modmd::app::cmd_minkowski();
+    if (*sweep_cmd) return modmd::app::cmd_sweep();
+    if (*fit_cmd) return modmd::app::cmd_fit();
+    for (auto& [verb, t] : tools)
+      if (*t) return modmd::app::cmd_python_tool(verb, t->remaining());
+    if (*nb_cmd) return modmd::app::cmd_compare_neighbours();
+    if (*cmp_cmd) return modmd::app::run_compare_command();
+    return 2;
+  }();
+  g_command_running = false;
+  return status;
 }

@@ -2,12 +2,21 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
+
 #include "modmd/component.hpp"
 #include "modmd/observables.hpp"
 
 namespace modmd {
 
 const char* version_string() { return "0.1.0"; }
+
+std::string shown(std::string_view text) {
+  std::string out;
+  for (const char c : text.substr(0, max_shown)) out += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+  if (text.size() > max_shown) out += "...";
+  return out;
+}
 
 const char* to_string(ParamType t) {
   switch (t) {
@@ -169,6 +178,10 @@ namespace modmd {
 ParamSpec positive(ParamSpec s) {
   s.min = 0;
   s.min_exclusive = true;
+  return s;
+}
+ParamSpec allow_infinite(ParamSpec s) {
+  s.infinite = true;
   return s;
 }
 }  // namespace modmd

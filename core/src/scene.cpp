@@ -8,11 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
+
+#include "modmd/input_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -188,7 +189,12 @@ class Validator {
       error(w, fmt::format("{}: '{}' must be {}, got {}", label, s.name, expected(s), got));
       return std::nullopt;
     };
+    const bool array = s.type == ParamType::FloatArray || s.type == ParamType::IntArray;
     auto check_range = [&](double x) {
+      if (std::isinf(x) && !s.infinite) {
+        error(w, fmt::format("{}: '{}'{} must be finite, got {}", label, s.name, array ? " entries" : "", x));
+        return false;
+      }
       const bool lo_ok = s.min_exclusive ? x > s.min : x >= s.min;
       if (!lo_ok || x > s.max || std::isnan(x)) {
         error(w, fmt::format("{}: '{}' = {} is out of range: allowed {}", label, s.name, x, range_text(s)));
@@ -225,7 +231,7 @@ class Validator {
       case ParamType::String:
         if (auto str = n.value_exact<std::string>()) {
           if (!s.choices.empty() && std::find(s.choices.begin(), s.choices.end(), *str) == s.choices.end()) {
-            error(w, fmt::format("{}: '{}' = \"{}\" is not allowed; choose one of: {}", label, s.name, *str,
+            error(w, fmt::format("{}: '{}' = \"{}\" is not allowed; choose one of: {}", label, s.name, shown(*str),
                                  fmt::join(s.choices, ", ")));
             return std::nullopt;
           }
@@ -288,7 +294,7 @@ class Validator {
   static std::string describe(const toml::node& n) {
     std::ostringstream os;
     switch (n.type()) {
-      case toml::node_type::string: os << "string \"" << *n.value<std::string>() << "\""; break;
+      case toml::node_type::string: os << "string \"" << shown(*n.value<std::string>()) << "\""; break;
       case toml::node_type::integer: os << "integer " << *n.value<std::int64_t>(); break;
       case toml::node_type::floating_point: os << "number " << *n.value<double>(); break;
       case toml::node_type::boolean: os << (*n.value<bool>() ? "true" : "false"); break;
@@ -312,7 +318,7 @@ class Validator {
       std::vector<std::string> accepted;
       for (const auto& s : specs) accepted.push_back(s.name);
       for (const auto& e : extra_keys) accepted.push_back(e);
-      error(where_key(k, &v), fmt::format("{}: unknown key '{}'; accepted keys: {}", label, k.str(),
+      error(where_key(k, &v), fmt::format("{}: unknown key '{}'; accepted keys: {}", label, shown(k.str()),
                                           fmt::join(accepted, ", ")));
     }
     for (const auto& s : specs) {
@@ -371,7 +377,7 @@ class Validator {
 // --set section.key=value, section.N.key=value (N-th entry of [[section]]), or section.key for
 // an array section that has exactly one entry.
 void apply_override(toml::table& root, const std::string& text, Validator& val) {
-  const std::string label = "--set " + text;
+  const std::string label = "--set " + shown(text);
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) {
     val.error(label, "expected section.key=value");
@@ -407,12 +413,12 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
           throw std::invalid_argument("not a number");
         index = std::stoul(parts[1]);
       } catch (...) {
-        val.error(label, fmt::format("'{}' is not an entry number of [[{}]]", parts[1], section));
+        val.error(label, fmt::format("'{}' is not an entry number of [[{}]]", shown(parts[1]), section));
         return;
       }
     } else if (arr->size() != 1) {
       val.error(label, fmt::format("the scene has {} [[{}]] entries: write {}.N.{}=... with N from 0",
-                                   arr->size(), section, section, parts.back()));
+                                   arr->size(), section, section, shown(parts.back())));
       return;
     }
     if (index >= arr->size() || !(*arr)[index].is_table()) {
@@ -422,7 +428,7 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
     tbl = (*arr)[index].as_table();
   } else {
     if (parts.size() != 2) {
-      val.error(label, fmt::format("[{}] is a single table: write {}.key=value", section, section));
+      val.error(label, fmt::format("[{0}] is a single table: write {0}.key=value", shown(section)));
       return;
     }
     if (!sec) {
@@ -431,22 +437,64 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
     }
     tbl = sec->as_table();
     if (!tbl) {
-      val.error(label, fmt::format("'{}' is not a table in the scene", section));
+      val.error(label, fmt::format("'{}' is not a table in the scene", shown(section)));
       return;
     }
   }
-  // The value is read as TOML (numbers, booleans, arrays, quoted strings); anything else is
-  // taken as a bare string, so --set output.file=run1.h5 works.
+  // The value is read as one TOML value (a number, boolean, array, inline table, quoted string);
+  // anything else on one line is taken as a bare string, so --set output.file=run1.h5 works.
+  // More TOML after the value (a line break and another key or table) is refused, not dropped.
   toml::table parsed;
   try {
     parsed = toml::parse("v = " + value);
   } catch (const toml::parse_error&) {
+    if (value.find_first_of("\r\n") != std::string::npos) {
+      val.error(label, "the value is not TOML and spans several lines: give one TOML value (quote a string)");
+      return;
+    }
     parsed = toml::table{};
     parsed.insert("v", value);
+  }
+  if (parsed.size() != 1) {
+    std::vector<std::string> more;
+    for (auto&& [k, v] : parsed)
+      if (k.str() != "v") more.push_back("'" + shown(k.str()) + "'");
+    val.error(label, fmt::format("the value must be exactly one TOML value, but more TOML follows it (defining {}); "
+                                 "quote a string that holds line breaks",
+                                 fmt::join(more, ", ")));
+    return;
   }
   auto [it, ok] = tbl->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
   (void)ok;
   val.overrides_[&it->second] = label;
+}
+
+toml::table parse_scene(const std::string& text, const std::string& source_name) {
+  try {
+    return toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    throw SceneError({{fmt::format("{}:{}:{}", source_name, e.source().begin.line, e.source().begin.column),
+                       fmt::format("TOML syntax error: {}", e.description())}});
+  }
+}
+
+const std::vector<ParamSpec>& core_keys(const std::string& name) {
+  for (const auto& cs : core_sections())
+    if (cs.name == name) return cs.keys;
+  throw std::logic_error("no core section " + name);
+}
+
+// The directories of [plugins] path, relative ones taken relative to the scene file.
+std::vector<fs::path> plugin_dirs(toml::table& plugins, const std::string& source_name, Validator& val) {
+  auto plug = val.validate(plugins, core_keys("plugins"), {}, "[plugins]", 3, nullptr);
+  const fs::path scene_dir = fs::path(source_name).has_parent_path() ? fs::path(source_name).parent_path() : fs::path(".");
+  std::vector<fs::path> dirs;
+  if (plug.count("path"))
+    for (const auto& p : std::get<std::vector<std::string>>(plug["path"])) {
+      const fs::path pp(p);
+      dirs.push_back(pp.is_absolute() ? pp : scene_dir / pp);
+    }
+  return dirs;
 }
 
 }  // namespace
@@ -454,13 +502,7 @@ void apply_override(toml::table& root, const std::string& text, Validator& val) 
 Scene load_scene_text(const std::string& text, const std::string& source_name,
                       const std::vector<std::string>& overrides, const std::string& default_output) {
   Validator val(source_name);
-  toml::table root;
-  try {
-    root = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    throw SceneError({{fmt::format("{}:{}:{}", source_name, e.source().begin.line, e.source().begin.column),
-                       fmt::format("TOML syntax error: {}", e.description())}});
-  }
+  toml::table root = parse_scene(text, source_name);
   for (const auto& o : overrides) apply_override(root, o, val);
 
   Scene scene;
@@ -481,7 +523,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
   for (auto&& [k, v] : root) {
     const std::string name(k.str());
     if (!known_sections.count(name)) {
-      val.error(val.where_key(k, &v), fmt::format("unknown section [{}]; sections are: {}", name,
+      val.error(val.where_key(k, &v), fmt::format("unknown section [{}]; sections are: {}", shown(name),
                                                   fmt::join(known_sections, ", ")));
       continue;
     }
@@ -498,11 +540,6 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
   auto section = [&](const std::string& name) -> toml::table& {
     if (!root.get(name) || !root.get(name)->is_table()) root.insert_or_assign(name, toml::table{});
     return *root.get(name)->as_table();
-  };
-  auto core_keys = [&](const std::string& name) -> const std::vector<ParamSpec>& {
-    for (const auto& cs : core_sections())
-      if (cs.name == name) return cs.keys;
-    throw std::logic_error("no core section " + name);
   };
 
   auto sys = val.validate(section("system"), core_keys("system"), {}, "[system]", 3, nullptr);
@@ -557,13 +594,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
   if (run.count("threads")) S.threads = static_cast<int>(std::get<std::int64_t>(run["threads"]));
   if (run.count("balance")) S.balance_measured = std::get<std::string>(run["balance"]) == "measured";
 
-  auto plug = val.validate(section("plugins"), core_keys("plugins"), {}, "[plugins]", dim, nullptr);
-  const fs::path scene_dir = fs::path(source_name).has_parent_path() ? fs::path(source_name).parent_path() : fs::path(".");
-  if (plug.count("path"))
-    for (const auto& p : std::get<std::vector<std::string>>(plug["path"])) {
-      fs::path pp(p);
-      S.plugin_path.push_back(pp.is_absolute() ? pp : scene_dir / pp);
-    }
+  S.plugin_path = plugin_dirs(section("plugins"), source_name, val);
   scene.registry = std::make_shared<PluginRegistry>(PluginRegistry::default_search_path(S.plugin_path));
 
   // ---- components ----
@@ -584,7 +615,7 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
       val.error(val.where(pn), fmt::format("{}: 'plugin' must be a string", label_base));
       return;
     }
-    const std::string label = fmt::format("{} ({})", label_base, *pname);
+    const std::string label = fmt::format("{} ({})", label_base, shown(*pname));
     spec.label = label;
     const PluginInfo* info = nullptr;
     try {
@@ -593,9 +624,8 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
       std::string msg = fmt::format("{}: {}", label, e.what());
       if (scene.registry->available_names().size() > 0 && std::string(e.what()).rfind("no plugin", 0) == 0) {
         std::vector<std::string> same_kind;
-        auto scan = scene.registry->scan_all();
-        for (const auto& p : scan.plugins)
-          if (p.manifest->kind == kind) same_kind.push_back(p.name);
+        for (const auto& p : scene.registry->list_all().plugins)
+          if (p.kind == kind) same_kind.push_back(p.name);
         msg += fmt::format("\n  available {} plugins: {}", describe_kind(kind),
                            same_kind.empty() ? std::string("none") : fmt::format("{}", fmt::join(same_kind, ", ")));
       }
@@ -605,14 +635,14 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
     const PluginManifest& m = *info->manifest;
     if (m.kind != kind) {
       auto article = [](const char* k) { return std::string(std::strchr("aeiou", k[0]) ? "an " : "a ") + k; };
-      val.error(val.where(pn), fmt::format("{}: '{}' is {} plugin, not {} plugin (it belongs in [{}])", label, *pname,
+      val.error(val.where(pn), fmt::format("{}: '{}' is {} plugin, not {} plugin (it belongs in [{}])", label, shown(*pname),
                                            article(describe_kind(m.kind)), article(describe_kind(kind)),
                                            to_string(m.kind)));
       return;
     }
     if ((dim == 2 && !m.make2) || (dim == 3 && !m.make3)) {
       val.error(val.where(pn), fmt::format("{}: '{}' does not support dimension {} ([system] dimension)", label,
-                                           *pname, dim));
+                                           shown(*pname), dim));
       return;
     }
     std::set<std::string> extra{"plugin"};
@@ -664,12 +694,28 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
 }
 
 Scene load_scene_file(const fs::path& file, const std::vector<std::string>& overrides) {
-  std::ifstream in(file);
-  if (!in) throw SceneError({{file.string(), "cannot open the scene file"}});
-  std::stringstream ss;
-  ss << in.rdbuf();
   const std::string stem = file.stem().string();
-  return load_scene_text(ss.str(), file.string(), overrides, stem + ".h5");
+  return load_scene_text(read_scene_file(file), file.string(), overrides, stem + ".h5");
+}
+
+std::vector<fs::path> scene_plugin_path(const fs::path& file) {
+  const std::string source = file.string();
+  toml::table root = parse_scene(read_scene_file(file), source);
+  Validator val(source);
+  toml::table none;
+  toml::node* plugins = root.get("plugins");
+  if (plugins && !plugins->is_table()) throw SceneError({{val.where(plugins), "'plugins' must be a table: [plugins]"}});
+  auto dirs = plugin_dirs(plugins ? *plugins->as_table() : none, source, val);
+  if (!val.diags.empty()) throw SceneError(std::move(val.diags));
+  return dirs;
+}
+
+std::string read_scene_file(const fs::path& file) {
+  try {
+    return read_input_file(file, max_scene_bytes);
+  } catch (const std::runtime_error& e) {
+    throw SceneError({{file.string(), fmt::format("cannot read the scene file: {}", e.what())}});
+  }
 }
 
 }  // namespace modmd

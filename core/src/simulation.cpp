@@ -182,6 +182,9 @@ struct Simulation<D>::State {
   std::string last_checkpoint;
 
   explicit State(const Scene& sc) : scene(sc) {}
+  void scene_box(Box<D>& b, bool& b_set) const;
+  std::optional<std::size_t> plan_initializers(Box<D>& b, bool& b_set);
+  void check_box_and_particles(std::size_t n);
   void allocate_fields();
   void setup_components();
   void check_frame_fields();
@@ -735,34 +738,79 @@ void Simulation<D>::State::check_frame_fields() {
   if (!diags.empty()) throw SceneError(diags);
 }
 
+// The [box] section, when the scene has one.
+template <int D>
+void Simulation<D>::State::scene_box(Box<D>& b, bool& b_set) const {
+  const auto& S = scene.settings;
+  if (!S.box_lengths) return;
+  Vec<D> L;
+  std::array<bool, D> per;
+  for (int k = 0; k < D; ++k) {
+    L[k] = (*S.box_lengths)[k];
+    per[k] = S.box_periodic[k];
+  }
+  b.set(L, per);
+  b_set = true;
+}
+
+// Every initializer's plan in scene order: the number of particles they would create, with the
+// box they would set in b; std::nullopt when one of them cannot plan.
+template <int D>
+std::optional<std::size_t> Simulation<D>::State::plan_initializers(Box<D>& b, bool& b_set) {
+  std::size_t n = 0;
+  for (auto& e : inits) {
+    PlanContext<D> ctx{b, b_set, n};
+    std::optional<std::size_t> more;
+    guard(*e.spec, [&] { more = e.obj->plan(ctx); });
+    if (!diags.empty()) throw SceneError(diags);
+    if (!more) return std::nullopt;
+    n += *more;
+  }
+  return n;
+}
+
+template <int D>
+void Simulation<D>::State::check_box_and_particles(std::size_t n) {
+  if (!box_set || !box.valid())
+    diags.push_back({scene.source, "no box: add a [box] section with lengths, or an initializer that sets "
+                                   "the box (lattice, random, from-file)"});
+  if (n == 0) diags.push_back({scene.source, "the scene has no particles: add an [[init]] that creates them"});
+  if (!diags.empty()) throw SceneError(diags);
+}
+
 template <int D>
 void Simulation<D>::initialize() {
   auto& st = *s_;
-  const auto& S = st.scene.settings;
-  if (S.box_lengths) {
-    Vec<D> L;
-    std::array<bool, D> per;
-    for (int k = 0; k < D; ++k) {
-      L[k] = (*S.box_lengths)[k];
-      per[k] = S.box_periodic[k];
-    }
-    st.box.set(L, per);
-    st.box_set = true;
-  }
+  st.scene_box(st.box, st.box_set);
   st.allocate_fields();
   for (auto& e : st.inits) {
     InitContext<D> ctx{st.p, st.box, st.box_set, e.rng};
     st.guard(*e.spec, [&] { e.obj->apply(ctx); });
     if (!st.diags.empty()) throw SceneError(st.diags);
   }
-  if (!st.box_set || !st.box.valid())
-    st.diags.push_back({st.scene.source, "no box: add a [box] section with lengths, or an initializer that sets "
-                                         "the box (lattice, random, from-file)"});
-  if (st.p.size() == 0)
-    st.diags.push_back({st.scene.source, "the scene has no particles: add an [[init]] that creates them"});
-  if (!st.diags.empty()) throw SceneError(st.diags);
+  st.check_box_and_particles(st.p.size());
   st.setup_components();
   st.check_frame_fields();
+}
+
+template <int D>
+Validation Simulation<D>::validate() {
+  auto& st = *s_;
+  Box<D> box;
+  bool box_set = false;
+  st.scene_box(box, box_set);
+  const auto n = st.plan_initializers(box, box_set);
+  if (!n || *n <= validate_create_limit) {
+    initialize();
+    return {st.p.size(), true};
+  }
+  st.box = box;
+  st.box_set = box_set;
+  st.allocate_fields();
+  st.check_box_and_particles(*n);
+  st.setup_components();  // with no particles (Initializer::plan)
+  st.check_frame_fields();
+  return {*n, false};
 }
 
 template <int D>

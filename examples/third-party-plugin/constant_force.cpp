@@ -19,15 +19,11 @@ using namespace modmd;
 template <int D>
 class ConstantForce final : public Force<D> {
  public:
-  // Factory-time validation: the core has already checked the type and the length (D entries)
-  // against the schema below; what the schema cannot express is checked here and reported as a
-  // ParamError, which the core turns into "scene.toml:12:9: force[0] (constant-force): 'field': ..."
+  // The core has already checked the value against the schema below: the type, the length (D
+  // entries) and that every entry is finite.
   explicit ConstantForce(const Params& p) {
     const std::vector<double> f = p.numbers("field");
-    for (int a = 0; a < D; ++a) {
-      if (!std::isfinite(f[a])) throw ParamError("field", "entries must be finite numbers");
-      F_[a] = f[a];
-    }
+    for (int a = 0; a < D; ++a) F_[a] = f[a];
   }
 
   // Unwrapped positions for the energy: ask for the image counters.

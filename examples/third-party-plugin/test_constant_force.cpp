@@ -69,14 +69,13 @@ void test_dimension(const std::string& field, const modmd::Vec<D>& F) {
 
 void test_rejects_infinite_field() {
   using namespace modmd;
-  const Scene sc = load_scene_text(scene(3, "[inf, 0.0, 0.0]"), "<test scene>", {}, "");
   try {
-    Simulation<3> sim(sc);
+    const Scene sc = load_scene_text(scene(3, "[inf, 0.0, 0.0]"), "<test scene>", {}, "");
     check(false, "a non-finite field is rejected");
   } catch (const SceneError& e) {
     const std::string msg = e.diagnostics.empty() ? "" : e.diagnostics.front().message;
-    check(msg.find("'field': entries must be finite") != std::string::npos,
-          "a non-finite field is rejected with a ParamError at 'field': " + msg);
+    check(msg.find("'field' entries must be finite, got inf") != std::string::npos,
+          "a non-finite field is rejected by the schema check at 'field': " + msg);
   }
 }
 }  // namespace

@@ -7,11 +7,11 @@ option(MODMD_FUZZ "Build the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 set(from_file_dir ${PROJECT_SOURCE_DIR}/plugins/init/from-file)
 
-# The from-file readers, outside the plugin (the plugin compiles the same readers.cpp).
+# The from-file readers, outside the plugin (the plugin compiles the same readers.cpp; like the
+# plugin, they use the core's input-file checks and message helpers).
 add_library(modmd_fuzz_readers STATIC ${from_file_dir}/readers.cpp)
-target_include_directories(modmd_fuzz_readers PUBLIC ${from_file_dir} ${PROJECT_SOURCE_DIR}/core/include
-                                                      ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(modmd_fuzz_readers PUBLIC fmt::fmt ${HDF5_C_LIBRARIES})
+target_include_directories(modmd_fuzz_readers PUBLIC ${from_file_dir} ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(modmd_fuzz_readers PUBLIC modmd_core fmt::fmt ${HDF5_C_LIBRARIES})
 
 # Every plugin target of the tree (the scene harness loads the real built plugins).
 function(modmd_collect_plugins dir out)

@@ -157,7 +157,7 @@ step "parameter validation"
 expect_status 2 "$prefix/bin/modmd" validate scene.toml --set 'force.field=[1.0, 2.0]'
 contains "$work/last.out" "'field' must have 3 entries"
 expect_status 2 "$prefix/bin/modmd" validate scene.toml --set 'force.field=[inf, 0.0, 0.0]'
-contains "$work/last.out" "'field': entries must be finite numbers"   # the factory's ParamError
+contains "$work/last.out" "'field' entries must be finite, got inf"   # every float parameter, by default
 expect_status 2 "$prefix/bin/modmd" validate scene.toml --set force.strength=1.0
 contains "$work/last.out" "unknown key 'strength'"
 

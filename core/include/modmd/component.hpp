@@ -1,5 +1,7 @@
 #pragma once
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,10 +66,23 @@ struct InitContext {
   bool& box_set;  // an initializer that sets the box sets this to true
   Rng& rng;
 };
+// What plan() may see and change: the box, and how many particles the initializers before this
+// one would have created.
+template <int D>
+struct PlanContext {
+  Box<D>& box;
+  bool& box_set;
+  std::size_t particles;
+};
 template <int D>
 class Initializer : public Component {
  public:
   virtual void apply(InitContext<D>& ctx) = 0;  // once, before step 0, in scene order
+  // apply() without creating particles, for `modmd validate` (which checks a scene of a billion
+  // particles without allocating them): set the box as apply() would, check what apply()
+  // checks, and return the number of particles apply() would add. std::nullopt (the default):
+  // the initializer cannot tell without doing the work, and validation runs apply() instead.
+  virtual std::optional<std::size_t> plan(PlanContext<D>&) const { return std::nullopt; }
 };
 
 // ---- neighbour finders ----------------------------------------------------------------------

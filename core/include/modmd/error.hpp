@@ -1,6 +1,8 @@
 #pragma once
+#include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace modmd {
 
@@ -15,5 +17,11 @@ struct ParamError : std::runtime_error {
 struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// `text` as messages show a name, key or value that came from outside (a scene, a --set, a
+// file): characters that are not printable as '?', and cut after max_shown characters, with
+// "..." appended, so that a 1 MB name makes a short message.
+inline constexpr std::size_t max_shown = 80;
+std::string shown(std::string_view text);
 
 }  // namespace modmd

@@ -28,6 +28,7 @@ struct ParamSpec {
   std::string doc;
   double min = -std::numeric_limits<double>::infinity();  // applies to numbers and array entries
   double max = std::numeric_limits<double>::infinity();
+  bool infinite = false;       // floats: false (the default) refuses inf and -inf; NaN is never accepted
   bool min_exclusive = false;  // true: value must be > min (e.g. strictly positive lengths)
   std::vector<std::string> choices;                       // allowed strings (String type)
   bool optional = false;   // may be absent without a default (plugin decides what absence means)
@@ -50,6 +51,7 @@ ParamSpec param_ints(std::string name, std::optional<std::vector<std::int64_t>> 
                      int length = 0, std::int64_t min = std::numeric_limits<std::int64_t>::min());
 ParamSpec optional_param(ParamSpec s);  // marks s optional (absent allowed, no default)
 ParamSpec positive(ParamSpec s);        // requires value > 0
+ParamSpec allow_infinite(ParamSpec s);  // accepts inf and -inf (e.g. "no limit"); within min and max
 
 // The validated, defaulted parameters of one component, as the factory receives them.
 class Params {

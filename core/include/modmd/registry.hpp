@@ -1,9 +1,11 @@
 #pragma once
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "modmd/plugin.hpp"
@@ -18,6 +20,16 @@ struct PluginInfo {
   std::string name;
   std::filesystem::path file;
   const PluginManifest* manifest = nullptr;
+};
+
+// What a listing shows of a plugin (`modmd plugins`, the plugins of a kind in a message), read
+// in a child process (PluginRegistry::inspect).
+struct PluginSummary {
+  std::string name;
+  Kind kind = Kind::Force;
+  bool dim2 = false, dim3 = false;
+  std::string version, description;
+  std::filesystem::path file;
 };
 
 // Finds plugins by file name (modmd-<name>.so) in a list of directories and loads only those
@@ -43,15 +55,32 @@ class PluginRegistry {
   // Names of the plugin files present (without loading anything).
   std::vector<std::string> available_names() const;
 
-  // Loads every plugin file in the search path; failures are collected, not thrown.
-  struct ScanResult {
-    std::vector<PluginInfo> plugins;
-    std::vector<std::string> failures;  // "file: reason"
+  // Loads the plugin `name` in a child process and returns what report(info) returned there, so
+  // that a plugin that crashes, aborts, hangs or ends the process while it is loaded cannot take
+  // the caller with it. PluginError, naming the file, for everything load() refuses and for a
+  // child that dies, takes longer than load_timeout() or ends without reporting.
+  std::string inspect(const std::string& name, const std::function<std::string(const PluginInfo&)>& report) const;
+  // Every plugin file in the search path, inspected in a child process; failures are collected
+  // ("file: reason"), not thrown.
+  struct ListResult {
+    std::vector<PluginSummary> plugins;
+    std::vector<std::string> failures;
   };
-  ScanResult scan_all();
+  ListResult list_all() const;
+  // Seconds a child of inspect() may take: MODMD_PLUGIN_TIMEOUT if set (a number > 0), else 10.
+  static double load_timeout();
 
  private:
   std::vector<std::filesystem::path> candidates(const std::string& name) const;
+  // The one file of plugin `name` in the search path; PluginError if there is none or several.
+  std::filesystem::path file_of(const std::string& name) const;
+  // inspect() for several plugins: what report returned for each, or the error message.
+  struct Inspected {
+    bool ok = false;
+    std::string text;
+  };
+  std::vector<Inspected> inspect_each(const std::vector<std::pair<std::string, std::filesystem::path>>& plugins,
+                                      const std::function<std::string(const PluginInfo&)>& report) const;
   const PluginInfo& load_file(const std::string& name, const std::filesystem::path& file);
 
   struct Library;

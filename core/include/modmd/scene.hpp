@@ -1,4 +1,5 @@
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -76,6 +77,16 @@ struct Scene {
 Scene load_scene_text(const std::string& text, const std::string& source_name,
                       const std::vector<std::string>& overrides, const std::string& default_output);
 Scene load_scene_file(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+
+// Scene files are regular files of at most this size (input_file.hpp): a FIFO, a device or a
+// directory is refused before anything is read.
+inline constexpr std::size_t max_scene_bytes = std::size_t{16} << 20;
+// The text of a scene file; SceneError naming the file if it cannot be read.
+std::string read_scene_file(const std::filesystem::path& file);
+// The directories of the scene file's [plugins] path, as load_scene_file resolves them
+// (relative to the scene file), without loading anything else of the scene: `modmd describe
+// --scene`. SceneError if the file cannot be read or [plugins] is malformed.
+std::vector<std::filesystem::path> scene_plugin_path(const std::filesystem::path& file);
 
 // The core's own sections and their keys, for docs and `modmd describe`.
 struct CoreSection {

@@ -53,6 +53,16 @@ struct RunSummary {
   std::string last_checkpoint;     // path of the newest one ("" if none)
 };
 
+// What Simulation::validate found: the scene's number of particles, and whether they were
+// created to check it.
+struct Validation {
+  std::size_t particles = 0;
+  bool created = true;
+};
+// `modmd validate` creates the particles of a scene only up to this many (about 10 MB): larger
+// scenes are checked from their initializers' plans (Initializer::plan).
+inline constexpr std::size_t validate_create_limit = 100000;
+
 // A scene bound to its components for one dimension: the pipeline and the step loop.
 //   Simulation<3> sim(scene);   // instantiates every component (SceneError on bad parameters)
 //   sim.initialize();           // initializers, combination checks, setup (SceneError)
@@ -66,6 +76,11 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   void initialize();
+  // `modmd validate`: the checks of initialize() (SceneError). A scene of more than
+  // validate_create_limit particles whose initializers can all plan (Initializer::plan) is
+  // checked without creating the particles: the components' setup() then sees none, so checks
+  // that need them (a cutoff taken from the radii) are left to initialize() at the start of a run.
+  Validation validate();
   // Instead of initialize(): the state of a checkpoint (docs/reliability.md). The scene must
   // have the same components (section, position and plugin) as the run that wrote it; run()
   // then goes on from the checkpoint's step and appends to its output file.
