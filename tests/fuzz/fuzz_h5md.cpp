@@ -3,7 +3,8 @@
 // input describes an H5MD-like file (which groups and attributes exist, and for every element
 // of /particles/all whether it is absent, a plain dataset or a time series, its data type, shape,
 // step dataset and values); the harness writes that file with the HDF5 library and reads it as
-// a 2D or 3D scene would. Only ParamError (the reader's diagnostics) may leave the reader.
+// a 2D or 3D scene would, and places the frame into its box (placement.hpp). Only ParamError
+// (the reader's diagnostics) may leave the reader.
 //
 // Input layout (a byte past the end reads as 0):
 //   flags: bit 0 scene dimension 3 (else 2); bits 1-2 frame (-1, 0, 1, -2); bit 3 no
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "harness.hpp"
+#include "placement.hpp"
 #include "readers.hpp"
 
 namespace {
@@ -243,6 +245,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         std::fprintf(stderr, "modmd fuzz (h5md): a radius %g passed the reader\n", r);
         std::abort();
       }
+    modmd::fuzz::check_placement(f, dim, *r);
   } catch (const modmd::ParamError&) {
   } catch (const std::exception& e) {
     modmd::fuzz::unexpected_exception("h5md", &e);

@@ -1,11 +1,13 @@
 // Fuzz harness: the extended-XYZ reader of the from-file initializer. The input is the file;
-// it is read for a 2D and a 3D scene, first and last frame. Only ParamError (the reader's
-// diagnostics) may leave the reader; anything else aborts.
+// it is read for a 2D and a 3D scene, first and last frame, and placed into its box
+// (placement.hpp). Only ParamError (the reader's diagnostics) may leave the reader; anything
+// else aborts.
 #include <modmd/error.hpp>
 #include <fstream>
 #include <string>
 
 #include "harness.hpp"
+#include "placement.hpp"
 #include "readers.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) { return 0; }
@@ -31,6 +33,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           std::fprintf(stderr, "modmd fuzz (xyz): inconsistent frame data\n");
           std::abort();
         }
+        modmd::fuzz::check_placement(f, dim, *r);
       } catch (const modmd::ParamError&) {
       } catch (const std::exception& e) {
         modmd::fuzz::unexpected_exception("xyz", &e);

@@ -1,6 +1,7 @@
 // Particles and the box from a file: extended XYZ (the ASE/OVITO dialect) or H5MD (as modmd
 // writes it). The constructor peeks at the file (frames, columns, which datasets exist) so that
-// requirements() can tell whether radii come with it; apply() reads the chosen frame.
+// requirements() can tell whether radii come with it; apply() (and plan(), for validation) reads
+// the chosen frame.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -36,7 +37,7 @@ Format format_of(const std::string& path, const std::string& format) {
 template <int D>
 class FromFile final : public Initializer<D> {
  public:
-  explicit FromFile(const Params& p) : path_(p.string("path")), mass_(p.number("mass")) {
+  explicit FromFile(const Params& p) : path_(p.string("path")), mass_(p.number("mass")), wrap_(p.boolean("wrap")) {
     if (path_.empty()) throw ParamError("path", "is empty: give the file to read");
     const std::int64_t frame = p.integer("frame");
     if (format_of(path_, p.string("format")) == Format::ExtXyz)
@@ -52,22 +53,7 @@ class FromFile final : public Initializer<D> {
   }
 
   void apply(InitContext<D>& ctx) override {
-    const FrameData f = reader_->read();
-    if (f.edges) {
-      Vec<D> L;
-      std::array<bool, D> per;
-      for (int k = 0; k < D; ++k) {
-        L[k] = (*f.edges)[static_cast<std::size_t>(k)];
-        per[k] = f.periodic[static_cast<std::size_t>(k)];
-      }
-      ctx.box.set(L, per);
-      ctx.box_set = true;
-    } else if (!ctx.box_set) {
-      throw ParamError("path", fmt::format("'{}' has no box (no Lattice= in extended XYZ, no box edges in H5MD); "
-                                           "add a [box] section with lengths",
-                                           path_));
-    }
-
+    const FrameData f = frame(ctx.box, ctx.box_set);
     auto& P = ctx.particles;
     const std::size_t first = P.size();
     const auto d = static_cast<std::size_t>(D);
@@ -100,9 +86,35 @@ class FromFile final : public Initializer<D> {
         for (std::size_t k = 0; k < d; ++k) P.image[first + i][k] = f.image[i * d + k];
   }
 
+  std::optional<std::size_t> plan(PlanContext<D>& ctx) const override { return frame(ctx.box, ctx.box_set).n; }
+
  private:
+  // The chosen frame, checked against the box it sets (or the one set before).
+  FrameData frame(Box<D>& box, bool& box_set) const {
+    FrameData f = reader_->read();
+    if (f.edges) {
+      Vec<D> L;
+      std::array<bool, D> per;
+      for (int k = 0; k < D; ++k) {
+        L[k] = (*f.edges)[static_cast<std::size_t>(k)];
+        per[k] = f.periodic[static_cast<std::size_t>(k)];
+      }
+      box.set(L, per);
+      box_set = true;
+    } else if (!box_set) {
+      throw ParamError("path", fmt::format("'{}' has no box (no Lattice= in extended XYZ, no box edges in H5MD); "
+                                           "add a [box] section with lengths",
+                                           path_));
+    }
+    const std::vector<double> lengths(box.lengths().begin(), box.lengths().end());
+    const std::vector<bool> periodic(box.periodic().begin(), box.periodic().end());
+    place_in_box(f, lengths, periodic, wrap_, *reader_);
+    return f;
+  }
+
   std::string path_;
   double mass_;
+  bool wrap_;
   std::unique_ptr<Reader> reader_;
 };
 }  // namespace
@@ -114,5 +126,8 @@ MODMD_PLUGIN(modmd::PluginManifest{
      modmd::param_int("frame", -1, "frame to read; negative counts from the end (-1: the last)"),
      modmd::param_string("format", "auto", "file format; auto: .xyz/.extxyz are extended XYZ, .h5/.h5md are H5MD",
                          {"auto", "extxyz", "h5md"}),
-     modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass"))},
+     modmd::positive(modmd::param_float("mass", 1.0, "mass", "particle mass")),
+     modmd::param_bool("wrap", false,
+                       "wrap positions outside the box into it along periodic axes (the image counters count the box "
+                       "lengths); false: such a position is an error")},
     modmd::factory2<FromFile>(), modmd::factory3<FromFile>()})

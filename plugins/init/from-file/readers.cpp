@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -20,7 +21,9 @@
 #include <utility>
 #include <vector>
 
+#include <modmd/box.hpp>
 #include <modmd/error.hpp>
+#include <modmd/input_file.hpp>
 
 namespace modmd::from_file {
 
@@ -35,7 +38,7 @@ namespace fs = std::filesystem;
 
 // ---- helpers ------------------------------------------------------------------------------------
 
-[[noreturn]] void cannot_open(const std::string& file, int err) {
+[[noreturn]] void cannot_open(const std::string& file, const std::string& why) {
   const fs::path p(file);
   std::string where;
   if (p.is_relative()) {
@@ -43,14 +46,13 @@ namespace fs = std::filesystem;
     const fs::path cwd = fs::current_path(ec);
     if (!ec) where = fmt::format(" (relative to the working directory {})", cwd.string());
   }
-  throw ParamError("path", fmt::format("cannot open '{}'{}: {}", file, where, std::strerror(err)));
+  throw ParamError("path", fmt::format("cannot open '{}'{}: {}", file, where, why));
 }
+[[noreturn]] void cannot_open(const std::string& file, int err) { cannot_open(file, std::strerror(err)); }
 
+// Before any open(): a FIFO would block the reader, a device such as /dev/zero never ends.
 void check_readable_file(const std::string& file) {
-  std::error_code ec;
-  const auto st = fs::status(file, ec);
-  if (!fs::exists(st)) cannot_open(file, ENOENT);
-  if (fs::is_directory(st)) cannot_open(file, EISDIR);
+  if (const std::string why = input_file_problem(file); !why.empty()) cannot_open(file, why);
 }
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
@@ -86,14 +88,6 @@ bool parse_int(std::string_view t, Int& v) {
   if (t.empty()) return false;
   const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
   return ec == std::errc() && p == t.data() + t.size();
-}
-
-// A piece of a line for an error message: printable, not too long.
-std::string shown(std::string_view s) {
-  std::string out;
-  for (char c : s.substr(0, 60)) out += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
-  if (s.size() > 60) out += "...";
-  return out;
 }
 
 // "[[1, 0], [0, 1]]" -> "  1  0    0  1  ": list punctuation of comment-line values as blanks.
@@ -170,6 +164,7 @@ class XyzReader final : public Reader {
   }
 
   bool has_radius() const override { return radius_ >= 0; }
+  std::string where(std::size_t i) const override { return fmt::format("{}:{}", file_, line_ + 2 + i); }
 
   FrameData read() const override {
     std::ifstream in(file_, std::ios::binary);
@@ -505,7 +500,7 @@ class H5mdReader final : public Reader {
     }
     periodic_ = boundary(box.get());
 
-    auto pos = element(all.get(), "position");
+    auto pos = element(all.get(), "position", H5T_FLOAT);
     if (!pos) fail("has no /particles/all/position (no positions to read)");
     const auto rec = record(*pos);
     if (rec.size() != 2 || rec[1] != static_cast<hsize_t>(dim_))
@@ -524,6 +519,9 @@ class H5mdReader final : public Reader {
   }
 
   bool has_radius() const override { return has_radius_; }
+  std::string where(std::size_t i) const override {
+    return fmt::format("{}: /particles/all/position frame {}, row {}", file_, frame_, i);
+  }
 
   FrameData read() const override {
     Quiet quiet;
@@ -534,7 +532,7 @@ class H5mdReader final : public Reader {
     out.n = n_;
     const auto n = static_cast<hsize_t>(n_), d = static_cast<hsize_t>(dim_);
 
-    auto pos = element(all.get(), "position");
+    auto pos = element(all.get(), "position", H5T_FLOAT);
     if (!pos) fail("has no /particles/all/position");
     expect_record(*pos, {n, d});
     out.x.resize(n_ * d);
@@ -542,7 +540,7 @@ class H5mdReader final : public Reader {
     for (double x : out.x)
       if (!std::isfinite(x)) fail(fmt::format("{} holds non-finite positions in frame {}", pos->path, frame_));
 
-    if (auto vel = element(all.get(), "velocity")) {
+    if (auto vel = element(all.get(), "velocity", H5T_FLOAT)) {
       expect_record(*vel, {n, d});
       out.v.resize(n_ * d);
       read_record(*vel, index_for(*vel), H5T_NATIVE_DOUBLE, out.v.data());
@@ -550,7 +548,7 @@ class H5mdReader final : public Reader {
         if (!std::isfinite(v)) fail(fmt::format("{} holds non-finite velocities", vel->path));
     }
     if (has_radius_) {
-      auto rad = element(all.get(), "radius");
+      auto rad = element(all.get(), "radius", H5T_FLOAT);
       if (!rad) fail("/particles/all/radius disappeared (did the file change while modmd was reading it?)");
       expect_record(*rad, {n});
       out.radius.resize(n_);
@@ -558,17 +556,17 @@ class H5mdReader final : public Reader {
       for (double r : out.radius)
         if (!std::isfinite(r) || r < 0) fail(fmt::format("{} holds a radius {} (radii must be finite and >= 0)", rad->path, r));
     }
-    if (auto id = element(all.get(), "id")) {
+    if (auto id = element(all.get(), "id", H5T_INTEGER)) {
       expect_record(*id, {n});
       out.id.resize(n_);
       read_record(*id, index_for(*id), H5T_NATIVE_INT64, out.id.data());
     }
-    if (auto img = element(all.get(), "image")) {
+    if (auto img = element(all.get(), "image", H5T_INTEGER)) {
       expect_record(*img, {n, d});
       out.image.resize(n_ * d);
       read_record(*img, index_for(*img), H5T_NATIVE_INT32, out.image.data());
     }
-    if (auto edges = element(box.get(), "edges", "/particles/all/box/edges")) {
+    if (auto edges = element(box.get(), "edges", H5T_FLOAT, "/particles/all/box/edges")) {
       const auto rec = record(*edges);
       const bool vec = rec.size() == 1 && rec[0] == d;
       const bool mat = rec.size() == 2 && rec[0] == d && rec[1] == d;
@@ -603,6 +601,7 @@ class H5mdReader final : public Reader {
     std::vector<hsize_t> dims;    // of value
     Hid step;                     // step dataset of a series (may be absent)
     std::string path;             // for messages
+    std::string step_path;
   };
 
   [[noreturn]] void fail(const std::string& msg) const {
@@ -639,7 +638,10 @@ class H5mdReader final : public Reader {
     return g;
   }
 
-  std::optional<Element> element(hid_t g, const std::string& name, std::string shown_path = {}) const {
+  // The element `name` of group g, its value of type class `type` (H5T_FLOAT or H5T_INTEGER:
+  // HDF5 would convert integer positions or truncate floating-point steps without a word).
+  std::optional<Element> element(hid_t g, const std::string& name, H5T_class_t data_type,
+                                 std::string shown_path = {}) const {
     if (shown_path.empty()) shown_path = "/particles/all/" + name;
     if (!exists(g, name)) return std::nullopt;
     const Hid obj(H5Oopen(g, name.c_str(), H5P_DEFAULT), H5Oclose);
@@ -654,17 +656,37 @@ class H5mdReader final : public Reader {
       e.value = Hid(H5Dopen2(obj.get(), "value", H5P_DEFAULT), H5Dclose);
       e.series = true;
       e.path = shown_path + "/value";
-      if (exists(obj.get(), "step")) e.step = Hid(H5Dopen2(obj.get(), "step", H5P_DEFAULT), H5Dclose);
+      e.step_path = shown_path + "/step";
+      if (exists(obj.get(), "step")) {
+        e.step = Hid(H5Dopen2(obj.get(), "step", H5P_DEFAULT), H5Dclose);
+        if (!e.step.ok()) fail(fmt::format("cannot open {} (a dataset of integers)", e.step_path));
+        expect_type(e.step.get(), H5T_INTEGER, e.step_path);
+      }
     } else {
       fail(fmt::format("{} is neither a dataset nor a group", shown_path));
     }
     if (!e.value.ok()) fail(fmt::format("cannot open {}", e.path));
+    expect_type(e.value.get(), data_type, e.path);
     const Hid sp(H5Dget_space(e.value.get()), H5Sclose);
     const int rank = H5Sget_simple_extent_ndims(sp.get());
     if (rank < 0 || (e.series && rank < 1)) fail(fmt::format("cannot read the shape of {}", e.path));
     e.dims.resize(static_cast<std::size_t>(rank));
     H5Sget_simple_extent_dims(sp.get(), e.dims.data(), nullptr);
     return e;
+  }
+
+  static const char* class_name(H5T_class_t c) {
+    switch (c) {
+      case H5T_INTEGER: return "integers";
+      case H5T_FLOAT: return "floating-point numbers";
+      case H5T_STRING: return "strings";
+      default: return "data that is neither integer nor floating-point";
+    }
+  }
+  void expect_type(hid_t dataset, H5T_class_t want, const std::string& path) const {
+    const Hid t(H5Dget_type(dataset), H5Tclose);
+    const H5T_class_t got = t.ok() ? H5Tget_class(t.get()) : H5T_NO_CLASS;
+    if (got != want) fail(fmt::format("{} holds {}; expected {}", path, class_name(got), class_name(want)));
   }
 
   static std::vector<hsize_t> record(const Element& e) {
@@ -690,11 +712,12 @@ class H5mdReader final : public Reader {
     if (rank == 1) {
       hsize_t len = 0;
       H5Sget_simple_extent_dims(sp.get(), &len, nullptr);
+      if (len != nf)
+        fail(fmt::format("{} has {} entries but {} has {} frames; a time series has one step per frame",
+                         e.step_path, len, e.path, nf));
       s.resize(static_cast<std::size_t>(len));
       if (len > 0 && H5Dread(e.step.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.data()) < 0)
         fail(fmt::format("cannot read the steps of {}", e.path));
-      if (len < nf) s.clear();  // inconsistent: fall back to matching by index
-      else s.resize(static_cast<std::size_t>(nf));
     } else if (rank == 0) {
       std::int64_t every = 0, offset = 0;
       if (H5Dread(e.step.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &every) < 0)
@@ -702,7 +725,9 @@ class H5mdReader final : public Reader {
       if (H5Aexists(e.step.get(), "offset") > 0) {
         const Hid a(H5Aopen(e.step.get(), "offset", H5P_DEFAULT), H5Aclose);
         const Hid asp(H5Aget_space(a.get()), H5Sclose);
-        if (H5Sget_simple_extent_npoints(asp.get()) != 1 || H5Aread(a.get(), H5T_NATIVE_INT64, &offset) < 0)
+        const Hid at(H5Aget_type(a.get()), H5Tclose);
+        if (H5Sget_simple_extent_npoints(asp.get()) != 1 || H5Tget_class(at.get()) != H5T_INTEGER ||
+            H5Aread(a.get(), H5T_NATIVE_INT64, &offset) < 0)
           fail(fmt::format("cannot read the offset attribute of the step of {} (expected one integer)", e.path));
       }
       for (hsize_t i = 0; i < nf; ++i) {
@@ -711,6 +736,9 @@ class H5mdReader final : public Reader {
           fail(fmt::format("the steps of {} (offset {} + i * {}) overflow", e.path, offset, every));
         s.push_back(st);
       }
+    } else {
+      fail(fmt::format("{} has rank {}; expected a scalar (the step interval) or one entry per frame", e.step_path,
+                       rank));
     }
     return s;
   }
@@ -802,6 +830,60 @@ class H5mdReader final : public Reader {
   std::vector<bool> periodic_;
 };
 }  // namespace
+
+namespace {
+template <int D>
+void place_in(FrameData& f, const Box<D>& box, bool wrap, const Reader& reader) {
+  const auto d = static_cast<std::size_t>(D);
+  constexpr double max_image = std::numeric_limits<std::int32_t>::max();
+  for (std::size_t i = 0; i < f.n; ++i) {
+    bool inside = true;
+    for (int k = 0; k < D; ++k) {
+      const double x = f.x[i * d + static_cast<std::size_t>(k)], L = box.length(k);
+      if (!box.periodic(k) || (x >= 0 && x < L)) continue;
+      if (!wrap)
+        throw ParamError("path", fmt::format("{}: particle {} is outside the box: {} = {} is not in [0, {}) (a periodic "
+                                             "axis); set wrap = true to wrap positions into the box",
+                                             reader.where(i), i, axis(k), x, L));
+      const double crossed = std::floor(x / L) + (f.image.empty() ? 0.0 : f.image[i * d + static_cast<std::size_t>(k)]);
+      if (!(std::fabs(crossed) <= max_image))
+        throw ParamError("path", fmt::format("{}: particle {}: {} = {} is {:.3g} box lengths from the box, too far to "
+                                             "wrap (its image counter would overflow)",
+                                             reader.where(i), i, axis(k), x, std::floor(x / L)));
+      inside = false;
+    }
+    if (inside) continue;
+    if (f.image.empty()) f.image.assign(f.n * d, 0);
+    Vec<D> x;
+    IVec<D> image;
+    for (std::size_t k = 0; k < d; ++k) {
+      x[k] = f.x[i * d + k];
+      image[k] = f.image[i * d + k];
+    }
+    box.wrap(x, image);
+    for (std::size_t k = 0; k < d; ++k) {
+      f.x[i * d + k] = x[k];
+      f.image[i * d + k] = image[k];
+    }
+  }
+}
+template <int D>
+Box<D> box_of(const std::vector<double>& lengths, const std::vector<bool>& periodic) {
+  Vec<D> L;
+  std::array<bool, D> per;
+  for (std::size_t k = 0; k < static_cast<std::size_t>(D); ++k) {
+    L[k] = lengths[k];
+    per[k] = periodic[k];
+  }
+  return Box<D>(L, per);
+}
+}  // namespace
+
+void place_in_box(FrameData& f, const std::vector<double>& lengths, const std::vector<bool>& periodic, bool wrap,
+                  const Reader& reader) {
+  if (lengths.size() == 2) place_in<2>(f, box_of<2>(lengths, periodic), wrap, reader);
+  else place_in<3>(f, box_of<3>(lengths, periodic), wrap, reader);
+}
 
 std::unique_ptr<Reader> open_xyz(const std::string& file, int dim, std::int64_t frame) {
   return std::make_unique<XyzReader>(file, dim, frame);
