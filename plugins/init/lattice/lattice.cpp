@@ -40,32 +40,11 @@ class Lattice final : public Initializer<D> {
   Requirements requirements() const override { return {}; }
 
   void apply(InitContext<D>& ctx) override {
-    const Basis b = basis_of(type_);
-    double cell_volume_over_a = 1;  // volume of one cell / a^D
-    for (int k = 0; k < D; ++k) cell_volume_over_a *= b.aspect[k];
-    const std::size_t nsites = [&] {
-      std::size_t s = b.sites.size();
-      for (int k = 0; k < D; ++k) s *= static_cast<std::size_t>(cells_[k]);
-      return s;
-    }();
-    if (count_ > 0 && static_cast<std::size_t>(count_) > nsites)
-      throw ParamError("count", "count (" + std::to_string(count_) + ") exceeds the " + std::to_string(nsites) +
-                                    " lattice sites; use more cells");
-    // density = sites per cell / cell volume  ->  a; with count, density is that of the kept
-    // particles, so the full lattice is denser by nsites / count
-    const double site_density =
-        count_ > 0 ? density_ * static_cast<double>(nsites) / static_cast<double>(count_) : density_;
-    const double a = spacing_ > 0 ? spacing_
-                                  : std::pow(static_cast<double>(b.sites.size()) / (site_density * cell_volume_over_a),
-                                             1.0 / D);
-    Vec<D> L;
-    std::array<bool, D> periodic;
-    for (int k = 0; k < D; ++k) {
-      L[k] = cells_[k] * a * b.aspect[k];
-      periodic[k] = true;
-    }
-    ctx.box.set(L, periodic);
-    ctx.box_set = true;
+    const Layout lay = layout();
+    const Basis& b = lay.basis;
+    const std::size_t nsites = lay.sites;
+    const double a = lay.a;
+    set_box(lay, ctx.box, ctx.box_set);
     std::array<int, D> c{};
     const std::size_t ncells = [&] {
       std::size_t n = 1;
@@ -100,8 +79,46 @@ class Lattice final : public Initializer<D> {
       }
     }
   }
+  std::optional<std::size_t> plan(PlanContext<D>& ctx) const override {
+    const Layout lay = layout();
+    set_box(lay, ctx.box, ctx.box_set);
+    return count_ > 0 ? static_cast<std::size_t>(count_) : lay.sites;
+  }
 
  private:
+  struct Layout {
+    Basis basis;
+    std::size_t sites;  // of the full lattice
+    double a;           // lattice constant
+  };
+  Layout layout() const {
+    Layout lay{basis_of(type_), 0, 0};
+    const Basis& b = lay.basis;
+    double cell_volume_over_a = 1;  // volume of one cell / a^D
+    for (int k = 0; k < D; ++k) cell_volume_over_a *= b.aspect[k];
+    lay.sites = b.sites.size();
+    for (int k = 0; k < D; ++k) lay.sites *= static_cast<std::size_t>(cells_[k]);
+    if (count_ > 0 && static_cast<std::size_t>(count_) > lay.sites)
+      throw ParamError("count", "count (" + std::to_string(count_) + ") exceeds the " + std::to_string(lay.sites) +
+                                    " lattice sites; use more cells");
+    // density = sites per cell / cell volume  ->  a; with count, density is that of the kept
+    // particles, so the full lattice is denser by nsites / count
+    const double site_density =
+        count_ > 0 ? density_ * static_cast<double>(lay.sites) / static_cast<double>(count_) : density_;
+    lay.a = spacing_ > 0 ? spacing_
+                         : std::pow(static_cast<double>(b.sites.size()) / (site_density * cell_volume_over_a), 1.0 / D);
+    return lay;
+  }
+  void set_box(const Layout& lay, Box<D>& box, bool& box_set) const {
+    Vec<D> L;
+    std::array<bool, D> periodic;
+    for (int k = 0; k < D; ++k) {
+      L[k] = cells_[k] * lay.a * lay.basis.aspect[k];
+      periodic[k] = true;
+    }
+    box.set(L, periodic);
+    box_set = true;
+  }
   std::string type_;
   double mass_;
   std::array<int, D> cells_{};

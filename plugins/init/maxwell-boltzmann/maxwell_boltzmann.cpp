@@ -12,7 +12,7 @@ class MaxwellBoltzmann final : public Initializer<D> {
   void apply(InitContext<D>& ctx) override {
     auto& P = ctx.particles;
     const std::size_t n = P.size();
-    if (n == 0) throw std::runtime_error("no particles yet: put maxwell-boltzmann after the initializer that creates them");
+    require_particles(n);
     Vec<D> p{};
     double M = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -35,8 +35,15 @@ class MaxwellBoltzmann final : public Initializer<D> {
         for (int k = 0; k < D; ++k) v[k] *= scale;
     }
   }
+  std::optional<std::size_t> plan(PlanContext<D>& ctx) const override {
+    require_particles(ctx.particles);
+    return 0;
+  }
 
  private:
+  static void require_particles(std::size_t n) {
+    if (n == 0) throw std::runtime_error("no particles yet: put maxwell-boltzmann after the initializer that creates them");
+  }
   double T_;
   bool exact_;
 };

@@ -35,7 +35,7 @@ class ParticlesInit final : public Initializer<D> {
     return r;
   }
   void apply(InitContext<D>& ctx) override {
-    if (!ctx.box_set) throw ParamError("positions", "the particles initializer needs a [box] section");
+    require_box(ctx.box_set);
     auto& P = ctx.particles;
     for (std::size_t i = 0; i < n_; ++i) {
       Vec<D> x, v{};
@@ -47,8 +47,15 @@ class ParticlesInit final : public Initializer<D> {
       if (!r_.empty()) P.field(fields::radius)[at] = r_[i];
     }
   }
+  std::optional<std::size_t> plan(PlanContext<D>& ctx) const override {
+    require_box(ctx.box_set);
+    return n_;
+  }
 
  private:
+  static void require_box(bool box_set) {
+    if (!box_set) throw ParamError("positions", "the particles initializer needs a [box] section");
+  }
   std::vector<double> x_, v_, r_, m_;
   std::size_t n_ = 0;
 };

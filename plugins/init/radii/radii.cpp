@@ -22,7 +22,7 @@ class Radii final : public Initializer<D> {
   }
   void apply(InitContext<D>& ctx) override {
     auto& P = ctx.particles;
-    if (P.size() == 0) throw RunError("radii: no particles yet; put it after the initializer that creates them");
+    require_particles(P.size());
     std::vector<double> R = dist_.draw(P.size(), ctx.rng);
     if (normalize_) packing::RadiusDistribution::normalize(R, dist_.mean);
     auto& rad = P.field(fields::radius);
@@ -31,8 +31,15 @@ class Radii final : public Initializer<D> {
     packing::MassRule rule{masses_ == "volume", 1.0, dist_.mean};
     for (std::size_t i = 0; i < P.size(); ++i) P.inv_mass[i] = 1.0 / rule.template mass<D>(R[i]);
   }
+  std::optional<std::size_t> plan(PlanContext<D>& ctx) const override {
+    require_particles(ctx.particles);
+    return 0;
+  }
 
  private:
+  static void require_particles(std::size_t n) {
+    if (n == 0) throw RunError("radii: no particles yet; put it after the initializer that creates them");
+  }
   packing::RadiusDistribution dist_;
   std::string masses_;
   bool normalize_;

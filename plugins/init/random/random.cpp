@@ -12,6 +12,20 @@ class RandomInit final : public Initializer<D> {
     if (p.has("density")) density_ = p.number("density");
   }
   void apply(InitContext<D>& ctx) override {
+    set_box(ctx.box, ctx.box_set);
+    for (std::int64_t n = 0; n < count_; ++n) {
+      Vec<D> x;
+      for (int k = 0; k < D; ++k) x[k] = ctx.rng.uniform() * ctx.box.length(k);
+      ctx.particles.add(x, Vec<D>{}, 1.0 / mass_);
+    }
+  }
+  std::optional<std::size_t> plan(PlanContext<D>& ctx) const override {
+    set_box(ctx.box, ctx.box_set);
+    return static_cast<std::size_t>(count_);
+  }
+
+ private:
+  void set_box(Box<D>& box, bool& box_set) const {
     if (density_ > 0) {  // a cube (square) of the volume count / density
       const double L = std::pow(static_cast<double>(count_) / density_, 1.0 / D);
       Vec<D> l;
@@ -20,19 +34,13 @@ class RandomInit final : public Initializer<D> {
         l[k] = L;
         per[k] = true;
       }
-      ctx.box.set(l, per);
-      ctx.box_set = true;
-    } else if (!ctx.box_set) {
+      box.set(l, per);
+      box_set = true;
+    } else if (!box_set) {
       throw ParamError("density", "give 'density' (it sets the box) or a [box] section");
-    }
-    for (std::int64_t n = 0; n < count_; ++n) {
-      Vec<D> x;
-      for (int k = 0; k < D; ++k) x[k] = ctx.rng.uniform() * ctx.box.length(k);
-      ctx.particles.add(x, Vec<D>{}, 1.0 / mass_);
     }
   }
 
- private:
   std::int64_t count_;
   double mass_;
   double density_ = 0;

@@ -48,7 +48,11 @@ class GslOde final : public Integrator<D> {
   GslOde& operator=(const GslOde&) = delete;
 
   double dt() const override { return dt_; }
-  void setup(const SetupContext<D>& ctx) override { allocate(ctx.particles); }
+  // No particles (`modmd validate` of a large scene, Initializer::plan): GSL refuses a system of
+  // dimension 0; step() allocates once there are particles.
+  void setup(const SetupContext<D>& ctx) override {
+    if (ctx.particles.size() > 0) allocate(ctx.particles);
+  }
 
   void step(StepContext<D>& ctx) override {
     auto& P = ctx.particles;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <array>
+#include <cstdio>
 #include <cstring>
 #include <modmd/memory.hpp>
 #include <modmd/parallel.hpp>
@@ -46,6 +47,21 @@ class CellList final : public NeighbourFinder<D> {
     if (geometry_.name.empty())
       throw ParamError("geometry", "'" + name + "' is not a " + std::to_string(D) + "D cell geometry; choose one of " + known);
     if (cells_mode_) skin_ = 0;  // pairs from the cells at every evaluation: no skin needed
+    check_cell_size(cell_size_);
+  }
+
+  // A cell's stencil holds the cells within the list radius of it: about (2 / cell_size + 1)^D
+  // (cell_size is in units of the one-ring size, so for every geometry). Beyond max_stencil
+  // cells, deriving and walking the stencils costs more than the candidates it saves.
+  static constexpr double max_stencil = 65536;
+  static void check_cell_size(double cell_size) {
+    const double stencil = std::pow(2.0 / cell_size + 1.0, D);
+    if (stencil <= max_stencil) return;
+    const double smallest = std::ceil(2.0 / (std::pow(max_stencil, 1.0 / D) - 1.0) * 1e4) / 1e4;
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "%g gives stencils of about %.3g cells, more than the %g supported in %dD: use "
+                  "cell_size >= %g", cell_size, stencil, max_stencil, D, smallest);
+    throw ParamError("cell_size", msg);
   }
 
   double setup(const SetupContext<D>&, double cutoff) override {
