@@ -1,4 +1,5 @@
-# Whole-program tests of the modmd command line: broken scenes and plugin loading.
+# Whole-program tests of the modmd command line: broken scenes, hostile input files, plugin
+# loading and misbehaving plugins.
 # Drivers run with Debian's python (h5py) and get the modmd binary as their first argument.
 set(MODMD_CLI_PLUGIN_ROOT ${CMAKE_CURRENT_BINARY_DIR}/plugin-dirs)
 add_subdirectory(plugins)
@@ -13,7 +14,10 @@ add_test(NAME cli.plugin-loading
 add_test(NAME cli.bad-plugins
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bad_plugins.py $<TARGET_FILE:modmd>
           --plugin-root ${MODMD_CLI_PLUGIN_ROOT} --work ${CMAKE_CURRENT_BINARY_DIR}/work-bad-plugins)
-set_tests_properties(cli.bad-scenes cli.plugin-loading cli.bad-plugins PROPERTIES TIMEOUT 120)
+add_test(NAME cli.bad-inputs
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.py $<TARGET_FILE:modmd>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/work-bad-inputs)
+set_tests_properties(cli.bad-scenes cli.plugin-loading cli.bad-plugins cli.bad-inputs PROPERTIES TIMEOUT 120)
 add_test(NAME cli.step-times
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/step_times.py $<TARGET_FILE:modmd>
           --work ${CMAKE_CURRENT_BINARY_DIR}/work-step-times)

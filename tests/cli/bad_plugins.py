@@ -3,7 +3,7 @@
 
 The test plugins (tests/cli/plugins/misbehaving.cpp, in --plugin-root/misbehaving and
 --plugin-root/only-3d):
-  misbehaving-force       mode = throw | nan | nan-energy | missing-field, from step at_step on
+  misbehaving-force       mode = throw | nan | nan-energy | missing-field | exit, from step at_step on
   misbehaving-thermostat  mode = throw | nan, from step at_step on
   only-3d                 a force with a 3D factory only, loaded in a 2D scene
 Every case runs `modmd run scene.toml -q -o OUT.h5` in a fresh directory and checks:
@@ -94,7 +94,7 @@ def run_case(args, name, text, code, stderr_res, steps_before=None):
     if r.returncode != code:
         problems.append(f"exit status {r.returncode}, expected {code}")
     for rx in stderr_res:
-        if not re.search(rx, r.stderr):
+        if not re.search(rx, r.stderr, re.M):
             problems.append(f"stderr does not match {rx!r}")
     for bad in ("terminate called", "Aborted", "Segmentation", "core dumped"):
         if bad in r.stderr:
@@ -148,6 +148,9 @@ def main():
              [force, r"step 3\b", "non-finite potential energy"], before3)
     run_case(args, "force-reads-undeclared-field", scene(bad_force("missing-field")), 1,
              [force, r"step 3\b", "'charge'"], before3)
+    # exit(0) inside a plugin during the run: not a success (main's exit hook: status 1)
+    run_case(args, "force-calls-exit", scene(bad_force("exit")), 1,
+             [r"^modmd: error: the process was ended by a call to exit\(\) before the command finished"], before3)
     run_case(args, "thermostat-throws", scene(thermostat=bad_thermostat("throw")), 1,
              [thermo, r"step 3\b", "deliberate failure"], before3)
     run_case(args, "thermostat-nan", scene(thermostat=bad_thermostat("nan")), 1,

@@ -116,11 +116,13 @@ AT_FILE = rf"^{re.escape(SCENE)}: error: "  # whole-file diagnostic: no line exi
 CASES = []
 
 
-def case(name, scene, patterns, code=2, args=(), vcode=None, plugin_dirs=(), min_diags=None, h5=None):
-    """vcode: expected exit status of validate (default: as run). h5: extra check of OUT.h5."""
+def case(name, scene, patterns, code=2, args=(), vcode=None, plugin_dirs=(), min_diags=None, h5=None,
+         max_stderr=None):
+    """vcode: expected exit status of validate (default: as run). h5: extra check of OUT.h5.
+    max_stderr: the most characters stderr may have (a huge input must not make a huge message)."""
     CASES.append(dict(name=name, scene=scene, patterns=patterns, code=code, args=list(args),
                       vcode=code if vcode is None else vcode, plugin_dirs=list(plugin_dirs),
-                      min_diags=min_diags, h5=h5))
+                      min_diags=min_diags, h5=h5, max_stderr=max_stderr))
 
 
 # ---- control: the base scene is valid and runs -----------------------------------------------
@@ -177,6 +179,49 @@ case("choice-balance", s, [at(s, "balance", "value") + r"\[run\]: 'balance' = \"
                            r"fixed, measured"])
 s = edit("[run]", "[box]\nlengths = [10.0, -1.0, 10.0]\n\n[run]")
 case("range-box-length-negative", s, [at(s, "lengths", "value") + r"\[box\]: 'lengths' must be positive"])
+
+# ---- infinities: every float parameter is finite unless its spec allows inf ------------------
+s = edit("dt = 0.005", "dt = inf")
+case("inf-dt", s, [at(s, "dt =", "value") + r"\[integrator\] \(velocity-verlet\): 'dt' must be finite, got inf$"])
+s = edit("cutoff = 2.5", "cutoff = 2.5\nepsilon = inf")
+case("inf-epsilon", s, [at(s, "epsilon", "value") + r"force\[0\] \(lennard-jones\): 'epsilon' must be finite, got inf$"])
+s = edit("trajectory_every = 5", "trajectory_every = 5\ncheckpoint_seconds = inf")
+case("inf-checkpoint-seconds", s, [at(s, "checkpoint_seconds", "value") + r"\[output\]: 'checkpoint_seconds' must be "
+                                   r"finite, got inf$"])
+s = edit("cutoff = 2.5", "cutoff = -inf")
+case("minus-inf-cutoff", s, [at(s, "cutoff", "value") + r"force\[0\] \(lennard-jones\): 'cutoff' must be finite, got -inf$"])
+# [box] lengths = inf used to end in "no box"; the lattice is replaced so that [box] counts
+s = edit('plugin = "lattice"\nlattice = "fcc"\ncells = [4, 4, 4]\ndensity = 0.8\n', 'plugin = "random"\ncount = 10\n')
+s = edit("[run]", "[box]\nlengths = [10.0, inf, 10.0]\n\n[run]", s)
+case("inf-box-length", s, [at(s, "lengths", "value") + r"\[box\]: 'lengths' entries must be finite, got inf$",
+                           r"^modmd: the scene has 1 problem:$"])
+# cell-list's cell_size: refused before any cell is made, with the bound
+s = edit("skin = 0.3", "skin = 0.3\ncell_size = 1e-6")
+case("cell-size-too-small", s, [at(s, "cell_size", "value") + r"\[neighbours\] \(cell-list\): 'cell_size': 1e-06 gives "
+                                r"stencils of about 8e\+18 cells, more than the 65536 supported in 3D: use "
+                                r"cell_size >= 0\.0509$"])
+s = edit('plugin = "only-3d"', 'plugin = "lennard-jones"', BASE_2D) + '\n[neighbours]\nplugin = "cell-list"\ncell_size = 0.005\n'
+case("cell-size-too-small-2d", s, [at(s, "cell_size", "value") + r"\[neighbours\] \(cell-list\): 'cell_size': 0\.005 "
+                                   r"gives stencils of about 1\.61e\+05 cells, more than the 65536 supported in 2D: use "
+                                   r"cell_size >= 0\.0079$"])
+s = edit("skin = 0.3", "skin = 0.3\ncell_size = 0.06")
+case("control-cell-size-above-the-bound", s, [], code=0)
+
+# ---- huge names: cut to 80 characters in every message ---------------------------------------
+LONG = "x" * 1_000_000
+CUT = "x" * 80 + r"\.\.\."
+s = edit('plugin = "lennard-jones"', f'plugin = "{LONG}"')
+case("huge-plugin-name", s, [at(s, LONG[:50], "value") + rf"force\[0\] \({CUT}\): no plugin called '{CUT}' \(looked "
+                             rf"for modmd-{CUT}\.so in: "], max_stderr=3000)
+s = edit("cutoff = 2.5", f"cutoff = 2.5\n{LONG} = 1")
+case("huge-key", s, [at(s, LONG[:50], "key") + rf"force\[0\] \(lennard-jones\): unknown key '{CUT}'; accepted keys: "],
+     max_stderr=3000)
+s = edit('lattice = "fcc"', f'lattice = "{LONG}"')
+case("huge-value", s, [at(s, "lattice =", "value") + rf"init\[0\] \(lattice\): 'lattice' = \"{CUT}\" is not allowed"],
+     max_stderr=3000)
+# (one argument may have at most 128 kB: Linux' MAX_ARG_STRLEN)
+case("huge-set", BASE, [r"^--set " + CUT + r": error: unknown section \[" + CUT + r"\]; sections are: "],
+     args=["--set", LONG[:100_000] + ".a=1"], max_stderr=3000)
 
 # ---- array length, choices -------------------------------------------------------------------
 s = edit("cells = [4, 4, 4]", "cells = [4, 4]")
@@ -267,8 +312,22 @@ for name, opt, msg in [
     ("set-plugin-rejects-value", "init.lattice=square", r"init\[0\] \(lattice\): 'lattice': in 3D use fcc, bcc or sc$"),
     ("set-wrong-kind", "thermostat.plugin=velocity-verlet",
      r"\[thermostat\] \(velocity-verlet\): 'velocity-verlet' is an? integrator plugin, not an? thermostat plugin"),
+    ("set-makes-dt-inf", "integrator.dt=inf", r"\[integrator\] \(velocity-verlet\): 'dt' must be finite, got inf$"),
 ]:
     case(name, BASE, [at_set(opt) + msg], args=["--set", opt])
+# A --set value is exactly one TOML value: what follows it is refused, not dropped. The option
+# is shown with its line breaks as '?'.
+for name, opt, msg in [
+    ("set-trailing-table", "integrator.dt=0.002\n[run]\nsteps = 100000",
+     r"the value must be exactly one TOML value, but more TOML follows it \(defining 'run'\); quote a string that "
+     r"holds line breaks$"),
+    ("set-trailing-key", "run.steps=5\nthreads = 2",
+     r"the value must be exactly one TOML value, but more TOML follows it \(defining 'threads'\)"),
+    ("set-bare-string-across-lines", "output.author=a b\nc d",
+     r"the value is not TOML and spans several lines: give one TOML value \(quote a string\)$"),
+]:
+    case(name, BASE, [at_set(opt.replace("\n", "?")) + msg], args=["--set", opt])
+case("control-set-one-value-with-comment", BASE, [], code=0, args=["--set", "integrator.dt=0.004 # smaller"])
 
 # ---- non-finite values during a run: exit 1, the file is left incomplete ---------------------
 RANDOM_LJ = """\
@@ -331,7 +390,7 @@ case("nonfinite-stiff-trap-step-0", s,
 
 
 # ---- driver ----------------------------------------------------------------------------------
-DIAG_LINE = re.compile(rf"^({re.escape(SCENE)}(:\d+:\d+)?|--set \S*): error: ", re.M)
+DIAG_LINE = re.compile(rf"^({re.escape(SCENE)}(:\d+:\d+)?|--set .*?): error: ", re.M)
 HEADER = re.compile(r"^modmd: the scene has (\d+) problems?:$", re.M)
 
 
@@ -368,6 +427,9 @@ def check_case(c, modmd, work, base_env):
             for p in c["patterns"]:
                 if not re.search(p, r.stderr, re.M):
                     problems.append(f"{tag} stderr does not match {p!r}")
+        if c["max_stderr"] is not None and len(r.stderr) > c["max_stderr"]:
+            problems.append(f"{tag} stderr has {len(r.stderr)} characters, at most {c['max_stderr']} expected")
+            r.stderr = r.stderr[:c["max_stderr"]] + "..."
         if want == 2:
             m = HEADER.search(r.stderr)
             n = len(DIAG_LINE.findall(r.stderr))

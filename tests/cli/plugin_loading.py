@@ -9,7 +9,10 @@ The test plugins (tests/cli/plugins/) each live in their own directory under --p
   renamed/  modmd-renamed.so       the same source, manifest name 'dup-force'
   broken/   modmd-broken.so        not an ELF file;  modmd-nosym.so: a .so without modmd symbols
   only-3d/  modmd-only-3d.so       a do-nothing force with a 3D factory only
-A test puts exactly the directories it needs into MODMD_PLUGIN_PATH (or [plugins] path).
+  hostile/  modmd-hostile-{crash,abort,hang,exit}.so  forces whose static initializer raises
+                                   SIGSEGV, aborts, sleeps until killed or calls exit(0)
+A test puts exactly the directories it needs into MODMD_PLUGIN_PATH (or [plugins] path, or
+--plugin-path). MODMD_PLUGIN_TIMEOUT is 2 s for every command, so a hanging plugin costs 2 s.
 
 Usage: plugin_loading.py MODMD --plugin-root DIR --work DIR --abi-header core/include/modmd/abi.hpp
 Run by Debian's /usr/bin/python3 (it has h5py).
@@ -106,6 +109,7 @@ class Case:
         shutil.rmtree(self.cwd, ignore_errors=True)
         os.makedirs(self.cwd)
         self.env = dict(ctx.env)
+        self.env["MODMD_PLUGIN_TIMEOUT"] = str(HANG_TIMEOUT)
         if path_dirs:
             self.env["MODMD_PLUGIN_PATH"] = ":".join(ctx.dir(d) for d in path_dirs)
         self.problems = []
@@ -170,6 +174,7 @@ class Case:
 
 
 CASES = []
+HANG_TIMEOUT = 2  # seconds, MODMD_PLUGIN_TIMEOUT
 
 
 def case(fn):
@@ -394,6 +399,108 @@ def plugins_lists_path_plugins_by_kind(ctx):
     c.expect(c.cmd("describe", "dup-force"), 0, stdout=[r"^dup-force \(force plugin, version 0\.1, dimensions 2,3\)",
                                                        r"^\s+strength\s+float\s"])
     c.expect(c.cmd("describe", "no-such-plugin"), 2, [r"no plugin called 'no-such-plugin'"])
+    return c
+
+
+# ---- plugins that crash, abort, hang or exit while loaded -----------------------------------
+HOSTILE = {  # name -> what the failure must say
+    "hostile-crash": r"crashed while being loaded \(signal 11: Segmentation fault\)",
+    "hostile-abort": r"crashed while being loaded \(signal 6: Aborted\)",
+    "hostile-hang": rf"did not finish loading within {HANG_TIMEOUT} s \(MODMD_PLUGIN_TIMEOUT\); the process was killed",
+    "hostile-exit": r"ended the process while being loaded \(it called exit\(\)\)",
+}
+
+
+def hostile_message(ctx, name):
+    return re.escape(ctx.file("hostile", name)) + ": " + HOSTILE[name] + "$"
+
+
+@case
+def plugins_lists_around_hostile_plugins(ctx):
+    """`modmd plugins` lists every good plugin and warns about each hostile one, naming its file."""
+    c = Case(ctx, "plugins-lists-around-hostile-plugins", ["hostile", "dup-a"])
+    r = c.cmd("plugins")
+    c.expect(r, 0, [r"^modmd: warning: " + hostile_message(ctx, n) for n in HOSTILE],
+             [r"^dup-force\s+force\s", r"^lennard-jones\s+force\s", r"^thermo\s+analyzer\s"],
+             not_stdout=[r"^hostile-"])
+    if r is not None:  # the good plugins after the hostile ones in the listing are there too
+        rows = plugins_table_rows(r.stdout)
+        missing = [n for n in ctx.builtin_names + ["dup-force"] if n not in rows]
+        if missing:
+            c.problems.append(f"modmd plugins: no row for {missing}")
+    return c
+
+
+@case
+def describe_hostile_plugins(ctx):
+    c = Case(ctx, "describe-hostile-plugins", ["hostile", "dup-a"])
+    for n in HOSTILE:
+        c.expect(c.cmd("describe", n), 2, [r"^modmd: " + hostile_message(ctx, n)], not_stdout=[r"\S"])
+    c.expect(c.cmd("describe", "dup-force"), 0, stdout=[r"^dup-force \(force plugin, version 0\.1"])
+    return c
+
+
+@case
+def unknown_plugin_name_with_hostile_plugins_around(ctx):
+    """The list of available plugins in the message is made around the hostile ones."""
+    c = Case(ctx, "unknown-plugin-name-with-hostile-plugins", ["hostile", "dup-a"])
+    c.write(scene_with(force("no-such-force")))
+    c.run_and_validate(2, [c.at('"no-such-force"') + r"force\[1\] \(no-such-force\): no plugin called 'no-such-force'",
+                           r"^  available force plugins: (?=.*\bdup-force\b)(?=.*\blennard-jones\b)(?!.*\bhostile-)"])
+    return c
+
+
+@case
+def run_with_a_plugin_that_exits_while_loaded(ctx):
+    """exit(0) in a plugin's static initializer during run or validate: status 2, the file named."""
+    c = Case(ctx, "run-with-a-plugin-that-exits-while-loaded", ["hostile"])
+    c.write(scene_with(force("hostile-exit")))
+    msg = (r"^modmd: error: " + re.escape(ctx.file("hostile", "hostile-exit")) +
+           r": the plugin ended the process while it was being loaded \(it called exit\(\)\)")
+    c.run_and_validate(2, [msg])
+    return c
+
+
+@case
+def run_with_a_plugin_that_crashes_while_loaded(ctx):
+    """A crash in the modmd process cannot be caught, but it is never a success."""
+    c = Case(ctx, "run-with-a-plugin-that-crashes-while-loaded", ["hostile"])
+    for n, sig in (("hostile-crash", 11), ("hostile-abort", 6)):
+        c.write(scene_with(force(n)))
+        r = c.cmd("run", SCENE, "-q", "-o", OUT)
+        if r is not None and r.returncode != -sig:
+            c.problems.append(f"run with {n}: exit status {r.returncode}, expected death by signal {sig}")
+        c.complete(0)
+    return c
+
+
+# ---- --plugin-path, describe --scene, and where a missing plugin was looked for ---------------
+@case
+def plugin_path_option(ctx):
+    c = Case(ctx, "plugin-path-option")
+    d = ctx.dir("dup-a")
+    c.expect(c.cmd("plugins", "--plugin-path", d, "--kind", "force"), 0,
+             stdout=[r"^dup-force\s+force\s+2,3\s+0\.1\s.*" + re.escape(ctx.file("dup-a", "dup-force")) + "$"])
+    c.expect(c.cmd("plugins", "--kind", "force"), 0, not_stdout=[r"^dup-force\s"])
+    c.expect(c.cmd("describe", "dup-force", "--plugin-path", d), 0,
+             stdout=[r"^dup-force \(force plugin, version 0\.1, dimensions 2,3\)", r"^\s+strength\s+float\s"])
+    # the scene's [plugins] path, relative to the scene file
+    rel = os.path.relpath(d, c.cwd)
+    c.write(f'[plugins]\npath = ["{rel}"]\n')
+    c.expect(c.cmd("describe", "dup-force", "--scene", SCENE), 0, stdout=[r"^dup-force \(force plugin"])
+    # not found: the directories looked in and MODMD_PLUGIN_PATH are named
+    c.expect(c.cmd("describe", "dup-force"), 2,
+             [r"^modmd: no plugin called 'dup-force' \(looked for modmd-dup-force\.so in: " + ctx.builtin_re + r"\)$",
+              r"^  MODMD_PLUGIN_PATH is not set; add the directory of modmd-dup-force\.so to it"])
+    c.env["MODMD_PLUGIN_PATH"] = ctx.dir("abi")
+    c.expect(c.cmd("describe", "dup-force", "--plugin-path", ctx.dir("broken")), 2,
+             [r"looked for modmd-dup-force\.so in: " + ctx.builtin_re + ", " + re.escape(ctx.dir("abi")) + ", " +
+              re.escape(ctx.dir("broken")) + r"\)$",
+              r"^  MODMD_PLUGIN_PATH is \"" + re.escape(ctx.dir("abi")) + r"\";"])
+    # a broken [plugins] section is reported like in any scene
+    c.write('[plugins]\npath = "not-an-array"\n')
+    c.expect(c.cmd("describe", "dup-force", "--scene", SCENE), 2,
+             [rf"^{re.escape(SCENE)}:2:\d+: error: \[plugins\]: 'path' must be an array of strings"])
     return c
 
 

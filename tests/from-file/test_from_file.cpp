@@ -484,3 +484,131 @@ TEST_CASE("H5MD from another writer: variable-length boundary, edges matrix, tim
                        "entry [1, 0] = 0.5)") != std::string::npos,
                 e);
 }
+
+namespace {
+// An H5MD file with a periodic 10 x 10 x 10 box and a position series (2 frames of 2 particles)
+// whose value has the HDF5 type `value_type` and whose step dataset is `step_type` with
+// `steps` entries (0: no step dataset; -1: a scalar step interval of 10).
+void write_series(const char* name, hid_t value_type, hid_t step_type, int steps,
+                  const std::vector<double>& x = {1, 2, 3, 4, 5, 6, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5},
+                  const std::vector<std::int32_t>& image = {}) {
+  hid_t f = H5Fcreate(name, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  hid_t box = H5Gcreate2(f, "particles/all/box", lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t pos = H5Gcreate2(f, "particles/all/position", lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  H5Pclose(lcpl);
+  {
+    const int d = 3;
+    hid_t s = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(box, "dimension", H5T_NATIVE_INT, s, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_INT, &d);
+    H5Aclose(a);
+    H5Sclose(s);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, 8);
+    const hsize_t n = 3;
+    s = H5Screate_simple(1, &n, nullptr);
+    a = H5Acreate2(box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, t, "periodicperiodicperiodic");
+    H5Aclose(a);
+    H5Sclose(s);
+    H5Tclose(t);
+  }
+  auto dataset = [](hid_t g, const char* n, hid_t type, std::vector<hsize_t> dims, hid_t mem, const void* data) {
+    hid_t s = dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    hid_t d = H5Dcreate2(g, n, type, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Dwrite(d, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+    H5Dclose(d);
+    H5Sclose(s);
+  };
+  const double edges[3] = {10, 10, 10};
+  dataset(box, "edges", H5T_NATIVE_DOUBLE, {3}, H5T_NATIVE_DOUBLE, edges);
+  dataset(pos, "value", value_type, {2, 2, 3}, H5T_NATIVE_DOUBLE, x.data());
+  const std::vector<double> step_values{0, 10, 20};
+  if (steps > 0)
+    dataset(pos, "step", step_type, {static_cast<hsize_t>(steps)}, H5T_NATIVE_DOUBLE, step_values.data());
+  if (steps < 0) dataset(pos, "step", step_type, {}, H5T_NATIVE_DOUBLE, &step_values[1]);
+  if (!image.empty()) {
+    hid_t all = H5Gopen2(f, "particles/all", H5P_DEFAULT);
+    dataset(all, "image", H5T_NATIVE_INT32, {2, 3}, H5T_NATIVE_INT32, image.data());
+    H5Gclose(all);
+  }
+  H5Gclose(pos);
+  H5Gclose(box);
+  H5Fclose(f);
+}
+}  // namespace
+
+TEST_CASE("H5MD: data types and the step dataset are checked, not converted") {
+  SUBCASE("control: float positions, integer steps, one per frame") {
+    write_series("good.h5", H5T_NATIVE_FLOAT, H5T_NATIVE_INT64, 2);
+    Loaded<3> l(from_file_scene(3, "good.h5", "frame = 0\n"));
+    CHECK(l.p().x[1] == Vec<3>{4, 5, 6});
+    write_series("interval.h5", H5T_NATIVE_DOUBLE, H5T_NATIVE_INT32, -1);
+    CHECK(Loaded<3>(from_file_scene(3, "interval.h5")).p().x[0] == Vec<3>{1.5, 2.5, 3.5});
+  }
+  SUBCASE("int32 positions") {
+    write_series("int-pos.h5", H5T_NATIVE_INT32, H5T_NATIVE_INT64, 2);
+    const std::string e = error_of<3>(from_file_scene(3, "int-pos.h5"));
+    CHECK_MESSAGE(e.find("<test scene>:6:") != std::string::npos, e);
+    CHECK_MESSAGE(e.find("'path': int-pos.h5: /particles/all/position/value holds integers; expected floating-point "
+                         "numbers") != std::string::npos,
+                  e);
+  }
+  SUBCASE("float steps") {
+    write_series("float-steps.h5", H5T_NATIVE_DOUBLE, H5T_NATIVE_DOUBLE, 2);
+    const std::string e = error_of<3>(from_file_scene(3, "float-steps.h5"));
+    CHECK_MESSAGE(e.find("float-steps.h5: /particles/all/position/step holds floating-point numbers; expected "
+                         "integers") != std::string::npos,
+                  e);
+    write_series("float-interval.h5", H5T_NATIVE_DOUBLE, H5T_NATIVE_DOUBLE, -1);
+    CHECK(error_of<3>(from_file_scene(3, "float-interval.h5")).find("/step holds floating-point numbers") !=
+          std::string::npos);
+  }
+  SUBCASE("a step dataset shorter or longer than the frames") {
+    for (const int n : {1, 3}) {
+      CAPTURE(n);
+      write_series("steps.h5", H5T_NATIVE_DOUBLE, H5T_NATIVE_INT64, n);
+      const std::string e = error_of<3>(from_file_scene(3, "steps.h5"));
+      CHECK_MESSAGE(e.find("steps.h5: /particles/all/position/step has " + std::to_string(n) +
+                           " entries but /particles/all/position/value has 2 frames; a time series has one step per "
+                           "frame") != std::string::npos,
+                    e);
+    }
+  }
+}
+
+TEST_CASE("positions outside the box: refused, or wrapped with wrap = true (image counters count the crossings)") {
+  const char* header = "Lattice=\"10 0 0 0 10 0 0 0 10\" Properties=species:S:1:pos:R:3 pbc=\"T T F\"";
+  write("out.xyz", std::string("3\n") + header + "\nA 1 1 1\nA -3 12 5\nA 5 5 25\n");
+  const std::string e = error_of<3>(from_file_scene(3, "out.xyz"));
+  CHECK_MESSAGE(e.find("<test scene>:6:") != std::string::npos, e);
+  CHECK_MESSAGE(e.find("'path': out.xyz:4: particle 1 is outside the box: x = -3 is not in [0, 10) (a periodic axis); "
+                       "set wrap = true to wrap positions into the box") != std::string::npos,
+                e);
+  // wrapped, with the image counters of a scene that keeps them; z is not periodic: kept
+  Loaded<3> l(from_file_scene(3, "out.xyz", "wrap = true\n[output]\ntrajectory_every = 1\n"), "unused.h5");
+  REQUIRE(l.p().has_image());
+  CHECK(l.p().x[1] == Vec<3>{7, 2, 5});
+  CHECK(l.p().image[1] == IVec<3>{-1, 1, 0});
+  CHECK(l.p().x[2] == Vec<3>{5, 5, 25});
+  CHECK(l.p().image[0] == IVec<3>{});
+
+  write("far.xyz", std::string("1\n") + header + "\nA 1 1e17 1\n");
+  const std::string far = error_of<3>(from_file_scene(3, "far.xyz", "wrap = true\n"));
+  CHECK_MESSAGE(far.find("far.xyz:3: particle 0: y = 1e+17 is 1e+16 box lengths from the box, too far to wrap (its "
+                         "image counter would overflow)") != std::string::npos,
+                far);
+
+  // H5MD: the file's image counters are kept and adjusted
+  write_series("out.h5", H5T_NATIVE_DOUBLE, H5T_NATIVE_INT64, 0, {1, 2, 3, 4, 5, 6, 1, 2, 3, 14, 5, -0.5}, {2, 0, 0, 0, 3, 0});
+  const std::string eh = error_of<3>(from_file_scene(3, "out.h5"));
+  CHECK_MESSAGE(eh.find("out.h5: /particles/all/position frame 1, row 1: particle 1 is outside the box: x = 14 is not "
+                        "in [0, 10)") != std::string::npos,
+                eh);
+  Loaded<3> h(from_file_scene(3, "out.h5", "wrap = true\n[output]\ntrajectory_every = 1\n"), "unused.h5");
+  CHECK(h.p().x[1] == Vec<3>{4, 5, 9.5});
+  CHECK(h.p().image[1] == IVec<3>{1, 3, -1});
+  CHECK(h.p().image[0] == IVec<3>{2, 0, 0});
+}

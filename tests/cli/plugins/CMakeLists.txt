@@ -28,11 +28,23 @@ set_target_properties(modmd-cli-nosym PROPERTIES OUTPUT_NAME modmd-nosym PREFIX 
 modmd_add_plugin(NAME only-3d SOURCES only_3d.cpp OUTPUT_DIRECTORY ${root}/only-3d)
 
 # Deliberately bad plugins (tests/cli/bad_plugins.py): a force and a thermostat that throw,
-# return NaN or read a field they did not declare, from a chosen step on.
+# return NaN, read a field they did not declare or (the force) call exit(0), from a chosen step on.
 modmd_add_plugin(NAME misbehaving-force SOURCES misbehaving.cpp OUTPUT_DIRECTORY ${root}/misbehaving)
 modmd_add_plugin(NAME misbehaving-thermostat SOURCES misbehaving.cpp OUTPUT_DIRECTORY ${root}/misbehaving)
 target_compile_definitions(modmd-plugin-misbehaving-thermostat PRIVATE MODMD_MISBEHAVING_THERMOSTAT)
 
+# Plugins that crash, abort, hang or call exit(0) while their library is loaded (a static
+# initializer), all in one directory: tests/cli/plugin_loading.py lists and describes around
+# them and runs scenes that name them.
+set(hostile_targets "")
+set(hostile_number 1)
+foreach(mode crash abort hang exit)
+  modmd_add_plugin(NAME hostile-${mode} SOURCES hostile.cpp OUTPUT_DIRECTORY ${root}/hostile)
+  target_compile_definitions(modmd-plugin-hostile-${mode} PRIVATE MODMD_HOSTILE=${hostile_number})
+  list(APPEND hostile_targets modmd-plugin-hostile-${mode})
+  math(EXPR hostile_number "${hostile_number} + 1")
+endforeach()
+
 add_custom_target(modmd-cli-test-plugins DEPENDS modmd-plugin-abi-mismatch modmd-plugin-dup-force
   modmd-plugin-dup-force-copy modmd-plugin-renamed modmd-cli-nosym modmd-plugin-only-3d
-  modmd-plugin-misbehaving-force modmd-plugin-misbehaving-thermostat)
+  modmd-plugin-misbehaving-force modmd-plugin-misbehaving-thermostat ${hostile_targets})

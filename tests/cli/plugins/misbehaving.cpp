@@ -5,8 +5,10 @@
 //                                  "nan-energy"     compute returns a NaN energy when asked for one
 //                                  "missing-field"  declares no requirements but reads the
 //                                                   per-particle field "charge", which nobody provides
+//                                  "exit"           compute calls exit(0)
 //   misbehaving-thermostat  mode = "throw" | "nan"  apply throws / sets a NaN velocity
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <modmd/plugin.hpp>
 #include <stdexcept>
@@ -28,6 +30,7 @@ class MisbehavingForce final : public Force<D> {
       const auto& q = ctx.particles.field("charge");  // not declared in requirements()
       if (!q.empty()) ctx.particles.f[0][0] += q[0];
     }
+    if (mode_ == "exit") std::exit(0);
   }
 
  private:
@@ -60,8 +63,8 @@ MODMD_PLUGIN(PluginManifest{"misbehaving-thermostat", Kind::Thermostat, "0.1",
                             factory2<MisbehavingThermostat>(), factory3<MisbehavingThermostat>()})
 #else
 MODMD_PLUGIN(PluginManifest{"misbehaving-force", Kind::Force, "0.1",
-                            "test plugin: a force that throws, returns NaN or reads an undeclared field",
-                            {param_string("mode", "throw", "how to misbehave", {"throw", "nan", "nan-energy", "missing-field"}),
+                            "test plugin: a force that throws, returns NaN, reads an undeclared field or calls exit(0)",
+                            {param_string("mode", "throw", "how to misbehave", {"throw", "nan", "nan-energy", "missing-field", "exit"}),
                              param_int("at_step", 3, "first step that misbehaves (0: the initial force evaluation)", 0)},
                             factory2<MisbehavingForce>(), factory3<MisbehavingForce>()})
 #endif
