@@ -380,9 +380,12 @@ int run_compare() {
   Base base;
   base.path = A.scene;
   try {
-    base.tbl = toml::parse_file(A.scene);
+    base.tbl = toml::parse(read_scene_file(A.scene), A.scene);
   } catch (const toml::parse_error& e) {
     std::fprintf(stderr, "modmd: %s: %s\n", A.scene.c_str(), e.what());
+    return 2;
+  } catch (const SceneError& e) {  // not a regular file, too long
+    std::fprintf(stderr, "modmd: %s", e.what());
     return 2;
   }
   // The scene's own integrator and run length give the defaults.

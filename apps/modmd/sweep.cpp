@@ -35,6 +35,7 @@
 #include <modmd/error.hpp>
 #include <modmd/h5md.hpp>
 #include <modmd/observables.hpp>
+#include <modmd/scene.hpp>
 
 #include "h5_table.hpp"
 
@@ -238,9 +239,11 @@ struct Sweep {
 Sweep load_sweep(const SweepArgs& a) {
   toml::table doc;
   try {
-    doc = toml::parse_file(a.file);
+    doc = toml::parse(read_scene_file(a.file), a.file);
   } catch (const toml::parse_error& e) {
     throw RunError(fmt::format("{}:{}:{}: {}", a.file, e.source().begin.line, e.source().begin.column, e.description()));
+  } catch (const SceneError& e) {  // not a regular file, too long
+    throw RunError(e.diagnostics.front().where + ": " + e.diagnostics.front().message);
   }
   Sweep s;
   const fs::path dir = fs::absolute(a.file).parent_path();

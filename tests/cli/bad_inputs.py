@@ -28,38 +28,18 @@ import time
 
 import h5py
 
+from bad_scenes import SCENE, at, edit
+from cli_common import run_cases
+
 TIMEOUT = 20  # seconds per command; a blocked reader fails the case
 FAILURES = []
 
-LJ = """\
-[[init]]
-plugin = "{init}"
-{init_keys}
-
-[neighbours]
-plugin = "cell-list"
-
-[[force]]
-plugin = "lennard-jones"
-
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.005
-
-[[analyzer]]
-plugin = "thermo"
-every = 5
-
-[output]
-trajectory_every = 5
-
-[run]
-steps = 10
-"""
+LATTICE = 'plugin = "lattice"\nlattice = "fcc"\ncells = [4, 4, 4]\ndensity = 0.8\n'
 
 
 def scene(init, init_keys):
-    return LJ.format(init=init, init_keys=init_keys)
+    """bad_scenes.py's valid LJ scene with another [[init]] entry."""
+    return edit(LATTICE, f'plugin = "{init}"\n{init_keys}\n')
 
 
 class Case:
@@ -138,8 +118,8 @@ def not_regular(what):
 @case
 def fifo_scene(args):
     c = Case(args, "fifo-scene")
-    os.mkfifo(c.path("scene.toml"))  # nobody ever writes to it: opening it to read would block
-    c.run_and_validate("scene.toml", 2, [r"^scene\.toml: error: " + not_regular("a FIFO (named pipe)")])
+    os.mkfifo(c.path(SCENE))  # nobody ever writes to it: opening it to read would block
+    c.run_and_validate(SCENE, 2, [r"^scene\.toml: error: " + not_regular("a FIFO (named pipe)")])
     return c
 
 
@@ -153,17 +133,17 @@ def device_scene(args):
 @case
 def directory_scene(args):
     c = Case(args, "directory-scene")
-    os.mkdir(c.path("scene.toml"))
-    c.run_and_validate("scene.toml", 2, [r"^scene\.toml: error: " + not_regular("a directory")])
+    os.mkdir(c.path(SCENE))
+    c.run_and_validate(SCENE, 2, [r"^scene\.toml: error: " + not_regular("a directory")])
     return c
 
 
 @case
 def oversized_scene(args):
     c = Case(args, "oversized-scene")
-    with open(c.path("scene.toml"), "wb") as f:
+    with open(c.path(SCENE), "wb") as f:
         f.truncate(17 << 20)  # a sparse regular file of 17 MiB
-    c.run_and_validate("scene.toml", 2, [r"^scene\.toml: error: cannot read the scene file: is 17825792 bytes long; "
+    c.run_and_validate(SCENE, 2, [r"^scene\.toml: error: cannot read the scene file: is 17825792 bytes long; "
                                          r"the limit is 16777216 bytes$"])
     return c
 
@@ -173,10 +153,11 @@ def fifo_from_file(args):
     c = Case(args, "fifo-from-file")
     for name in ("conf.xyz", "conf.h5"):
         os.mkfifo(c.path(name))
-        c.write("scene.toml", scene("from-file", f'path = "{name}"'))
-        c.run_and_validate("scene.toml", 2, [r"^scene\.toml:3:8: error: init\[0\] \(from-file\): 'path': cannot open "
-                                             rf"'{re.escape(name)}' \(relative to the working directory .*\): is a "
-                                             r"FIFO \(named pipe\), not a regular file$"])
+        text = scene("from-file", f'path = "{name}"')
+        c.write(SCENE, text)
+        c.run_and_validate(SCENE, 2, [at(text, "path", "value") + r"init\[0\] \(from-file\): 'path': cannot open "
+                                      rf"'{re.escape(name)}' \(relative to the working directory .*\): is a FIFO "
+                                      r"\(named pipe\), not a regular file$"])
     return c
 
 
@@ -218,10 +199,11 @@ def xyz_positions_outside_the_box(args):
     c = Case(args, "xyz-positions-outside-the-box")
     # far outside: wrapped, 1e17 would be any point of the box (it was E = 4e20 per particle)
     c.write("far.xyz", f"3\n{XYZ}\nA 1 1 1\nA 5 5 5\nA 1e17 2 2\n")
-    c.write("scene.toml", scene("from-file", 'path = "far.xyz"'))
-    c.run_and_validate("scene.toml", 2, [r"^scene\.toml:3:8: error: init\[0\] \(from-file\): 'path': far\.xyz:5: "
-                                         r"particle 2 is outside the box: x = 1e\+17 is not in \[0, 10\) \(a periodic "
-                                         r"axis\); set wrap = true to wrap positions into the box$"])
+    text = scene("from-file", 'path = "far.xyz"')
+    c.write(SCENE, text)
+    c.run_and_validate(SCENE, 2, [at(text, "path", "value") + r"init\[0\] \(from-file\): 'path': far\.xyz:5: "
+                                  r"particle 2 is outside the box: x = 1e\+17 is not in \[0, 10\) \(a periodic axis\); "
+                                  r"set wrap = true to wrap positions into the box$"])
     c.write("wrap.toml", scene("from-file", 'path = "far.xyz"\nwrap = true'))
     c.run_and_validate("wrap.toml", 2, [r"far\.xyz:5: particle 2: x = 1e\+17 is 1e\+16 box lengths from the box, too "
                                         r"far to wrap \(its image counter would overflow\)$"])
@@ -252,19 +234,7 @@ def main():
     args.modmd = os.path.abspath(args.modmd)
     shutil.rmtree(args.work, ignore_errors=True)
     os.makedirs(args.work)
-    passed = failed = 0
-    for fn in CASES:
-        c = fn(args)
-        if c.problems:
-            failed += 1
-            print(f"FAIL {c.name}")
-            for p in c.problems:
-                print(f"     {p}")
-        else:
-            passed += 1
-            print(f"ok   {c.name}")
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return run_cases(CASES, args)
 
 
 if __name__ == "__main__":

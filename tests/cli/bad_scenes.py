@@ -19,8 +19,11 @@ import re
 import shutil
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import h5py
+
+from cli_common import run_cases
 
 SCENE = "scene.toml"
 OUT = "OUT.h5"
@@ -181,15 +184,15 @@ s = edit("[run]", "[box]\nlengths = [10.0, -1.0, 10.0]\n\n[run]")
 case("range-box-length-negative", s, [at(s, "lengths", "value") + r"\[box\]: 'lengths' must be positive"])
 
 # ---- infinities: every float parameter is finite unless its spec allows inf ------------------
-s = edit("dt = 0.005", "dt = inf")
-case("inf-dt", s, [at(s, "dt =", "value") + r"\[integrator\] \(velocity-verlet\): 'dt' must be finite, got inf$"])
-s = edit("cutoff = 2.5", "cutoff = 2.5\nepsilon = inf")
-case("inf-epsilon", s, [at(s, "epsilon", "value") + r"force\[0\] \(lennard-jones\): 'epsilon' must be finite, got inf$"])
-s = edit("trajectory_every = 5", "trajectory_every = 5\ncheckpoint_seconds = inf")
-case("inf-checkpoint-seconds", s, [at(s, "checkpoint_seconds", "value") + r"\[output\]: 'checkpoint_seconds' must be "
-                                   r"finite, got inf$"])
-s = edit("cutoff = 2.5", "cutoff = -inf")
-case("minus-inf-cutoff", s, [at(s, "cutoff", "value") + r"force\[0\] \(lennard-jones\): 'cutoff' must be finite, got -inf$"])
+for name, old, new, key, label in [
+    ("inf-dt", "dt = 0.005", "dt = inf", "dt", r"\[integrator\] \(velocity-verlet\)"),
+    ("inf-epsilon", "cutoff = 2.5", "cutoff = 2.5\nepsilon = inf", "epsilon", r"force\[0\] \(lennard-jones\)"),
+    ("inf-checkpoint-seconds", "trajectory_every = 5", "trajectory_every = 5\ncheckpoint_seconds = inf",
+     "checkpoint_seconds", r"\[output\]"),
+    ("minus-inf-cutoff", "cutoff = 2.5", "cutoff = -inf", "cutoff", r"force\[0\] \(lennard-jones\)"),
+]:
+    s = edit(old, new)
+    case(name, s, [at(s, key + " =", "value") + label + rf": '{key}' must be finite, got {new.split()[-1]}$"])
 # [box] lengths = inf used to end in "no box"; the lattice is replaced so that [box] counts
 s = edit('plugin = "lattice"\nlattice = "fcc"\ncells = [4, 4, 4]\ndensity = 0.8\n', 'plugin = "random"\ncount = 10\n')
 s = edit("[run]", "[box]\nlengths = [10.0, inf, 10.0]\n\n[run]", s)
@@ -487,19 +490,9 @@ def main():
     shutil.rmtree(ARGS.work, ignore_errors=True)
     os.makedirs(ARGS.work)
     base_env = {k: v for k, v in os.environ.items() if k != "MODMD_PLUGIN_PATH"}
-    passed = failed = 0
-    for c in CASES:
-        problems = check_case(c, modmd, ARGS.work, base_env)
-        if problems:
-            failed += 1
-            print(f"FAIL {c['name']}")
-            for p in problems:
-                print(f"     {p}")
-        else:
-            passed += 1
-            print(f"ok   {c['name']}")
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
+    checks = [lambda _, c=c: SimpleNamespace(name=c["name"], problems=check_case(c, modmd, ARGS.work, base_env))
+              for c in CASES]
+    return run_cases(checks, None)
 
 
 if __name__ == "__main__":

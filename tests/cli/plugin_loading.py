@@ -26,6 +26,8 @@ import sys
 
 import h5py
 
+from cli_common import run_cases
+
 SCENE = "scene.toml"
 OUT = "OUT.h5"
 
@@ -513,19 +515,7 @@ def main():
     ctx = Ctx(ap.parse_args())
     shutil.rmtree(ctx.work, ignore_errors=True)
     os.makedirs(ctx.work)
-    passed = failed = 0
-    for fn in CASES:
-        c = fn(ctx)
-        if c.problems:
-            failed += 1
-            print(f"FAIL {c.name}")
-            for p in c.problems:
-                print(f"     {p}")
-        else:
-            passed += 1
-            print(f"ok   {c.name}")
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return run_cases(CASES, ctx)
 
 
 if __name__ == "__main__":

@@ -416,15 +416,27 @@ TEST_CASE("H5MD with a time-independent box (edges dataset) and non-periodic axe
 namespace {
 // A file as other H5MD writers (h5py) produce it: variable-length boundary strings, a D x D
 // edges matrix, a time-independent id dataset, a position series without step.
-void write_foreign(const char* name, double off_diagonal) {
-  hid_t f = H5Fcreate(name, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-  H5Pset_create_intermediate_group(lcpl, 1);
-  hid_t box = H5Gcreate2(f, "particles/all/box", lcpl, H5P_DEFAULT, H5P_DEFAULT);
-  hid_t pos = H5Gcreate2(f, "particles/all/position", lcpl, H5P_DEFAULT, H5P_DEFAULT);
-  H5Pclose(lcpl);
-  hid_t all = H5Gopen2(f, "particles/all", H5P_DEFAULT);
-  {
+// A dataset `n` of file type `type` and shape `dims` (none: a scalar) under g, from `data` of
+// memory type `mem`.
+void dataset(hid_t g, const char* n, hid_t type, std::vector<hsize_t> dims, hid_t mem, const void* data) {
+  hid_t s = dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+  hid_t d = H5Dcreate2(g, n, type, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(d, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(d);
+  H5Sclose(s);
+}
+
+// A new 3D H5MD file with the groups /particles/all/box (its dimension attribute set) and
+// /particles/all/position; the caller closes all four.
+struct H5mdSkeleton {
+  hid_t file, all, box, position;
+  explicit H5mdSkeleton(const char* name) : file(H5Fcreate(name, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT)) {
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    box = H5Gcreate2(file, "particles/all/box", lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    position = H5Gcreate2(file, "particles/all/position", lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    H5Pclose(lcpl);
+    all = H5Gopen2(file, "particles/all", H5P_DEFAULT);
     const int d = 3;
     hid_t s = H5Screate(H5S_SCALAR);
     hid_t a = H5Acreate2(box, "dimension", H5T_NATIVE_INT, s, H5P_DEFAULT, H5P_DEFAULT);
@@ -432,6 +444,19 @@ void write_foreign(const char* name, double off_diagonal) {
     H5Aclose(a);
     H5Sclose(s);
   }
+  ~H5mdSkeleton() {
+    H5Gclose(all);
+    H5Gclose(position);
+    H5Gclose(box);
+    H5Fclose(file);
+  }
+  H5mdSkeleton(const H5mdSkeleton&) = delete;
+  H5mdSkeleton& operator=(const H5mdSkeleton&) = delete;
+};
+
+void write_foreign(const char* name, double off_diagonal) {
+  const H5mdSkeleton h(name);
+  const hid_t box = h.box;
   {
     hid_t t = H5Tcopy(H5T_C_S1);
     H5Tset_size(t, H5T_VARIABLE);
@@ -444,23 +469,12 @@ void write_foreign(const char* name, double off_diagonal) {
     H5Sclose(s);
     H5Tclose(t);
   }
-  auto dataset = [](hid_t g, const char* n, hid_t type, std::vector<hsize_t> dims, const void* data) {
-    hid_t s = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-    hid_t d = H5Dcreate2(g, n, type, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-    H5Dclose(d);
-    H5Sclose(s);
-  };
   const double edges[9] = {7, 0, 0, off_diagonal, 8, 0, 0, 0, 9};
-  dataset(box, "edges", H5T_NATIVE_DOUBLE, {3, 3}, edges);
+  dataset(box, "edges", H5T_NATIVE_DOUBLE, {3, 3}, H5T_NATIVE_DOUBLE, edges);
   const float x[2][2][3] = {{{1, 2, 3}, {4, 5, 6}}, {{1.5f, 2.5f, 3.5f}, {4.5f, 5.5f, 6.5f}}};  // 2 frames
-  dataset(pos, "value", H5T_NATIVE_FLOAT, {2, 2, 3}, x);
+  dataset(h.position, "value", H5T_NATIVE_FLOAT, {2, 2, 3}, H5T_NATIVE_FLOAT, x);
   const std::int32_t id[2] = {42, 17};
-  dataset(all, "id", H5T_NATIVE_INT32, {2}, id);
-  H5Gclose(all);
-  H5Gclose(pos);
-  H5Gclose(box);
-  H5Fclose(f);
+  dataset(h.all, "id", H5T_NATIVE_INT32, {2}, H5T_NATIVE_INT32, id);
 }
 }  // namespace
 
@@ -492,51 +506,26 @@ namespace {
 void write_series(const char* name, hid_t value_type, hid_t step_type, int steps,
                   const std::vector<double>& x = {1, 2, 3, 4, 5, 6, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5},
                   const std::vector<std::int32_t>& image = {}) {
-  hid_t f = H5Fcreate(name, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-  H5Pset_create_intermediate_group(lcpl, 1);
-  hid_t box = H5Gcreate2(f, "particles/all/box", lcpl, H5P_DEFAULT, H5P_DEFAULT);
-  hid_t pos = H5Gcreate2(f, "particles/all/position", lcpl, H5P_DEFAULT, H5P_DEFAULT);
-  H5Pclose(lcpl);
+  const H5mdSkeleton h(name);
   {
-    const int d = 3;
-    hid_t s = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(box, "dimension", H5T_NATIVE_INT, s, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_INT, &d);
-    H5Aclose(a);
-    H5Sclose(s);
     hid_t t = H5Tcopy(H5T_C_S1);
     H5Tset_size(t, 8);
     const hsize_t n = 3;
-    s = H5Screate_simple(1, &n, nullptr);
-    a = H5Acreate2(box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t s = H5Screate_simple(1, &n, nullptr);
+    hid_t a = H5Acreate2(h.box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
     H5Awrite(a, t, "periodicperiodicperiodic");
     H5Aclose(a);
     H5Sclose(s);
     H5Tclose(t);
   }
-  auto dataset = [](hid_t g, const char* n, hid_t type, std::vector<hsize_t> dims, hid_t mem, const void* data) {
-    hid_t s = dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-    hid_t d = H5Dcreate2(g, n, type, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-    H5Dclose(d);
-    H5Sclose(s);
-  };
   const double edges[3] = {10, 10, 10};
-  dataset(box, "edges", H5T_NATIVE_DOUBLE, {3}, H5T_NATIVE_DOUBLE, edges);
-  dataset(pos, "value", value_type, {2, 2, 3}, H5T_NATIVE_DOUBLE, x.data());
+  dataset(h.box, "edges", H5T_NATIVE_DOUBLE, {3}, H5T_NATIVE_DOUBLE, edges);
+  dataset(h.position, "value", value_type, {2, 2, 3}, H5T_NATIVE_DOUBLE, x.data());
   const std::vector<double> step_values{0, 10, 20};
   if (steps > 0)
-    dataset(pos, "step", step_type, {static_cast<hsize_t>(steps)}, H5T_NATIVE_DOUBLE, step_values.data());
-  if (steps < 0) dataset(pos, "step", step_type, {}, H5T_NATIVE_DOUBLE, &step_values[1]);
-  if (!image.empty()) {
-    hid_t all = H5Gopen2(f, "particles/all", H5P_DEFAULT);
-    dataset(all, "image", H5T_NATIVE_INT32, {2, 3}, H5T_NATIVE_INT32, image.data());
-    H5Gclose(all);
-  }
-  H5Gclose(pos);
-  H5Gclose(box);
-  H5Fclose(f);
+    dataset(h.position, "step", step_type, {static_cast<hsize_t>(steps)}, H5T_NATIVE_DOUBLE, step_values.data());
+  if (steps < 0) dataset(h.position, "step", step_type, {}, H5T_NATIVE_DOUBLE, &step_values[1]);
+  if (!image.empty()) dataset(h.all, "image", H5T_NATIVE_INT32, {2, 3}, H5T_NATIVE_INT32, image.data());
 }
 }  // namespace
 
