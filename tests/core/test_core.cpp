@@ -1,8 +1,9 @@
 // Core pieces against their definitions: minimum image and wrapping, optional fields, random
-// streams, scene overrides and diagnostics, reproducibility, compute-on-demand and the
-// accepted-step history contract (probed from inside by test-only plugins).
+// streams, scene overrides and diagnostics, finite floats, reproducibility, compute-on-demand
+// and the accepted-step history contract (probed from inside by test-only plugins).
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <fmt/format.h>
 #include <modmd/parallel.hpp>
 
@@ -189,6 +190,46 @@ steps = 50
   Simulation<3> bad(test::scene_from(probe, {"analyzer.every=3"}));
   bad.initialize();
   CHECK_THROWS_WITH_AS(bad.run(), doctest::Contains("unsampled step 3"), RunError);
+}
+
+TEST_CASE("float parameters are finite unless their spec allows infinity") {
+  const std::string scene = fmt::format(R"(
+[plugins]
+path = ["{}"]
+[box]
+lengths = [5.0, 5.0, 5.0]
+[[init]]
+plugin = "random"
+count = 2
+[[force]]
+plugin = "probe-force"
+[integrator]
+plugin = "probe-integrator"
+[run]
+steps = 1
+)",
+                                        PROBE_DIR);
+  auto error = [&](const std::string& set) {
+    try {
+      (void)load_scene_text(scene, "<t>", {set}, "");
+    } catch (const SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const Scene ok = load_scene_text(scene, "<t>", {"force.horizon=inf"}, "");
+  CHECK(std::isinf(ok.find(Kind::Force)->params.number("horizon")));
+  CHECK(load_scene_text(ok.resolved_toml, "<resolved>", {}, "").find(Kind::Force)->params.number("horizon") > 1e308);
+  CHECK_MESSAGE(error("force.horizon=-inf").find("'horizon' = -inf is out of range: allowed >= 0") != std::string::npos,
+                error("force.horizon=-inf"));
+  CHECK_MESSAGE(error("force.horizon=nan").find("'horizon' = nan is out of range") != std::string::npos,
+                error("force.horizon=nan"));
+  CHECK_MESSAGE(error("integrator.dt=inf").find("[integrator] (probe-integrator): 'dt' must be finite, got inf") !=
+                    std::string::npos,
+                error("integrator.dt=inf"));
+  CHECK_MESSAGE(error("box.lengths=[5, -inf, 5]").find("[box]: 'lengths' entries must be finite, got -inf") !=
+                    std::string::npos,
+                error("box.lengths=[5, -inf, 5]"));
 }
 
 // RowSplit (parallel.hpp) against its definition: with balance "fixed" the split is

@@ -2,6 +2,7 @@
 //  probe-force: throws if energy/virial is requested on a step not divisible by `energy_every`,
 //    at a trial stage, or if a final-stage compute is not preceded by exactly one accept() at
 //    the same step; adds energy 1 per energy-computing evaluation so the test can see it happen.
+//    Its unused key `horizon` is a float >= 0 that may be infinite (allow_infinite).
 //  probe-integrator: a multi-stage integrator (three trial evaluations, then the final one;
 //    explicit Euler update) to exercise Stage::Trial.
 #include <modmd/plugin.hpp>
@@ -59,7 +60,9 @@ class ProbeIntegrator final : public Integrator<D> {
 // Two manifests from one source: the build compiles it twice with PROBE_KIND set.
 #if PROBE_KIND == 1
 MODMD_PLUGIN(modmd::PluginManifest{"probe-force", modmd::Kind::Force, "0", "test probe",
-                                   {modmd::param_int("energy_every", 1, "allowed sampling period", 1)},
+                                   {modmd::param_int("energy_every", 1, "allowed sampling period", 1),
+                                    modmd::allow_infinite(modmd::param_float(
+                                        "horizon", 1.0, "", "unused: a float that may be infinite", 0.0))},
                                    modmd::factory2<ProbeForce>(), modmd::factory3<ProbeForce>()})
 #else
 MODMD_PLUGIN(modmd::PluginManifest{"probe-integrator", modmd::Kind::Integrator, "0", "test probe",
