@@ -191,12 +191,13 @@ class Validator {
     };
     const bool array = s.type == ParamType::FloatArray || s.type == ParamType::IntArray;
     auto check_range = [&](double x) {
-      if (std::isinf(x) && !s.infinite) {
-        error(w, fmt::format("{}: '{}'{} must be finite, got {}", label, s.name, array ? " entries" : "", x));
+      if (std::isnan(x) || (std::isinf(x) && !s.infinite)) {
+        const char* want = !s.infinite ? "finite" : array ? "numbers" : "a number";
+        error(w, fmt::format("{}: '{}'{} must be {}, got {}", label, s.name, array ? " entries" : "", want, x));
         return false;
       }
       const bool lo_ok = s.min_exclusive ? x > s.min : x >= s.min;
-      if (!lo_ok || x > s.max || std::isnan(x)) {
+      if (!lo_ok || x > s.max) {
         error(w, fmt::format("{}: '{}' = {} is out of range: allowed {}", label, s.name, x, range_text(s)));
         return false;
       }

@@ -222,8 +222,10 @@ steps = 1
   CHECK(load_scene_text(ok.resolved_toml, "<resolved>", {}, "").find(Kind::Force)->params.number("horizon") > 1e308);
   CHECK_MESSAGE(error("force.horizon=-inf").find("'horizon' = -inf is out of range: allowed >= 0") != std::string::npos,
                 error("force.horizon=-inf"));
-  CHECK_MESSAGE(error("force.horizon=nan").find("'horizon' = nan is out of range") != std::string::npos,
+  CHECK_MESSAGE(error("force.horizon=nan").find("'horizon' must be a number, got nan") != std::string::npos,
                 error("force.horizon=nan"));
+  CHECK_MESSAGE(error("integrator.dt=nan").find("'dt' must be finite, got nan") != std::string::npos,
+                error("integrator.dt=nan"));
   CHECK_MESSAGE(error("integrator.dt=inf").find("[integrator] (probe-integrator): 'dt' must be finite, got inf") !=
                     std::string::npos,
                 error("integrator.dt=inf"));
