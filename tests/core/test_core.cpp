@@ -151,8 +151,10 @@ TEST_CASE("runs are bit-reproducible; the seed changes them") {
   CHECK(a != c);
 }
 
-TEST_CASE("energy is computed only on sampled steps; history commits once per accepted step") {
-  const std::string probe = fmt::format(R"(
+namespace {
+// Ten particles with the probe force and integrator (tests/core/plugins), sampled every 7 steps.
+std::string probe_scene() {
+  return fmt::format(R"(
 [plugins]
 path = ["{}"]
 [box]
@@ -171,7 +173,12 @@ every = 7
 [run]
 steps = 50
 )",
-                                        PROBE_DIR);
+                     PROBE_DIR);
+}
+}  // namespace
+
+TEST_CASE("energy is computed only on sampled steps; history commits once per accepted step") {
+  const std::string probe = probe_scene();
   std::vector<std::pair<std::uint64_t, double>> pe;
   RunOptions opts;
   opts.on_scalar = [&](const std::string& n, std::uint64_t step, double, double v) {
@@ -193,22 +200,7 @@ steps = 50
 }
 
 TEST_CASE("float parameters are finite unless their spec allows infinity") {
-  const std::string scene = fmt::format(R"(
-[plugins]
-path = ["{}"]
-[box]
-lengths = [5.0, 5.0, 5.0]
-[[init]]
-plugin = "random"
-count = 2
-[[force]]
-plugin = "probe-force"
-[integrator]
-plugin = "probe-integrator"
-[run]
-steps = 1
-)",
-                                        PROBE_DIR);
+  const std::string scene = probe_scene();
   auto error = [&](const std::string& set) {
     try {
       (void)load_scene_text(scene, "<t>", {set}, "");
