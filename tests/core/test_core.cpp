@@ -1,8 +1,9 @@
 // Core pieces against their definitions: minimum image and wrapping, optional fields, random
-// streams, scene overrides and diagnostics, reproducibility, compute-on-demand and the
-// accepted-step history contract (probed from inside by test-only plugins).
+// streams, scene overrides and diagnostics, finite floats, reproducibility, compute-on-demand
+// and the accepted-step history contract (probed from inside by test-only plugins).
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <fmt/format.h>
 #include <modmd/parallel.hpp>
 
@@ -150,8 +151,10 @@ TEST_CASE("runs are bit-reproducible; the seed changes them") {
   CHECK(a != c);
 }
 
-TEST_CASE("energy is computed only on sampled steps; history commits once per accepted step") {
-  const std::string probe = fmt::format(R"(
+namespace {
+// Ten particles with the probe force and integrator (tests/core/plugins), sampled every 7 steps.
+std::string probe_scene() {
+  return fmt::format(R"(
 [plugins]
 path = ["{}"]
 [box]
@@ -170,7 +173,12 @@ every = 7
 [run]
 steps = 50
 )",
-                                        PROBE_DIR);
+                     PROBE_DIR);
+}
+}  // namespace
+
+TEST_CASE("energy is computed only on sampled steps; history commits once per accepted step") {
+  const std::string probe = probe_scene();
   std::vector<std::pair<std::uint64_t, double>> pe;
   RunOptions opts;
   opts.on_scalar = [&](const std::string& n, std::uint64_t step, double, double v) {
@@ -189,6 +197,33 @@ steps = 50
   Simulation<3> bad(test::scene_from(probe, {"analyzer.every=3"}));
   bad.initialize();
   CHECK_THROWS_WITH_AS(bad.run(), doctest::Contains("unsampled step 3"), RunError);
+}
+
+TEST_CASE("float parameters are finite unless their spec allows infinity") {
+  const std::string scene = probe_scene();
+  auto error = [&](const std::string& set) {
+    try {
+      (void)load_scene_text(scene, "<t>", {set}, "");
+    } catch (const SceneError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const Scene ok = load_scene_text(scene, "<t>", {"force.horizon=inf"}, "");
+  CHECK(std::isinf(ok.find(Kind::Force)->params.number("horizon")));
+  CHECK(load_scene_text(ok.resolved_toml, "<resolved>", {}, "").find(Kind::Force)->params.number("horizon") > 1e308);
+  CHECK_MESSAGE(error("force.horizon=-inf").find("'horizon' = -inf is out of range: allowed >= 0") != std::string::npos,
+                error("force.horizon=-inf"));
+  CHECK_MESSAGE(error("force.horizon=nan").find("'horizon' must be a number, got nan") != std::string::npos,
+                error("force.horizon=nan"));
+  CHECK_MESSAGE(error("integrator.dt=nan").find("'dt' must be finite, got nan") != std::string::npos,
+                error("integrator.dt=nan"));
+  CHECK_MESSAGE(error("integrator.dt=inf").find("[integrator] (probe-integrator): 'dt' must be finite, got inf") !=
+                    std::string::npos,
+                error("integrator.dt=inf"));
+  CHECK_MESSAGE(error("box.lengths=[5, -inf, 5]").find("[box]: 'lengths' entries must be finite, got -inf") !=
+                    std::string::npos,
+                error("box.lengths=[5, -inf, 5]"));
 }
 
 // RowSplit (parallel.hpp) against its definition: with balance "fixed" the split is

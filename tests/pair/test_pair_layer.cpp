@@ -427,3 +427,48 @@ TEST_CASE("bonded evaluator with history values: accepted passes, re-sort and re
       CHECK(std::accumulate(diss.begin(), diss.end(), 0.0) == doctest::Approx(static_cast<double>(lost)));
     }
 }
+
+TEST_CASE("the evaluators' scalar instantiation (evaluate_scalar) equals the layer's lanes") {
+  // Two particles at a time: the layer's result for the pair against evaluate_scalar on the
+  // same displacement, for the mixture (species 0..2 against each other) and the drag.
+  constexpr int D = 3;
+  std::mt19937_64 g(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    auto s = random_system<D>(2, 10.0, 100 + trial, true);
+    s.P.x[0] = {5.0, 5.0, 5.0};
+    s.P.x[1] = {5.0 + 0.9 + 0.8 * std::fabs(u(g)), 5.0 + 0.5 * u(g), 5.0 + 0.5 * u(g)};
+    s.P.field(pair::species_field)[0] = trial % 3;
+    s.P.field(pair::species_field)[1] = (trial / 3) % 3;
+    const PairList L = make_list<D>(s, 2.8, trial % 2 == 1, 1);
+    REQUIRE(L.pairs() == 1);
+    Vec<D> d;
+    for (int a = 0; a < D; ++a) d[a] = s.P.x[0][a] - s.P.x[1][a];
+    {
+      auto force = make_force<D, Mixture>(s, 1);
+      const ForceResult r = evaluate<D>(*force, s, L, true, false);
+      const Mixture e{Params{}};
+      pair::PairOf<double, D, Mixture> p;
+      p.d = d;
+      p.r2 = dot<D>(d, d);
+      const auto c = e.coefficients_for(trial % 3, (trial / 3) % 3);
+      p.c = c;
+      CHECK(pair::evaluate_scalar<D>(e, p, false));
+      CHECK(r.energy == doctest::Approx(p.energy).epsilon(1e-14));
+      for (int a = 0; a < D; ++a) CHECK(s.P.f[0][a] == doctest::Approx(p.force * d[a]).epsilon(1e-14));
+    }
+    {
+      auto force = make_force<D, Drag>(s, 1);
+      const ForceResult r = evaluate<D>(*force, s, L, true, false);
+      const Drag e{Params{}};
+      pair::PairOf<double, D, Drag> p;
+      p.d = d;
+      p.r2 = dot<D>(d, d);
+      for (int a = 0; a < D; ++a) p.dv[a] = s.P.v[0][a] - s.P.v[1][a];
+      const bool in = pair::evaluate_scalar<D>(e, p, false);
+      CHECK(in == (p.r2 < e.rc * e.rc));
+      CHECK(r.energy == doctest::Approx(p.energy).epsilon(1e-14));
+      for (int a = 0; a < D; ++a) CHECK(s.P.f[0][a] == doctest::Approx(p.force * d[a] + p.fv[a]).epsilon(1e-14).scale(1e-300));
+    }
+  }
+}

@@ -67,7 +67,8 @@ listed=$(($(wc -l <"$work/plugins0.out") - 1))
 (( listed == ${#builtin[@]} )) || fail "modmd plugins lists $listed plugins, ${#builtin[@]} are installed"
 while read -r name _ _ _ rest; do
   file=${rest##* }
-  [[ $(real "$file") == $(real "$prefix/lib/modmd/plugins")/modmd-$name.so ]] \
+  dir=$(real "$prefix/lib/modmd/plugins")  # (a plugin built per instruction-set level: a level's subdirectory)
+  [[ $(real "$file") == "$dir/modmd-$name.so" || $(real "$file") == "$dir"/x86-64-v[34]/modmd-$name.so ]] \
     || fail "built-in plugin $name loaded from $file, not from $prefix/lib/modmd/plugins"
 done < <(tail -n +2 "$work/plugins0.out")
 expect_status 2 "$prefix/bin/modmd" describe constant-force
@@ -160,7 +161,7 @@ step "parameter validation"
 expect_status 2 "$prefix/bin/modmd" validate scene.toml --set 'force.field=[1.0, 2.0]'
 contains "$work/last.out" "'field' must have 3 entries"
 expect_status 2 "$prefix/bin/modmd" validate scene.toml --set 'force.field=[inf, 0.0, 0.0]'
-contains "$work/last.out" "'field': entries must be finite numbers"   # the factory's ParamError
+contains "$work/last.out" "'field' entries must be finite, got inf"   # every float parameter, by default
 expect_status 2 "$prefix/bin/modmd" validate scene.toml --set force.strength=1.0
 contains "$work/last.out" "unknown key 'strength'"
 

@@ -90,6 +90,8 @@ class PairForce final : public Force<D> {
   static constexpr unsigned in = inputs_of<E>();
   static constexpr int K = coefficients_of<E>(), X = extras_of<E>(), H = history_of<E>();
   static constexpr bool bonded = bonded_of<E>();
+  // an evaluator is written once for double and for pair::real: both must compile
+  [[maybe_unused]] static constexpr auto scalar_ = &evaluate_scalar<D, E>;
 
  public:
   explicit PairForce(const Params& p) : e_(p) {}

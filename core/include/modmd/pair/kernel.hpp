@@ -71,10 +71,6 @@ struct Loop {
 
 namespace detail {
 
-inline std::uint32_t ordinal(const std::uint32_t* row_start, const std::uint32_t* offset, std::size_t i, bool compact) {
-  return compact ? row_start[i] : offset[i];
-}
-
 // One part of a compact row (words [q, q1) of row i) decoded into out; returns the partners.
 inline std::uint32_t decode_part(const std::uint16_t* code, std::uint32_t q, std::uint32_t q1, std::size_t i,
                                  std::uint32_t* out) {
@@ -125,153 +121,216 @@ inline void store_first(double* p, const real& v, unsigned n) {
 
 }  // namespace detail
 
+// One pair in scalar arithmetic, as the loop treats each lane: at an accepted state (`accepted`)
+// a bonded evaluator's bond() first; then, if the pair interacts, the evaluator's force and
+// energy (else both zero). Returns whether it interacts. The scalar reference of the layer's
+// lanes, and the proof that an evaluator is generic: PairForce instantiates it for every
+// evaluator.
+template <int D, class E>
+bool evaluate_scalar(const E& e, PairOf<double, D, E>& p, bool accepted) {
+  if constexpr (bonded_of<E>())
+    if (accepted) p.bonded = e.bond(p);
+  bool m;
+  if constexpr (requires { e.interacts(p); }) m = e.interacts(p);
+  else m = p.r2 < e.cutoff() * e.cutoff();
+  if (!m) {
+    p.force = p.energy = 0.0;
+    return false;
+  }
+  e(p);
+  return true;
+}
+
+#define MODMD_PAIR_INLINE __attribute__((always_inline)) inline
+
+// The loop over rows [lo, hi) for one evaluator and one Mode, in the steps a chunk of `width`
+// partners goes through: its partners, the pair data, the bonds (accepted states), the mask of
+// interacting lanes, the evaluator, the sums. All of it is inlined into run().
+template <int D, class E, class M>
+class RowLoop {
+  using P = PairOf<real, D, E>;
+  static constexpr unsigned in = inputs_of<E>();
+  static constexpr int K = Loop<D, E>::K, X = Loop<D, E>::X, H = Loop<D, E>::H;
+
+ public:
+  explicit RowLoop(Loop<D, E>& k) : k_(k), e_(*k.e), rc2_(k.rc2), safe2_(k.safe2) {
+    for (int a = 0; a < D; ++a) Lp_[a] = real(k.Lp[a]), invL_[a] = real(k.invL[a]);
+  }
+
+  void run(std::size_t lo, std::size_t hi) {
+    if constexpr (M::compact)
+      if (lo < hi) decode(lo);
+    for (std::size_t i = lo; i < hi; ++i) {
+      if constexpr (M::compact)
+        if (i + 1 < hi) decode(i + 1);  // before row i: its vector stores are done when row i + 1 reads them
+      begin_row(i);
+      for (std::uint32_t q = 0; q < total_; q += width) chunk(i, q);
+      end_row(i);
+    }
+    if constexpr (M::energy) {
+      k_.energy += sum(en_);
+      k_.virial += sum(vir_);
+    }
+  }
+
+ private:
+  MODMD_PAIR_INLINE void decode(std::size_t r) {
+    detail::decode_row(k_.code, k_.offset, k_.image, r, k_.rowbuf + (r & 1) * k_.rowcap, split_of_[r & 1], total_of_[r & 1]);
+  }
+  // Particle i's values broadcast to every lane, its sums zeroed, and where its partners are.
+  MODMD_PAIR_INLINE void begin_row(std::size_t i) {
+    for (int a = 0; a < D; ++a) xi_[a] = real(k_.x[D * i + a]);
+    if constexpr ((in & velocity) != 0)
+      for (int a = 0; a < D; ++a) vi_[a] = real(k_.v[D * i + a]);
+    if constexpr ((in & radius) != 0) Ri_ = real(M::uniform ? k_.uniform_radius : k_.radius[i]);
+    if constexpr ((in & mass) != 0) mi_ = real(k_.inv_mass[i]);
+    fi_.fill(real(0.0));
+    xacc_.fill(real(0.0));
+    ui_ = real(0.0);
+    if constexpr (M::compact) {
+      partners_ = k_.rowbuf + (i & 1) * k_.rowcap;
+      split_ = split_of_[i & 1];
+      total_ = total_of_[i & 1];
+      ord0_ = k_.row_start ? k_.row_start[i] : 0;
+    } else {
+      partners_ = k_.j + k_.offset[i];
+      split_ = k_.image[i] - k_.offset[i];
+      total_ = k_.offset[i + 1] - k_.offset[i];
+      ord0_ = k_.offset[i];
+    }
+  }
+  MODMD_PAIR_INLINE void end_row(std::size_t i) {
+    for (int a = 0; a < D; ++a) k_.f[D * i + a] += sum(fi_[a]);
+    if constexpr (M::per_particle) k_.channels[k_.stride * i + k_.c_energy] += sum(ui_);
+    if constexpr (M::extras)
+      for (int c = 0; c < X; ++c) k_.channels[k_.stride * i + k_.c_extra + static_cast<std::size_t>(c)] += sum(xacc_[c]);
+  }
+
+  // Partners q ... q + width - 1 of row i (lanes past the row's end: i itself, masked).
+  MODMD_PAIR_INLINE void chunk(std::size_t i, std::uint32_t q) {
+    const unsigned n = std::min<std::uint32_t>(width, total_ - q);
+    const std::uint32_t* jl = partners_ + q;
+    if (!M::compact && n < unsigned(width)) {  // (the compact buffer is padded already)
+      for (unsigned l = 0; l < unsigned(width); ++l) tail_[l] = l < n ? jl[l] : static_cast<std::uint32_t>(i);
+      jl = tail_;
+    }
+    const mask valid = first(n);
+    P p;
+    fill(p, i, jl, q, valid);
+    if constexpr (bonded_of<E>()) bonds(p, i, jl, ord0_ + q, n, valid);
+    mask m = valid;
+    if constexpr (requires { e_.interacts(p); }) m = m & e_.interacts(p);
+    else m = m & (p.r2 < rc2_);
+    if (none(m)) return;
+    e_(p);
+    add(p, m, jl);
+  }
+  // The displacement (minimum image where the chunk reaches across a periodic face) and what
+  // the evaluator reads.
+  MODMD_PAIR_INLINE void fill(P& p, std::size_t i, const std::uint32_t* jl, std::uint32_t q, const mask& valid) const {
+    std::array<real, D> xj;
+    load_vectors<D>(k_.x, jl, xj);
+    for (int a = 0; a < D; ++a) p.d[a] = xi_[a] - xj[a];
+    if (q + width > split_)  // (for a plain partner the image shift is zero)
+      for (int a = 0; a < D; ++a)
+        p.d[a] = p.d[a] - Lp_[a] * (xsimd::trunc(p.d[a] * invL_[a] + real(8.5)) - real(8.0));
+    real r2 = p.d[0] * p.d[0];
+    for (int a = 1; a < D; ++a) r2 = r2 + p.d[a] * p.d[a];
+    p.r2 = select(valid, r2, safe2_);
+    if constexpr ((in & velocity) != 0) {
+      std::array<real, D> vj;
+      load_vectors<D>(k_.v, jl, vj);
+      for (int a = 0; a < D; ++a) p.dv[a] = vi_[a] - vj[a];
+    }
+    if constexpr ((in & radius) != 0) {
+      p.radius_i = Ri_;
+      p.radius_j = M::uniform ? Ri_ : gather(k_.radius, jl);
+    }
+    if constexpr ((in & mass) != 0) {
+      p.inv_mass_i = mi_;
+      p.inv_mass_j = gather(k_.inv_mass, jl);
+    }
+    if constexpr (K > 0) {
+      alignas(64) std::uint32_t idx[width];
+      const std::uint32_t si = k_.species[i] * k_.species_count;
+      for (int l = 0; l < width; ++l) idx[l] = (si + k_.species[jl[l]]) * static_cast<std::uint32_t>(K);
+      for (int c = 0; c < K; ++c) p.c[c] = gather(k_.table + c, idx);
+    }
+  }
+  // The chunk's bonds (pair ordinals ord ...); at an accepted state the evaluator's bond() gives
+  // the new ones, and the lanes that changed are recorded for the events.
+  MODMD_PAIR_INLINE void bonds(P& p, std::size_t i, const std::uint32_t* jl, std::uint32_t ord, unsigned n,
+                               const mask& valid) {
+    const mask old = from_bits(bits_of_bytes(k_.on + ord)) & valid;
+    p.bonded = old;
+    for (int h = 0; h < H; ++h) p.history[h] = real::load_unaligned(k_.history[h] + ord);
+    if constexpr (M::fused) {
+      const mask now = e_.bond(p) & valid;
+      const unsigned formed = bits(now);
+      if (const unsigned changed = formed ^ bits(old)) {  // (xsimd 8.1's ^ of AVX-512 masks is an or)
+        for (unsigned l = 0; l < n; ++l)
+          if ((changed >> l) & 1u) {
+            k_.on[ord + l] = static_cast<std::uint8_t>((formed >> l) & 1u);
+            k_.changes->push_back({static_cast<std::uint32_t>(i), jl[l], ord + l, ((formed >> l) & 1u) != 0});
+          }
+      }
+      p.bonded = now;
+      for (int h = 0; h < H; ++h) detail::store_first(k_.history[h] + ord, select(now, p.history[h], real(0.0)), n);
+    }
+  }
+  // The interacting lanes' forces (on i into the row's sum, on the partners at once: Newton's
+  // third law), energy, virial and per-particle channels.
+  MODMD_PAIR_INLINE void add(const P& p, const mask& m, const std::uint32_t* jl) {
+    const real zero(0.0);
+    const real fr = select(m, p.force, zero);
+    std::array<real, D> g;
+    for (int a = 0; a < D; ++a) g[a] = fr * p.d[a];
+    if constexpr (noncentral_of<E>())
+      for (int a = 0; a < D; ++a) g[a] = g[a] + select(m, p.fv[a], zero);
+    for (int a = 0; a < D; ++a) fi_[a] = fi_[a] + g[a];
+    add_vectors<D, true>(k_.f, jl, g);
+    if constexpr (M::energy) {
+      en_ = en_ + select(m, p.energy, zero);
+      if constexpr (noncentral_of<E>()) {
+        real w = g[0] * p.d[0];
+        for (int a = 1; a < D; ++a) w = w + g[a] * p.d[a];
+        vir_ = vir_ + w;
+      } else {
+        vir_ = vir_ + fr * p.r2;
+      }
+    }
+    if constexpr (M::per_particle) {
+      const real u = select(m, real(0.5) * p.energy, zero);
+      ui_ = ui_ + u;
+      add_scalars(k_.channels, k_.stride, k_.c_energy, jl, u);
+    }
+    if constexpr (M::extras)
+      for (int c = 0; c < X; ++c) {
+        xacc_[c] = xacc_[c] + select(m, p.extra_i[c], zero);
+        add_scalars(k_.channels, k_.stride, k_.c_extra + static_cast<std::size_t>(c), jl, select(m, p.extra_j[c], zero));
+      }
+  }
+
+  Loop<D, E>& k_;
+  const E& e_;
+  const real rc2_, safe2_;
+  std::array<real, D> Lp_, invL_;
+  real en_ = real(0.0), vir_ = real(0.0);
+  // the row
+  std::array<real, D> xi_, vi_, fi_;
+  std::array<real, X> xacc_;
+  real Ri_ = real(0.0), mi_ = real(0.0), ui_ = real(0.0);
+  const std::uint32_t* partners_ = nullptr;
+  std::uint32_t split_ = 0, total_ = 0, ord0_ = 0;
+  std::uint32_t split_of_[2] = {0, 0}, total_of_[2] = {0, 0};  // compact form: the two decoded rows
+  alignas(64) std::uint32_t tail_[width];                        // plain form: a row's last chunk, padded
+};
+#undef MODMD_PAIR_INLINE
+
 // Rows [lo, hi) into the loop's targets.
 template <int D, class E, class M>
 void rows(Loop<D, E>& k, std::size_t lo, std::size_t hi) {
-  using P = PairOf<real, D, E>;
-  constexpr unsigned in = inputs_of<E>();
-  constexpr int K = Loop<D, E>::K, X = Loop<D, E>::X, H = Loop<D, E>::H;
-  constexpr bool bonded = bonded_of<E>();
-  constexpr bool noncentral = noncentral_of<E>();
-  const E& e = *k.e;
-  const real rc2(k.rc2), safe2(k.safe2), zero(0.0), half(0.5);
-  std::array<real, D> Lp, invL;
-  for (int a = 0; a < D; ++a) Lp[a] = real(k.Lp[a]), invL[a] = real(k.invL[a]);
-  const real c85(8.5), c8(8.0);
-  real en = zero, vir = zero;
-  // compact form: row i + 1 is decoded before row i is computed, so that the decoding's vector
-  // stores are done before the chunk loop reads their lanes as scalars
-  std::uint32_t* const buf[2] = {k.rowbuf, k.rowbuf + k.rowcap};
-  std::uint32_t split_of[2] = {0, 0}, total_of[2] = {0, 0};
-  if constexpr (M::compact)
-    if (lo < hi) detail::decode_row(k.code, k.offset, k.image, lo, buf[lo & 1], split_of[lo & 1], total_of[lo & 1]);
-  alignas(64) std::uint32_t tail[2 * width];  // the plain form's last chunk of a row, padded
-  for (std::size_t i = lo; i < hi; ++i) {
-    std::array<real, D> xi, vi;
-    for (int a = 0; a < D; ++a) xi[a] = real(k.x[D * i + a]);
-    if constexpr (in & velocity)
-      for (int a = 0; a < D; ++a) vi[a] = real(k.v[D * i + a]);
-    real Ri = zero, mi = zero;
-    if constexpr (in & radius) Ri = real(M::uniform ? k.uniform_radius : k.radius[i]);
-    if constexpr (in & mass) mi = real(k.inv_mass[i]);
-    std::array<real, D> fi;
-    fi.fill(zero);
-    std::array<real, X> xi_acc;
-    xi_acc.fill(zero);
-    real ui = zero;
-    const std::uint32_t* partners;
-    std::uint32_t split, total;
-    if constexpr (M::compact) {
-      if (i + 1 < hi)
-        detail::decode_row(k.code, k.offset, k.image, i + 1, buf[(i + 1) & 1], split_of[(i + 1) & 1],
-                           total_of[(i + 1) & 1]);
-      partners = buf[i & 1];
-      split = split_of[i & 1];
-      total = total_of[i & 1];
-    } else {
-      partners = k.j + k.offset[i];
-      split = k.image[i] - k.offset[i];
-      total = k.offset[i + 1] - k.offset[i];
-    }
-    [[maybe_unused]] const std::uint32_t ord0 = detail::ordinal(k.row_start, k.offset, i, M::compact);
-    for (std::uint32_t q = 0; q < total; q += width) {
-      const unsigned n = std::min<std::uint32_t>(width, total - q);
-      const std::uint32_t* jl = partners + q;
-      if (!M::compact && n < unsigned(width)) {  // (the compact buffer is padded already)
-        for (unsigned l = 0; l < unsigned(width); ++l) tail[l] = l < n ? jl[l] : static_cast<std::uint32_t>(i);
-        jl = tail;
-      }
-      const mask valid = first(n);
-      P p;
-      std::array<real, D> xj;
-      load_vectors<D>(k.x, jl, xj);
-      for (int a = 0; a < D; ++a) p.d[a] = xi[a] - xj[a];
-      if (q + width > split)  // the chunk reaches the partners across a periodic face
-        for (int a = 0; a < D; ++a)
-          p.d[a] = p.d[a] - Lp[a] * (xsimd::trunc(p.d[a] * invL[a] + c85) - c8);
-      real r2 = p.d[0] * p.d[0];
-      for (int a = 1; a < D; ++a) r2 = r2 + p.d[a] * p.d[a];
-      p.r2 = select(valid, r2, safe2);
-      if constexpr (in & velocity) {
-        std::array<real, D> vj;
-        load_vectors<D>(k.v, jl, vj);
-        for (int a = 0; a < D; ++a) p.dv[a] = vi[a] - vj[a];
-      }
-      if constexpr (in & radius) {
-        p.radius_i = Ri;
-        p.radius_j = M::uniform ? Ri : gather(k.radius, jl);
-      }
-      if constexpr (in & mass) {
-        p.inv_mass_i = mi;
-        p.inv_mass_j = gather(k.inv_mass, jl);
-      }
-      if constexpr (K > 0) {
-        alignas(64) std::uint32_t idx[width];
-        const std::uint32_t si = k.species[i] * k.species_count;
-        for (int l = 0; l < width; ++l) idx[l] = (si + k.species[jl[l]]) * static_cast<std::uint32_t>(K);
-        for (int c = 0; c < K; ++c) p.c[c] = gather(k.table + c, idx);
-      }
-      [[maybe_unused]] const std::uint32_t ord = ord0 + q;
-      if constexpr (bonded) {
-        const mask old = from_bits(bits_of_bytes(k.on + ord)) & valid;
-        p.bonded = old;
-        for (int h = 0; h < H; ++h) p.history[h] = real::load_unaligned(k.history[h] + ord);
-        if constexpr (M::fused) {
-          const mask now = e.bond(p) & valid;
-          const unsigned formed = bits(now);
-          if (const unsigned changed = formed ^ bits(old)) {  // (xsimd 8.1's ^ of AVX-512 masks is an or)
-            for (unsigned l = 0; l < n; ++l)
-              if ((changed >> l) & 1u) {
-                k.on[ord + l] = static_cast<std::uint8_t>((formed >> l) & 1u);
-                k.changes->push_back({static_cast<std::uint32_t>(i), jl[l], ord + l, ((formed >> l) & 1u) != 0});
-              }
-          }
-          p.bonded = now;
-          for (int h = 0; h < H; ++h) detail::store_first(k.history[h] + ord, select(now, p.history[h], zero), n);
-        }
-      }
-      mask m = valid;
-      if constexpr (requires { e.interacts(p); }) m = m & e.interacts(p);
-      else m = m & (p.r2 < rc2);
-      if (none(m)) continue;
-      e(p);
-      const real fr = select(m, p.force, zero);
-      std::array<real, D> g;
-      for (int a = 0; a < D; ++a) g[a] = fr * p.d[a];
-      if constexpr (noncentral)
-        for (int a = 0; a < D; ++a) g[a] = g[a] + select(m, p.fv[a], zero);
-      for (int a = 0; a < D; ++a) fi[a] = fi[a] + g[a];
-      add_vectors<D, true>(k.f, jl, g);
-      if constexpr (M::energy) {
-        en = en + select(m, p.energy, zero);
-        if constexpr (noncentral) {
-          real w = g[0] * p.d[0];
-          for (int a = 1; a < D; ++a) w = w + g[a] * p.d[a];
-          vir = vir + w;
-        } else {
-          vir = vir + fr * p.r2;
-        }
-      }
-      if constexpr (M::per_particle) {
-        const real u = select(m, half * p.energy, zero);
-        ui = ui + u;
-        add_scalars(k.channels, k.stride, k.c_energy, jl, u);
-      }
-      if constexpr (M::extras)
-        for (int c = 0; c < X; ++c) {
-          xi_acc[c] = xi_acc[c] + select(m, p.extra_i[c], zero);
-          add_scalars(k.channels, k.stride, k.c_extra + static_cast<std::size_t>(c), jl, select(m, p.extra_j[c], zero));
-        }
-    }
-    for (int a = 0; a < D; ++a) k.f[D * i + a] += sum(fi[a]);
-    if constexpr (M::per_particle) k.channels[k.stride * i + k.c_energy] += sum(ui);
-    if constexpr (M::extras)
-      for (int c = 0; c < X; ++c) k.channels[k.stride * i + k.c_extra + static_cast<std::size_t>(c)] += sum(xi_acc[c]);
-  }
-  if constexpr (M::energy) {
-    k.energy += sum(en);
-    k.virial += sum(vir);
-  }
+  RowLoop<D, E, M>(k).run(lo, hi);
 }
 
 }  // namespace modmd::pair
