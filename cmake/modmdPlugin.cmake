@@ -8,8 +8,8 @@
 # instruction-set level, the portable one (SSE2) as modmd-<name>.so and x86-64-v3 (AVX2, FMA)
 # and x86-64-v4 (AVX-512) as x86-64-v3/modmd-<name>.so and x86-64-v4/modmd-<name>.so beside
 # it; the registry loads the widest the processor runs (docs/writing-plugins.md). Every level is
-# compiled with -ffp-contract=off, so that all of them compute a pair with the same
-# floating-point operations and differ only in the order of the sums over the lanes.
+# compiled with -ffp-contract=off, so that all of them compute a pair with the same basic
+# floating-point operations (docs/writing-plugins.md lists the exceptions).
 set(MODMD_SIMD_LEVELS x86-64-v3 x86-64-v4)
 
 function(_modmd_plugin_target target name sources libraries)

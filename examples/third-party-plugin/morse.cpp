@@ -11,9 +11,9 @@ struct Morse {
   // p.number is double or a SIMD vector of pairs: one body for both.
   template <class P>
   void operator()(P& p) const {
-    const auto r = modmd::pair::sqrt(p.r2);
+    const auto r = modmd::pair::sqrt(p.r2), inv_r = 1.0 / r;  // (1/r early: off the path through exp)
     const auto e = modmd::pair::exp(-alpha * (r - r0));
-    p.force = 2.0 * alpha * d0 * e * (e - 1.0) / r;  // |F| / r, positive = repulsive
+    p.force = 2.0 * alpha * d0 * e * (e - 1.0) * inv_r;  // |F| / r, positive = repulsive
     p.energy = d0 * e * (e - 2.0);
   }
 };

@@ -448,7 +448,7 @@ TEST_CASE("the evaluators' scalar instantiation (evaluate_scalar) equals the lay
       auto force = make_force<D, Mixture>(s, 1);
       const ForceResult r = evaluate<D>(*force, s, L, true, false);
       const Mixture e{Params{}};
-      pair::PairOf<double, D, Mixture> p;
+      pair::PairOf<double, D, Mixture> p{};
       p.d = d;
       p.r2 = dot<D>(d, d);
       const auto c = e.coefficients_for(trial % 3, (trial / 3) % 3);
@@ -461,14 +461,42 @@ TEST_CASE("the evaluators' scalar instantiation (evaluate_scalar) equals the lay
       auto force = make_force<D, Drag>(s, 1);
       const ForceResult r = evaluate<D>(*force, s, L, true, false);
       const Drag e{Params{}};
-      pair::PairOf<double, D, Drag> p;
+      pair::PairOf<double, D, Drag> p{};
       p.d = d;
       p.r2 = dot<D>(d, d);
       for (int a = 0; a < D; ++a) p.dv[a] = s.P.v[0][a] - s.P.v[1][a];
       const bool in = pair::evaluate_scalar<D>(e, p, false);
       CHECK(in == (p.r2 < e.rc * e.rc));
       CHECK(r.energy == doctest::Approx(p.energy).epsilon(1e-14));
-      for (int a = 0; a < D; ++a) CHECK(s.P.f[0][a] == doctest::Approx(p.force * d[a] + p.fv[a]).epsilon(1e-14).scale(1e-300));
+      for (int a = 0; a < D; ++a) CHECK(s.P.f[0][a] == doctest::Approx(in ? p.force * d[a] + p.fv[a] : 0.0).epsilon(1e-14).scale(1e-300));
     }
+  }
+}
+
+TEST_CASE("pair::exp is e^x within 2 ulp, with the limits of the doubles' range") {
+  std::mt19937_64 g(17);
+  std::uniform_real_distribution<double> u(-740.0, 709.0), v(-30.0, 30.0);
+  long double worst = 0;
+  for (int t = 0; t < 40000; ++t) {
+    alignas(64) std::array<double, pair::width> x, y;
+    for (auto& a : x) a = t % 2 ? u(g) : v(g);
+    pair::exp(pair::real::load_aligned(x.data())).store_aligned(y.data());
+    for (int l = 0; l < pair::width; ++l) {
+      const long double ref = std::exp(static_cast<long double>(x[l]));
+      if (ref < 2.3e-308L) continue;  // (subnormal results: absolute accuracy only)
+      worst = std::max(worst, std::fabs(y[l] - ref) / ref);
+    }
+  }
+  MESSAGE("largest relative error " << static_cast<double>(worst));
+  CHECK(worst < 2 * 1.12e-16);
+  alignas(64) std::array<double, pair::width> x{}, y{};
+  const double edge[] = {-INFINITY, -800.0, 0.0, 710.0, INFINITY, NAN, -745.0, 709.7};
+  for (int l = 0; l < pair::width; ++l) x[l] = edge[l % 8];
+  pair::exp(pair::real::load_aligned(x.data())).store_aligned(y.data());
+  for (int l = 0; l < pair::width; ++l) {
+    CAPTURE(x[l]);
+    if (std::isnan(x[l])) CHECK(std::isnan(y[l]));
+    else if (x[l] < -744 && x[l] > -746) CHECK(std::fabs(y[l] - std::exp(-745.0)) <= 1e-323);  // (subnormal)
+    else CHECK(y[l] == std::exp(x[l]));
   }
 }

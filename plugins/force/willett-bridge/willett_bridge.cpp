@@ -66,7 +66,7 @@ class WillettBridge {
   template <class P>
   void operator()(P& p) const {
     const auto S = p.radius_i + p.radius_j;
-    const auto r = pair::sqrt(p.r2), s = r - S;
+    const auto r = pair::sqrt(p.r2), inv_r = 1.0 / r, s = r - S;
     const auto c = coefficients(p.radius_i, p.radius_j);
     const auto overlap = s <= 0.0;
     const auto delta = pair::select(overlap, -s, 0.0);
@@ -75,7 +75,7 @@ class WillettBridge {
     // core (overlap) and bridge; positive = repulsive
     const auto Fcore = c.kc * delta * pair::sqrt(delta);
     const auto Fcap = pair::select(overlap, A, A / (1.0 + x * (kA + kB * x)));
-    p.force = (Fcore - Fcap) / r;
+    p.force = (Fcore - Fcap) * inv_r;
     const auto ub = pair::select(overlap, A * s, A / c.q * (2.0 / w_) * (pair::atan((2.0 * kB * x + kA) / w_) - at0_));
     p.energy = ub + 0.4 * c.kc * delta * delta * pair::sqrt(delta);
   }

@@ -21,20 +21,22 @@ template <class T, int D, int K = 0, int X = 0, int H = 0, int V = 0>
 struct Pair {
   using number = T;
   using mask_type = mask_of<T>;
-  // ---- what the layer fills in
-  T r2{};                        // |x_i - x_j|^2, nearest image
-  std::array<T, D> d{};          // x_i - x_j, nearest image
-  T radius_i{}, radius_j{};      // Input radius
-  std::array<T, D> dv{};         // v_i - v_j (Input velocity)
-  T inv_mass_i{}, inv_mass_j{};  // Input mass
-  std::array<T, K> c{};          // the coefficients of the pair's species (Evaluator::coefficients)
-  mask_type bonded{};            // bonded evaluators: the pair's bond (after bond() at accepted states)
-  std::array<T, H> history{};    // bonded evaluators: the bond's values; bond() may change them
-  // ---- what the evaluator computes
-  T force{};                               // |F| / r: the force on i is force * d (> 0: repulsive)
-  std::array<T, V> fv{};                   // non-central evaluators: more force on i (-fv on j)
-  T energy{};                              // U of the pair (read only when energy is asked for)
-  std::array<T, X> extra_i{}, extra_j{};  // Evaluator::extras: added to particle i and to j
+  // ---- what the layer fills in (only what Evaluator::inputs and its declarations ask for: the
+  // rest is left unset, so that a pair costs no stores it does not need)
+  T r2;                        // |x_i - x_j|^2, nearest image
+  std::array<T, D> d;          // x_i - x_j, nearest image
+  T radius_i, radius_j;        // Input radius
+  std::array<T, D> dv;         // v_i - v_j (Input velocity)
+  T inv_mass_i, inv_mass_j;    // Input mass
+  std::array<T, K> c;          // the coefficients of the pair's species (Evaluator::coefficients)
+  mask_type bonded;            // bonded evaluators: the pair's bond (after bond() at accepted states)
+  std::array<T, H> history;    // bonded evaluators: the bond's values; bond() may change them
+  // ---- what the evaluator computes: force and energy start at zero; an evaluator that declares
+  // extras or is non-central sets those on every call
+  T force{};                           // |F| / r: the force on i is force * d (> 0: repulsive)
+  std::array<T, V> fv;                 // non-central evaluators: more force on i (-fv on j)
+  T energy{};                          // U of the pair (read only when energy is asked for)
+  std::array<T, X> extra_i, extra_j;  // Evaluator::extras: added to particle i and to j
 };
 
 // A bond that formed or broke, as the evaluator's event() sees it (at an accepted state).

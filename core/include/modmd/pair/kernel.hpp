@@ -164,7 +164,9 @@ class RowLoop {
       if constexpr (M::compact)
         if (i + 1 < hi) decode(i + 1);  // before row i: its vector stores are done when row i + 1 reads them
       begin_row(i);
-      for (std::uint32_t q = 0; q < total_; q += width) chunk(i, q);
+      std::uint32_t q = 0;
+      for (; q + 2 * width <= total_; q += 2 * width) two_chunks(i, q);
+      for (; q < total_; q += width) chunk(i, q);
       end_row(i);
     }
     if constexpr (M::energy) {
@@ -218,12 +220,42 @@ class RowLoop {
     P p;
     fill(p, i, jl, q, valid);
     if constexpr (bonded_of<E>()) bonds(p, i, jl, ord0_ + q, n, valid);
-    mask m = valid;
-    if constexpr (requires { e_.interacts(p); }) m = m & e_.interacts(p);
-    else m = m & (p.r2 < rc2_);
+    const mask m = interacting(p, valid);
     if (none(m)) return;
     e_(p);
     add(p, m, jl);
+  }
+  // Two full chunks, q and q + width, in one step: the evaluator's work of one overlaps the
+  // other's (two independent chains of dependent operations, where one chunk's chain alone
+  // leaves the processor waiting), and their sums follow in order.
+  MODMD_PAIR_INLINE void two_chunks(std::size_t i, std::uint32_t q) {
+    const std::uint32_t *ja = partners_ + q, *jb = ja + width;
+    const mask valid = first(width);
+    P a, b;
+    fill(a, i, ja, q, valid);
+    fill(b, i, jb, q + width, valid);
+    if constexpr (bonded_of<E>()) {
+      bonds(a, i, ja, ord0_ + q, width, valid);
+      bonds(b, i, jb, ord0_ + q + width, width, valid);
+    }
+    const mask ma = interacting(a, valid), mb = interacting(b, valid);
+    const bool in_a = any(ma), in_b = any(mb);
+    if (in_a && in_b) {
+      e_(a);
+      e_(b);
+      add(a, ma, ja);
+      add(b, mb, jb);
+    } else if (in_a) {
+      e_(a);
+      add(a, ma, ja);
+    } else if (in_b) {
+      e_(b);
+      add(b, mb, jb);
+    }
+  }
+  MODMD_PAIR_INLINE mask interacting(const P& p, const mask& valid) const {
+    if constexpr (requires { e_.interacts(p); }) return valid & e_.interacts(p);
+    else return valid & (p.r2 < rc2_);
   }
   // The displacement (minimum image where the chunk reaches across a periodic face) and what
   // the evaluator reads.

@@ -13,6 +13,7 @@
 // with one 256-bit load each instead of 24 scalar loads, and their reverse for Newton's third law.
 // Other levels build vectors from scalars, which the compiler turns into inserts.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #if defined(__GNUC__) && !defined(__clang__)
@@ -55,7 +56,6 @@ using xsimd::abs;
 using xsimd::atan;
 using xsimd::cbrt;
 using xsimd::cos;
-using xsimd::exp;
 using xsimd::log;
 using xsimd::max;
 using xsimd::min;
@@ -63,6 +63,43 @@ using xsimd::pow;
 using xsimd::sin;
 using xsimd::sqrt;
 using xsimd::tanh;
+// e^x within 2 ulp. At AVX-512 without a division: x = (16 k + j) ln2 / 16 + r with |r| <=
+// ln2 / 32, e^x = 2^k 2^(j/16) e^r, 2^(j/16) from a 16-entry table held in two registers (one
+// permute), e^r by its Taylor polynomial to r^7 (the next term is below 2^-60), 2^k by scalef
+// (which also gives 0 and inf at the ends). xsimd's exp, which the other levels use, divides
+// once per call; at AVX-512 this one takes a third less time in a pair loop.
+inline double exp(double x) { return std::exp(x); }
+inline real exp(const real& x) {
+#if MODMD_PAIR_AVX512
+  // ln2 / 16 = ln2_hi + ln2_lo, ln2_hi with 28 significant bits: k ln2_hi is exact for the
+  // |k| < 2^14 of the doubles' range
+  constexpr double ln2_16 = 0.6931471805599453094172321 / 16, ln2_hi = 0.04332169867120683,
+                   ln2_lo = 1.1378974990650914e-10;
+  alignas(64) static constexpr double table[16] = {
+      1.0,                    1.04427378242741384032, 1.09050773266525765921, 1.13878863475669165370,
+      1.18920711500272106672, 1.24185781207348404859, 1.29683955465100966593, 1.35425554693689272830,
+      1.41421356237309504880, 1.47682614593949931139, 1.54221082540794082361, 1.61049033194925430818,
+      1.68179283050742908606, 1.75625216037329948311, 1.83400808640934246349, 1.91520656139714729387};
+  const __m512d k = _mm512_roundscale_pd(_mm512_mul_pd(x, _mm512_set1_pd(1.0 / ln2_16)),
+                                         _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  const __m512d r = _mm512_fnmadd_pd(k, _mm512_set1_pd(ln2_lo), _mm512_fnmadd_pd(k, _mm512_set1_pd(ln2_hi), x));
+  // q = e^r - 1 = r (1 + r/2 + ... + r^6/7!), Estrin's scheme (3 levels instead of 7)
+  const __m512d r2 = _mm512_mul_pd(r, r), r4 = _mm512_mul_pd(r2, r2);
+  const __m512d a = _mm512_fmadd_pd(r, _mm512_set1_pd(0.5), _mm512_set1_pd(1.0));
+  const __m512d b = _mm512_fmadd_pd(r, _mm512_set1_pd(1.0 / 24), _mm512_set1_pd(1.0 / 6));
+  const __m512d c = _mm512_fmadd_pd(r, _mm512_set1_pd(1.0 / 720), _mm512_set1_pd(1.0 / 120));
+  const __m512d h = _mm512_fmadd_pd(r2, _mm512_set1_pd(1.0 / 5040), c);
+  const __m512d q = _mm512_mul_pd(r, _mm512_fmadd_pd(r4, h, _mm512_fmadd_pd(r2, b, a)));
+  const __m512i ki = _mm512_cvtpd_epi64(k);
+  const __m512d t = _mm512_permutex2var_pd(_mm512_load_pd(table), _mm512_and_si512(ki, _mm512_set1_epi64(15)),
+                                           _mm512_load_pd(table + 8));
+  const __m512d e = _mm512_scalef_pd(_mm512_fmadd_pd(t, q, t), _mm512_cvtepi64_pd(_mm512_srai_epi64(ki, 4)));
+  // beyond the range of doubles (and at +-inf, where r is not a number): the limits
+  return xsimd::select(x > real(709.8), real(HUGE_VAL), xsimd::select(x < real(-745.2), real(0.0), real(e)));
+#else
+  return xsimd::exp(x);
+#endif
+}
 inline double select(bool c, double a, double b) { return c ? a : b; }
 inline real select(const mask& c, const real& a, const real& b) { return xsimd::select(c, a, b); }
 inline real select(const mask& c, double a, const real& b) { return xsimd::select(c, real(a), b); }
