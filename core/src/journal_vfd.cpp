@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "checksum.hpp"
 #include "fsync.hpp"
 #include "modmd/error.hpp"
 
@@ -36,59 +37,6 @@ using Bytes = std::vector<unsigned char>;
 
 constexpr char kMagic[8] = {'M', 'O', 'D', 'M', 'D', 'J', '0', '1'};
 constexpr char kEnd[8] = {'M', 'O', 'D', 'M', 'D', 'E', 'N', 'D'};
-
-std::uint64_t get64(const unsigned char* p) {
-  std::uint64_t v;
-  std::memcpy(&v, p, 8);
-  return v;
-}
-
-// A checksum of the journal (it has to tell a complete journal from one a kill cut short or a
-// crash tore): four 64-bit multiply-rotate lanes over 32-byte blocks, fed in pieces.
-class Checksum {
- public:
-  void add(const unsigned char* p, std::size_t n) {
-    len_ += n;
-    while (nt_ > 0 && n > 0) {
-      tail_[nt_++] = *p++;
-      --n;
-      if (nt_ == 32) {
-        block(tail_);
-        nt_ = 0;
-      }
-    }
-    if (n == 0) return;  // (all of it went into the tail)
-    for (; n >= 32; p += 32, n -= 32) block(p);
-    std::memcpy(tail_, p, n);
-    nt_ = n;
-  }
-  std::uint64_t value() const {
-    std::uint64_t l[4] = {lane_[0], lane_[1], lane_[2], lane_[3]};
-    unsigned char last[32] = {};
-    std::memcpy(last, tail_, nt_);
-    for (int k = 0; k < 4; ++k) l[k] = mix(l[k], get64(last + 8 * k));
-    std::uint64_t h = len_;
-    for (int k = 0; k < 4; ++k) h = (h ^ l[k]) * 0x9E3779B97F4A7C15ULL;
-    h ^= h >> 33;
-    h *= 0xFF51AFD7ED558CCDULL;
-    return h ^ (h >> 33);
-  }
-
- private:
-  static std::uint64_t mix(std::uint64_t h, std::uint64_t w) {
-    w *= 0x87C37B91114253D5ULL;
-    w = (w << 31) | (w >> 33);
-    h ^= w * 0x4CF5AD432745937FULL;
-    return ((h << 27) | (h >> 37)) * 5 + 0x52DCE729;
-  }
-  void block(const unsigned char* p) {
-    for (int k = 0; k < 4; ++k) lane_[k] = mix(lane_[k], get64(p + 8 * k));
-  }
-  std::uint64_t lane_[4] = {1, 2, 3, 4};
-  std::uint64_t len_ = 0;
-  unsigned char tail_[32] = {};
-  std::size_t nt_ = 0;
-};
 
 bool pwrite_all(int fd, const unsigned char* p, std::size_t n, off_t at) {
   while (n > 0) {
