@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 #include <hdf5.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include "modmd/abi.hpp"
 #include "modmd/error.hpp"
@@ -32,6 +36,20 @@ hid_t quiet_cache_fapl() {
   return fapl;
 }
 
+// ": <the system's reason>" when the file driver saw a failed call on `file` (a full disk, a
+// file-size limit, permissions), else "".
+std::string reason(const std::filesystem::path& file) {
+  const std::string why = journal::failure_reason(file);
+  return why.empty() ? "" : ": " + why;
+}
+
+// Why an existing file cannot be opened: the system's reason when it cannot be read at all, else
+// that its contents are not a readable HDF5 file.
+std::string open_failure(const std::filesystem::path& file) {
+  if (::access(file.c_str(), R_OK) != 0) return std::strerror(errno);
+  return "not a readable HDF5 file (damaged, e.g. by a full disk?)";
+}
+
 // A restart rewrites the output before appending to it: every object is copied into a fresh
 // file, which then replaces the old one (rename). Whatever a killed process left half-updated in
 // the old file's bookkeeping does not carry over; a kill during the copy leaves the old file.
@@ -40,10 +58,12 @@ void rewrite_copy(const std::filesystem::path& file) {
   journal::recover(file);  // a flush the stopped run did not finish applying
   hid_t src = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (src < 0)
-    throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, e.g. by a full disk, or not "
-                               "writable); go on into a new file with --restart CHECKPOINT -o NEW.h5",
-                               file.string()));
-  hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    throw RunError(fmt::format("{}: cannot open the output file to continue it: {}; go on into a new file with "
+                               "--restart CHECKPOINT -o NEW.h5",
+                               file.string(), open_failure(file)));
+  const hid_t fapl = journal::fapl();  // (plain POSIX writes for a new file; failures keep their reason)
+  hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
   bool ok = dst >= 0;
   if (ok) {
     H5G_info_t info;
@@ -65,18 +85,21 @@ void rewrite_copy(const std::filesystem::path& file) {
   std::error_code ec;
   if (ok) std::filesystem::rename(tmp, file, ec);
   if (!ok || ec) {
+    const std::string why = ec ? ec.message() : journal::failure_reason(tmp);
     std::filesystem::remove(tmp, ec);
-    throw RunError(fmt::format("{}: cannot copy the output file to continue it (damaged, e.g. by a killed run or a "
-                               "full disk?); go on into a new file with --restart CHECKPOINT -o NEW.h5",
-                               file.string()));
+    throw RunError(fmt::format("{}: cannot copy the output file to continue it{}; go on into a new file with "
+                               "--restart CHECKPOINT -o NEW.h5",
+                               file.string(),
+                               why.empty() ? " (its contents are damaged, e.g. by a killed run or a full disk?)"
+                                           : ": " + why));
   }
 }
 
 void check(herr_t r, const std::filesystem::path& p, const char* what) {
-  if (r < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
+  if (r < 0) throw RunError(fmt::format("{}: HDF5 error while {}{}", p.string(), what, reason(p)));
 }
 hid_t checked(hid_t id, const std::filesystem::path& p, const char* what) {
-  if (id < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
+  if (id < 0) throw RunError(fmt::format("{}: HDF5 error while {}{}", p.string(), what, reason(p)));
   return id;
 }
 void attr_string(hid_t obj, const char* name, const std::string& value) {
@@ -164,7 +187,8 @@ struct H5mdWriter::Series {
     const std::int64_t s64 = static_cast<std::int64_t>(st);
     if (append(step, H5T_NATIVE_INT64, n, {}, &s64) < 0 || append(time, H5T_NATIVE_DOUBLE, n, {}, &t) < 0 ||
         append(value, type, n, rec, v) < 0)
-      throw RunError(fmt::format("{}: writing a time series failed (disk full? file removed?)", file.string()));
+      throw RunError(fmt::format("{}: writing a time series failed{}", file.string(),
+                                 reason(file).empty() ? " (disk full? file removed?)" : reason(file)));
     ++n;
   }
   void cut(hsize_t rows) {  // back to the first `rows` records
@@ -188,7 +212,9 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
   hid_t fapl = quiet_cache_fapl();
   file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   H5Pclose(fapl);
-  if (file_ < 0) throw RunError(fmt::format("{}: cannot create the output file (permissions? directory exists?)", file.string()));
+  if (file_ < 0)
+    throw RunError(fmt::format("{}: cannot create the output file{}", file.string(),
+                               reason(file).empty() ? " (permissions? directory exists?)" : reason(file)));
   attr_int(file_, "complete", {0}, true);
 
   hid_t h5md = checked(group(file_, "h5md"), path_, "creating /h5md");

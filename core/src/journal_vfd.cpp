@@ -210,7 +210,23 @@ void maybe_kill(KillAt here) {
 
 // ---- the driver ----
 
+// The last failed system call of the driver: the file and errno, for the writers' messages
+// (failure_reason()). A file opened again under that name starts without one.
+struct LastFailure {
+  std::string file;
+  int error = 0;
+};
+LastFailure& last_failure() {
+  static LastFailure f;
+  return f;
+}
+herr_t record_failure(const std::string& file, int error) {
+  last_failure() = {file, error};
+  return -1;
+}
+
 struct File {
+  std::string name;
   int fd = -1;
   int jfd = -1;  // the journal, opened at the first flush that needs it
   std::string jname;  // the journal's path
@@ -287,7 +303,7 @@ herr_t read_file(H5FD_t* h, H5FD_mem_t, hid_t, haddr_t at, size_t n, void* buf) 
   File& f = *as_file(h);
   if (at == HADDR_UNDEF || at + n > f.eoa) return -1;
   auto* p = static_cast<unsigned char*>(buf);
-  if (!pread_zero(f.fd, p, n, static_cast<off_t>(at))) return -1;
+  if (!pread_zero(f.fd, p, n, static_cast<off_t>(at))) return record_failure(f.name, errno);
   const haddr_t end = at + n;
   if (f.hole < f.committed && at < f.committed && end > f.hole) {
     const haddr_t lo = std::max(at, f.hole), hi = std::min(end, f.committed);
@@ -316,12 +332,12 @@ herr_t write_file(H5FD_t* h, H5FD_mem_t, hid_t, haddr_t at, size_t n, const void
     }
   } catch (const std::bad_alloc&) {
     f.failed = true;
-    return -1;
+    return record_failure(f.name, ENOMEM);
   }
   if (at < end) {
     if (!pwrite_all(f.fd, p, static_cast<std::size_t>(end - at), static_cast<off_t>(at))) {
       f.failed = true;  // the metadata HDF5 still holds would refer to bytes that are not there
-      return -1;
+      return record_failure(f.name, errno);
     }
   }
   f.eof = std::max(f.eof, end);
@@ -336,7 +352,7 @@ herr_t truncate_file(H5FD_t* h, hid_t, hbool_t) {
   // past it the file follows at once.
   if (::ftruncate(f.fd, static_cast<off_t>(std::max(f.eoa, f.committed))) != 0) {
     f.failed = true;
-    return -1;
+    return record_failure(f.name, errno);
   }
   if (f.eoa < f.committed) f.hole = std::min(f.hole, f.eoa);
   f.eof = f.eoa;
@@ -349,7 +365,7 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
   if (!f.writable) return 0;
   if (f.failed) return -1;  // the file stays the last good flush's
   if (f.held.empty() && f.hole >= f.committed && f.eof >= f.committed) {  // only new bytes past the committed part
-    if (f.durable && ::fdatasync(f.fd) != 0) return -1;
+    if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
     f.committed = f.hole = f.eof;
     return 0;
   }
@@ -358,13 +374,13 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
   try {
     journal = encode(f.held, f.eof, words);
   } catch (const std::bad_alloc&) {
-    return -1;
+    return record_failure(f.name, ENOMEM);
   }
   // the new bytes the journal's metadata refers to reach the disk before the journal
-  if (f.durable && ::fdatasync(f.fd) != 0) return -1;
+  if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
   if (f.jfd < 0) {
     f.jfd = ::open(f.jname.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (f.jfd < 0) return -1;
+    if (f.jfd < 0) return record_failure(f.name, errno);
     if (f.durable) fsync_directory_of(f.jname);
   }
   KillHook& hook = kill_hook();
@@ -378,14 +394,15 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
     }
   }
   if (!pwritev_all(f.jfd, journal) || (f.durable && ::fdatasync(f.jfd) != 0)) {
+    const int error = errno;
     (void)::ftruncate(f.jfd, 0);  // an incomplete journal: the file still is the last flush's
-    return -1;
+    return record_failure(f.name, error);
   }
   // From here a kill leaves a complete journal that recover() applies again (idempotent); a
   // failed write leaves it for recover() as well, and nothing more is committed.
   const auto fail = [&f] {
     f.failed = true;
-    return herr_t{-1};
+    return record_failure(f.name, errno);
   };
   if (hook.at == KillAt::applying && hook.seen == hook.flush) {  // the worst partial update: torn
     for (const auto& [at, bytes] : f.held) {
@@ -438,7 +455,9 @@ H5FD_t* open_file(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
   File* f = nullptr;
   try {
     f = new File{};
+    f->name = name;
     f->jname = journal_path(name).string();
+    if (last_failure().file == f->name) last_failure() = {};
     // An existing file with a complete journal is half-updated until recover() (--continue)
     // applies the journal: it is not opened. (A new file's old journal is removed below.)
     Bytes b;
@@ -449,6 +468,7 @@ H5FD_t* open_file(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
     }
     f->fd = ::open(name, o | O_CLOEXEC, 0666);
     if (f->fd < 0) {
+      record_failure(f->name, errno);
       delete f;
       return nullptr;
     }
@@ -508,6 +528,11 @@ hid_t fapl() {
 }
 
 std::filesystem::path journal_path(const std::filesystem::path& file) { return file.string() + ".journal"; }
+
+std::string failure_reason(const std::filesystem::path& file) {
+  const LastFailure& l = last_failure();
+  return l.error != 0 && l.file == file.string() ? std::strerror(l.error) : "";
+}
 
 bool recover(const std::filesystem::path& file) {
   const std::filesystem::path jp = journal_path(file);

@@ -15,6 +15,7 @@
 #include <hdf5.h>
 
 #include <filesystem>
+#include <string>
 
 namespace modmd::journal {
 
@@ -32,5 +33,9 @@ bool recover(const std::filesystem::path& file);
 
 // H5Fflush of `file`; with `durable` and the file opened with fapl(), also fsynced.
 herr_t flush(hid_t file, bool durable);
+
+// The system's reason (strerror) for the last failed system call of the driver on `file`
+// (e.g. "No space left on device"), or "" when the driver saw none since the file was opened.
+std::string failure_reason(const std::filesystem::path& file);
 
 }  // namespace modmd::journal

@@ -238,7 +238,8 @@ def limit():
 
 r = subprocess.run([args.modmd, "run", "lj.toml", "-q", "-o", "full.h5", "--set", "output.trajectory_every=2"],
                    capture_output=True, text=True, preexec_fn=limit)
-check(r.returncode == 1 and "full.h5" in r.stderr, f"disk full: exit 1 naming the file: {r.stderr.strip()[:300]}")
+check(r.returncode == 1 and "full.h5" in r.stderr and "File too large" in r.stderr,
+      f"disk full: exit 1 naming the file and the system's reason: {r.stderr.strip()[:300]}")
 ck_step = -1
 try:
     with h5py.File("full.ckpt.h5", "r") as f:
