@@ -11,9 +11,13 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <iostream>
 
 #include <modmd/checkpoint.hpp>
+#include <modmd/error.hpp>
+#include <modmd/h5md.hpp>
+#include <modmd/run_files.hpp>
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
 
@@ -57,46 +61,70 @@ std::string quote(const std::string& s) {
   return out + "\"";
 }
 
+// The checkpoint `--continue OUTPUT` goes on from: the one its scene names ([output]
+// checkpoint): the scene file's if one is given, else the output's own resolved scene (read
+// with the output locked), else the default name.
+std::filesystem::path continued_checkpoint(const RunArgs& a, const RunArgs& with_output) {
+  if (!a.scene.empty()) return load(with_output).settings.checkpoint_file;
+  try {
+    const std::string scene = H5mdWriter::identity(a.continue_).scene;
+    if (!scene.empty())
+      return load_scene_text(scene, a.continue_ + ":/parameters/scene", with_output.overrides, a.continue_)
+          .settings.checkpoint_file;
+  } catch (const std::exception&) {  // unreadable: the run's own checks report it below
+  }
+  return checkpoint_name(a.continue_);
+}
+
 // The checkpoint to restart from and the scene to run it with. Without a scene file the
-// checkpoint's own (resolved) scene is used, with the command line's --set overrides.
+// checkpoint's own (resolved) scene is used, with the command line's --set overrides. A
+// damaged newest checkpoint of --continue gives way to the previous one; the one chosen must
+// belong to the output it continues (the pipeline checks again where a restart appends).
+// `locks` gets the output of --continue before it is read.
 struct Restart {
   std::filesystem::path checkpoint;
   Scene scene;
 };
-Restart resolve_restart(const RunArgs& a) {
+Restart resolve_restart(const RunArgs& a, std::vector<FileLock>& locks) {
   Restart r;
   std::vector<std::filesystem::path> candidates;
   if (!a.restart.empty()) candidates.push_back(a.restart);
   RunArgs b = a;
   if (!a.continue_.empty()) {
+    locks.emplace_back(a.continue_);
     b.overrides.push_back("output.file=" + quote(a.continue_));
-    std::filesystem::path ck = checkpoint_name(a.continue_);
-    if (!a.scene.empty()) ck = load(b).settings.checkpoint_file;  // the scene may name its checkpoint file
+    const std::filesystem::path ck = continued_checkpoint(a, b);
     candidates = {ck, previous_checkpoint(ck)};
   }
   std::string errors;
+  std::optional<CheckpointData> d;
   for (const auto& c : candidates) {
     try {
-      CheckpointData d = read_checkpoint(c);  // readable and complete?
+      d = read_checkpoint(c);  // readable, complete and intact?
       r.checkpoint = c;
-      if (b.scene.empty()) {
-        std::vector<std::string> ov = b.overrides;
-        if (a.continue_.empty() && !d.output_file.empty()) ov.push_back("output.file=" + quote(d.output_file));
-        if (!a.output.empty()) ov.push_back("output.file=" + quote(a.output));  // -o: into a new file
-        r.scene = load_scene_text(d.scene, c.string() + ":/scene", ov, d.output_file);
-      } else {
-        r.scene = load(b);
-      }
-      if (c != candidates.front())
-        std::fprintf(stderr, "modmd: warning: %s; using the previous checkpoint %s\n", errors.c_str(), c.c_str());
-      return r;
-    } catch (const SceneError&) {
-      throw;
+      break;
     } catch (const std::exception& e) {
       errors += (errors.empty() ? "" : "; ") + std::string(e.what());
     }
   }
-  throw RunError("no usable checkpoint: " + errors);
+  if (!d) {
+    if (!a.restart.empty() && std::filesystem::exists(previous_checkpoint(a.restart)))
+      errors += fmt::format("; the previous checkpoint is {}", previous_checkpoint(a.restart).string());
+    throw Refusal("no usable checkpoint: " + errors);
+  }
+  if (r.checkpoint != candidates.front())
+    std::fprintf(stderr, "modmd: warning: %s; using the previous checkpoint %s\n", errors.c_str(),
+                 r.checkpoint.c_str());
+  if (!a.continue_.empty()) check_checkpoint_belongs(*d, r.checkpoint, a.continue_);
+  if (b.scene.empty()) {
+    std::vector<std::string> ov = b.overrides;
+    if (a.continue_.empty() && !d->output_file.empty()) ov.push_back("output.file=" + quote(d->output_file));
+    if (!a.output.empty()) ov.push_back("output.file=" + quote(a.output));  // -o: into a new file
+    r.scene = load_scene_text(d->scene, r.checkpoint.string() + ":/scene", ov, d->output_file);
+  } else {
+    r.scene = load(b);
+  }
+  return r;
 }
 }  // namespace
 
@@ -105,24 +133,24 @@ int cmd_run(const RunArgs& a) {
   try {
     std::filesystem::path restart;
     Scene scene;
+    std::vector<FileLock> locks;  // held until the run ends: one writer per output and checkpoint
     if (!a.restart.empty() || !a.continue_.empty()) {
-      Restart r = resolve_restart(a);
+      Restart r = resolve_restart(a, locks);
       restart = r.checkpoint;
       scene = std::move(r.scene);
     } else {
       scene = load(a);
     }
+    if (scene.settings.output_file.empty())
+      throw Refusal(fmt::format("{}: [output] file is empty: the run would write nothing; name the output file "
+                                "(or pass -o FILE)",
+                                a.scene.empty() ? restart.string() : a.scene));
+    for (auto& l : lock_run_files(scene.settings)) locks.push_back(std::move(l));
     // The built-in demo (no scene file) replaces its own modmd-default.h5; anything else needs
-    // --overwrite to replace an existing output.
+    // --overwrite to replace an existing output. (The pipeline checks again; here it is before
+    // the initializers run.)
     const bool overwrite = a.overwrite || (a.scene.empty() && restart.empty());
-    if (restart.empty() && !overwrite && !scene.settings.output_file.empty() &&
-        std::filesystem::exists(scene.settings.output_file)) {
-      std::fprintf(stderr,
-                   "modmd: error: %s: the output file exists; pass --overwrite to replace it, --continue %s to go on "
-                   "with it from its last checkpoint, or choose another with -o\n",
-                   scene.settings.output_file.c_str(), scene.settings.output_file.c_str());
-      return 2;
-    }
+    if (restart.empty()) check_new_run_files(scene.settings, overwrite);
     output = scene.settings.output_file;
     RunOptions opts;
     opts.progress = !a.quiet;
@@ -179,6 +207,9 @@ int cmd_run(const RunArgs& a) {
     return 0;
   } catch (const SceneError& e) {
     print_diagnostics(e);
+    return 2;
+  } catch (const Refusal& e) {  // nothing was written
+    std::fprintf(stderr, "modmd: error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "modmd: error: %s\n", e.what());

@@ -1,11 +1,18 @@
 // Checkpoint files: one HDF5 file per checkpoint, written to a temporary name, fsynced and
 // renamed, so that a crash at any moment leaves the last complete checkpoint readable.
-//   /            attrs format = "modmd-checkpoint", version, dimension, step, time
+//   /            attrs format = "modmd-checkpoint", version (2), dimension, step, time, exact,
+//                run_id, scene_hash, checksum
 //   /scene       the resolved scene (text)
-//   /particles   x v f inv_mass id [image] fields/<name> (attr components); attrs n, next_id, generation
-//   /box         lengths, periodic
-//   /pipeline    counters; series/<name> (attr unit); output/{names,rows} (attr file)
-//   /components/<label>  attr plugin; rng (4 x u64); state/<key> (double, uint64 or int64 arrays)
+//   /particles   x v f inv_mass id [image] fields/<name> (attr components); attrs n, next_id,
+//                generation, checksum
+//   /box         lengths, periodic; attr checksum
+//   /pipeline    counters, potential; series/<name> (attr unit); output/{names,rows}
+//                (attr file); attr checksum
+//   /components/<label>  attrs plugin, checksum; rng (4 x u64); state/<key> (double, uint64 or
+//                int64 arrays)
+// Each checksum covers the values of its part as the pipeline holds them (the root's: the
+// identity, step, time, scene and the names of the components), so the reader checks exactly
+// what it read. Version 1 (no run_id, no checksums) is still read, marked legacy.
 #include "modmd/checkpoint.hpp"
 
 #include <fcntl.h>
@@ -15,9 +22,12 @@
 
 #include <cerrno>
 #include <cstring>
+#include <type_traits>
 
-#include "modmd/error.hpp"
+#include "checksum.hpp"
 #include "fsync.hpp"
+#include "journal_vfd.hpp"
+#include "modmd/error.hpp"
 
 namespace modmd {
 namespace fs = std::filesystem;
@@ -26,8 +36,10 @@ namespace {
 
 struct Ctx {
   fs::path path;
+  // (with the system's reason when the file driver saw a failed call, e.g. a full disk)
   [[noreturn]] void fail(const std::string& what) const {
-    throw RunError(fmt::format("{}: {}", path.string(), what));
+    const std::string why = journal::failure_reason(path);
+    throw RunError(fmt::format("{}: {}{}", path.string(), what, why.empty() ? "" : ": " + why));
   }
   hid_t ok(hid_t h, const std::string& what) const {
     if (h < 0) fail("HDF5 error while " + what);
@@ -166,23 +178,79 @@ std::vector<std::string> get_text(const Ctx& c, hid_t g, const std::string& name
   return out;
 }
 
-void write_file(const Ctx& c, const CheckpointData& d) {
-  hid_t f = H5Fcreate(c.path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) c.fail("cannot create the checkpoint file (directory missing or not writable?)");
-  struct Closer {
-    hid_t f;
-    ~Closer() { H5Fclose(f); }
-  } closer{f};
+// ---- checksums ----
+class Digest {
+ public:
+  template <class T>
+    requires std::is_arithmetic_v<T>
+  Digest& add(T v) {
+    c_.add(reinterpret_cast<const unsigned char*>(&v), sizeof v);
+    return *this;
+  }
+  template <class T>
+  Digest& add(const std::vector<T>& v) {
+    add(v.size());
+    if (!v.empty()) c_.add(reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T));
+    return *this;
+  }
+  Digest& add(const std::string& s) {
+    add(s.size());
+    c_.add(reinterpret_cast<const unsigned char*>(s.data()), s.size());
+    return *this;
+  }
+  std::uint64_t value() const { return c_.value(); }
+
+ private:
+  Checksum c_;
+};
+
+std::uint64_t root_digest(const CheckpointData& d) {
+  Digest g;
+  g.add(d.run_id).add(d.dimension).add(d.step).add(d.time).add(d.exact).add(d.scene);
+  for (const auto& [label, comp] : d.components) g.add(label);
+  return g.value();
+}
+std::uint64_t particles_digest(const CheckpointData& d) {
+  Digest g;
+  g.add(d.n).add(d.next_id).add(d.generation).add(d.x).add(d.v).add(d.f).add(d.inv_mass).add(d.id).add(d.image);
+  for (const auto& [name, fld] : d.fields) g.add(name).add(fld.first).add(fld.second);
+  return g.value();
+}
+std::uint64_t box_digest(const CheckpointData& d) { return Digest().add(d.box_lengths).add(d.box_periodic).value(); }
+std::uint64_t pipeline_digest(const CheckpointData& d) {
+  Digest g;
+  g.add(d.evaluations).add(d.builds).add(d.final_step).add(d.potential_energy).add(d.virial);
+  for (const auto& [name, s] : d.series) g.add(name).add(s.first).add(s.second);
+  g.add(d.output_file);
+  for (const auto& [name, rows] : d.output_lengths) g.add(name).add(rows);
+  return g.value();
+}
+std::uint64_t component_digest(const std::string& label, const CheckpointData::Component& comp) {
+  Digest g;
+  g.add(label).add(comp.plugin);
+  for (std::uint64_t w : comp.rng) g.add(w);
+  for (const auto& [key, val] : comp.state.items()) {
+    g.add(key).add(val.index());
+    std::visit([&](const auto& vec) { g.add(vec); }, val);
+  }
+  return g.value();
+}
+
+void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   attr_text(c, f, "format", "modmd-checkpoint");
-  attr<std::int64_t>(c, f, "version", 1);
+  attr<std::int64_t>(c, f, "version", 2);
   attr<std::int64_t>(c, f, "dimension", d.dimension);
   attr<std::uint64_t>(c, f, "step", d.step);
   attr<double>(c, f, "time", d.time);
   attr<std::int64_t>(c, f, "exact", d.exact ? 1 : 0);
+  attr_text(c, f, "run_id", d.run_id);
+  attr_text(c, f, "scene_hash", scene_hash(d.scene));
+  attr<std::uint64_t>(c, f, "checksum", root_digest(d));
   put_text(c, f, "scene", {d.scene});
   const std::size_t D = static_cast<std::size_t>(d.dimension);
 
   hid_t p = make_group(c, f, "particles");
+  attr<std::uint64_t>(c, p, "checksum", particles_digest(d));
   attr<std::uint64_t>(c, p, "n", d.n);
   attr<std::int64_t>(c, p, "next_id", d.next_id);
   attr<std::uint64_t>(c, p, "generation", d.generation);
@@ -203,11 +271,13 @@ void write_file(const Ctx& c, const CheckpointData& d) {
   H5Gclose(p);
 
   hid_t b = make_group(c, f, "box");
+  attr<std::uint64_t>(c, b, "checksum", box_digest(d));
   put(c, b, "lengths", d.box_lengths);
   put(c, b, "periodic", d.box_periodic);
   H5Gclose(b);
 
   hid_t pl = make_group(c, f, "pipeline");
+  attr<std::uint64_t>(c, pl, "checksum", pipeline_digest(d));
   put(c, pl, "counters", std::vector<std::uint64_t>{d.evaluations, d.builds, d.final_step});
   put(c, pl, "potential", std::vector<double>{d.potential_energy, d.virial});
   hid_t se = make_group(c, pl, "series");
@@ -234,6 +304,7 @@ void write_file(const Ctx& c, const CheckpointData& d) {
   hid_t cs = make_group(c, f, "components");
   for (const auto& [label, comp] : d.components) {
     hid_t g = make_group(c, cs, label);
+    attr<std::uint64_t>(c, g, "checksum", component_digest(label, comp));
     attr_text(c, g, "plugin", comp.plugin);
     put(c, g, "rng", std::vector<std::uint64_t>(comp.rng.begin(), comp.rng.end()));
     hid_t st = make_group(c, g, "state");
@@ -243,7 +314,64 @@ void write_file(const Ctx& c, const CheckpointData& d) {
     H5Gclose(g);
   }
   H5Gclose(cs);
-  c.check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flushing");
+}
+
+// Through the journaled driver (plain POSIX writes for a new file) so that a failed write names
+// the system's reason (journal::failure_reason).
+void write_file(const Ctx& c, const CheckpointData& d) {
+  const hid_t fapl = journal::fapl();
+  const hid_t f = H5Fcreate(c.path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  if (f < 0) c.fail("cannot create the checkpoint file");
+  try {
+    write_contents(c, f, d);
+  } catch (...) {
+    H5Fclose(f);
+    throw;
+  }
+  c.check(H5Fclose(f), "writing the file (at its close)");
+}
+
+// A checkpoint opened for reading (closed with the object); RunError when the file is missing,
+// not HDF5 or not a modmd checkpoint.
+struct CheckpointFile {
+  hid_t id;
+  explicit CheckpointFile(const Ctx& c) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    if (!fs::exists(c.path)) c.fail("no such checkpoint file");
+    id = H5Fopen(c.path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (id < 0) c.fail("cannot open as HDF5 (not a checkpoint, or damaged)");
+    if (H5Aexists(id, "format") <= 0 || get_attr_text(c, id, "format") != "modmd-checkpoint") {
+      H5Fclose(id);
+      c.fail("is not a modmd checkpoint (no format = \"modmd-checkpoint\" attribute)");
+    }
+  }
+  CheckpointFile(const CheckpointFile&) = delete;
+  CheckpointFile& operator=(const CheckpointFile&) = delete;
+  ~CheckpointFile() { H5Fclose(id); }
+};
+
+// Each part's checksum against the values read (version 2).
+void verify(const Ctx& c, hid_t f, const CheckpointData& d) {
+  auto expect = [&](hid_t obj, const std::string& part, std::uint64_t value) {
+    if (H5Aexists(obj, "checksum") <= 0 || get_attr<std::uint64_t>(c, obj, "checksum") != value)
+      c.fail(fmt::format("is damaged: the contents of {} do not match their checksum (the file was changed after it "
+                         "was written)",
+                         part));
+  };
+  auto in_group = [&](const std::string& path, std::uint64_t value) {
+    const hid_t g = c.ok(H5Gopen2(f, path.c_str(), H5P_DEFAULT), "opening " + path);
+    struct Closer {
+      hid_t g;
+      ~Closer() { H5Gclose(g); }
+    } closer{g};
+    expect(g, path, value);
+  };
+  expect(f, "/ (the run id, step, time, scene and the list of components)", root_digest(d));
+  in_group("/particles", particles_digest(d));
+  in_group("/box", box_digest(d));
+  in_group("/pipeline", pipeline_digest(d));
+  for (const auto& [label, comp] : d.components) in_group("/components/" + label, component_digest(label, comp));
 }
 
 }  // namespace
@@ -281,19 +409,15 @@ void write_checkpoint(const fs::path& file, const CheckpointData& d) {
 }
 
 CheckpointData read_checkpoint(const fs::path& file) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  Ctx c{file};
-  if (!fs::exists(file)) c.fail("no such checkpoint file");
-  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) c.fail("cannot open as HDF5 (not a checkpoint, or damaged)");
-  struct Closer {
-    hid_t f;
-    ~Closer() { H5Fclose(f); }
-  } closer{f};
-  if (H5Aexists(f, "format") <= 0 || get_attr_text(c, f, "format") != "modmd-checkpoint")
-    c.fail("is not a modmd checkpoint (no format = \"modmd-checkpoint\" attribute)");
-  if (get_attr<std::int64_t>(c, f, "version") != 1) c.fail("was written by an incompatible modmd (checkpoint version)");
+  const Ctx c{file};
+  const CheckpointFile cf(c);
+  const hid_t f = cf.id;
+  const auto version = get_attr<std::int64_t>(c, f, "version");
+  if (version != 1 && version != 2)
+    c.fail(fmt::format("was written by an incompatible modmd (checkpoint version {}; this one reads 1 and 2)", version));
   CheckpointData d;
+  d.legacy = version == 1;
+  if (!d.legacy) d.run_id = get_attr_text(c, f, "run_id");
   d.dimension = static_cast<int>(get_attr<std::int64_t>(c, f, "dimension"));
   d.step = get_attr<std::uint64_t>(c, f, "step");
   d.time = get_attr<double>(c, f, "time");
@@ -395,7 +519,32 @@ CheckpointData read_checkpoint(const fs::path& file) {
     d.components[label] = std::move(comp);
   }
   H5Gclose(cs);
+  if (!d.legacy) verify(c, f, d);
   return d;
+}
+
+CheckpointIdentity read_checkpoint_identity(const fs::path& file) {
+  const Ctx c{file};
+  const CheckpointFile cf(c);
+  const hid_t f = cf.id;
+  CheckpointIdentity id;
+  if (H5Aexists(f, "run_id") > 0) id.run_id = get_attr_text(c, f, "run_id");
+  if (H5Aexists(f, "scene_hash") > 0) id.scene_hash = get_attr_text(c, f, "scene_hash");
+  id.dimension = static_cast<int>(get_attr<std::int64_t>(c, f, "dimension"));
+  id.step = get_attr<std::uint64_t>(c, f, "step");
+  const hid_t p = c.ok(H5Gopen2(f, "particles", H5P_DEFAULT), "opening /particles");
+  id.n = get_attr<std::uint64_t>(c, p, "n");
+  H5Gclose(p);
+  const hid_t o = c.ok(H5Gopen2(f, "pipeline/output", H5P_DEFAULT), "opening /pipeline/output");
+  id.output_file = get_attr_text(c, o, "file");
+  H5Gclose(o);
+  return id;
+}
+
+std::string scene_hash(const std::string& resolved_toml) {
+  Checksum c;
+  c.add(reinterpret_cast<const unsigned char*>(resolved_toml.data()), resolved_toml.size());
+  return fmt::format("{:016x}", c.value());
 }
 
 }  // namespace modmd

@@ -114,6 +114,32 @@ void attr_string(hid_t obj, const char* name, const std::string& value) {
   H5Sclose(s);
   H5Tclose(t);
 }
+// The string attribute attr_string() wrote (fixed length), at `object` below `file`.
+std::string read_attr_string(hid_t file, const char* object, const char* name) {
+  const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t t = H5Aget_type(a);
+  std::string out(H5Tget_size(t), '\0');
+  const bool ok = a >= 0 && H5Aread(a, t, out.data()) >= 0;
+  H5Tclose(t);
+  H5Aclose(a);
+  if (!ok) return "";
+  out.resize(std::strlen(out.c_str()));
+  return out;
+}
+// A scalar variable-length string dataset (/parameters/scene).
+std::string read_text_dataset(hid_t file, const char* name) {
+  const hid_t d = H5Dopen2(file, name, H5P_DEFAULT);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  char* p = nullptr;
+  std::string out;
+  if (d >= 0 && H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p) >= 0 && p) out = p;
+  if (p) H5free_memory(p);
+  H5Tclose(t);
+  H5Dclose(d);
+  return out;
+}
 void attr_int(hid_t obj, const char* name, std::vector<int> v, bool scalar) {
   hsize_t n = v.size();
   hid_t s = scalar ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
@@ -206,7 +232,7 @@ struct H5mdWriter::Series {
 
 H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
                        const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
-                       const std::vector<double>& box_edges)
+                       const std::vector<double>& box_edges, const std::string& run_id)
     : path_(file), dim_(dimension) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the path
   hid_t fapl = quiet_cache_fapl();
@@ -267,6 +293,7 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
     H5Sclose(s);
     H5Tclose(t);
   }
+  if (!run_id.empty()) attr_string(par, "run_id", run_id);
   H5Gclose(par);
   flush();
 }
@@ -424,6 +451,28 @@ void H5mdWriter::summary(const std::string& name, double mean, double error, std
 }
 
 std::filesystem::path H5mdWriter::journal_of(const std::filesystem::path& file) { return journal::journal_path(file); }
+
+H5mdWriter::Identity H5mdWriter::identity(const std::filesystem::path& file) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (!std::filesystem::exists(file)) throw RunError(fmt::format("{}: the output file does not exist", file.string()));
+  journal::recover(file);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw RunError(fmt::format("{}: cannot open the output file: {}", file.string(), open_failure(file)));
+  Identity id;
+  if (H5Aexists_by_name(f, "parameters", "run_id", H5P_DEFAULT) > 0) id.run_id = read_attr_string(f, "parameters", "run_id");
+  if (H5Lexists(f, "parameters/scene", H5P_DEFAULT) > 0) id.scene = read_text_dataset(f, "parameters/scene");
+  if (H5Lexists(f, "particles/all/position/value", H5P_DEFAULT) > 0) {
+    const hid_t d = H5Dopen2(f, "particles/all/position/value", H5P_DEFAULT);
+    const hid_t sp = H5Dget_space(d);
+    hsize_t dims[3] = {0, 0, 0};
+    if (H5Sget_simple_extent_ndims(sp) == 3) H5Sget_simple_extent_dims(sp, dims, nullptr);
+    id.particles = dims[1];
+    H5Sclose(sp);
+    H5Dclose(d);
+  }
+  H5Fclose(f);
+  return id;
+}
 
 void H5mdWriter::flush(bool durable) { check(journal::flush(file_, durable), path_, "flushing"); }
 

@@ -14,9 +14,10 @@
 #include <set>
 
 #include "modmd/checkpoint.hpp"
-#include "modmd/parallel.hpp"
 #include "modmd/error.hpp"
 #include "modmd/h5md.hpp"
+#include "modmd/parallel.hpp"
+#include "modmd/run_files.hpp"
 
 namespace modmd {
 
@@ -180,8 +181,13 @@ struct Simulation<D>::State {
   std::filesystem::path restored_from;
   std::uint64_t checkpoints = 0;
   std::string last_checkpoint;
+  std::vector<FileLock> locks;  // the output and checkpoint files, from restore() or run() on
+  std::string run_id;           // in the output and every checkpoint (modmd/run_files.hpp)
 
   explicit State(const Scene& sc) : scene(sc) {}
+  void lock_files() {
+    if (locks.empty()) locks = lock_run_files(scene.settings);
+  }
   void allocate_fields();
   void setup_components();
   void check_frame_fields();
@@ -200,6 +206,7 @@ struct Simulation<D>::State {
     c.step = step;
     c.time = time;
     c.scene = scene.resolved_toml;
+    c.run_id = run_id;
     c.n = p.size();
     c.x.resize(c.n * D);
     c.v.resize(c.n * D);
@@ -768,8 +775,17 @@ void Simulation<D>::initialize() {
 template <int D>
 void Simulation<D>::restore(const std::filesystem::path& file) {
   auto& st = *s_;
+  st.lock_files();
   CheckpointData c = read_checkpoint(file);
-  auto bad = [&](const std::string& what) { throw RunError(fmt::format("{}: {}", file.string(), what)); };
+  const bool appends = records_output(c, st.scene.settings.output_file);
+  if (appends) check_checkpoint_belongs(c, file, st.scene.settings.output_file);
+  else if (c.legacy)
+    std::fprintf(stderr,
+                 "modmd: warning: %s is a checkpoint of an older modmd (format version 1, without checksums): damage "
+                 "to it cannot be detected\n",
+                 file.c_str());
+  // (nothing is written before run(): whatever does not fit refuses the restart)
+  auto bad = [&](const std::string& what) { throw Refusal(fmt::format("{}: {}", file.string(), what)); };
   if (c.dimension != D) bad(fmt::format("is a {}D checkpoint, the scene is {}D", c.dimension, D));
   if (!c.exact)
     std::fprintf(stderr,
@@ -854,6 +870,7 @@ void Simulation<D>::restore(const std::filesystem::path& file) {
   st.series = c.series;
   for (const auto& [name, ser] : st.series)
     if (!ser.first.empty()) st.last[name] = ser.first.back();
+  if (appends) st.run_id = c.run_id;
   st.restored = std::move(c);
   st.restored_from = file;
 }
@@ -864,21 +881,20 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   const auto& S = st.scene.settings;
   st.on_scalar = opts.on_scalar;
   const bool resumed = st.restored.has_value();
-  if (!S.output_file.empty()) {
-    const bool append = resumed && std::filesystem::path(st.restored->output_file) == std::filesystem::path(S.output_file);
-    if (append) {
-      st.out = std::make_unique<H5mdWriter>(S.output_file, D, st.restored->output_lengths);
-    } else {
-      // A new file (also for a restart into another output, e.g. when the old one was damaged by
-      // a full disk: it then holds the steps after the checkpoint).
-      if (!opts.overwrite && std::filesystem::exists(S.output_file))
-        throw RunError(fmt::format("{}: the output file exists; pass --overwrite to replace it, --continue {} to go "
-                                   "on with it, or set [output] file",
-                                   S.output_file, S.output_file));
+  st.lock_files();
+  const bool append = resumed && records_output(*st.restored, S.output_file);
+  if (append) {
+    st.out = std::make_unique<H5mdWriter>(S.output_file, D, st.restored->output_lengths);
+  } else {
+    // A new run (also a restart into another output, e.g. when the old one was damaged by a full
+    // disk: it then holds the steps after the checkpoint).
+    check_new_run_files(S, opts.overwrite);
+    st.run_id = new_run_id();
+    if (!S.output_file.empty()) {
       std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
       std::vector<bool> periodic(st.box.periodic().begin(), st.box.periodic().end());  // as initialized
       st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, periodic,
-                                            S.trajectory_every > 0, edges);
+                                            S.trajectory_every > 0, edges, st.run_id);
     }
   }
   std::uint64_t first = 1;
@@ -1014,6 +1030,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     st.out->flush();
     st.out.reset();
   }
+  st.locks.clear();
   sum.interrupted = interrupted;
   sum.first_step = first;
   sum.checkpoints = st.checkpoints;

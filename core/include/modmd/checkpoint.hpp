@@ -18,6 +18,10 @@ struct CheckpointData {
   double time = 0;
   std::string scene;  // the resolved scene of the run that wrote it
   bool exact = true;  // false: written after a failure (components' state as the failure left it)
+  // The run it belongs to: the id its output carries (modmd::new_run_id). A checkpoint of
+  // format version 1 (legacy) has none, and no checksums.
+  std::string run_id;
+  bool legacy = false;
 
   // particles, index order as in memory (ids included)
   std::size_t n = 0;
@@ -45,6 +49,21 @@ struct CheckpointData {
   std::map<std::string, Component> components;  // by scene position: "force[0]", "[integrator]"
 };
 
+// What a checkpoint says about the run it belongs to, read from its attributes alone (cheap;
+// not checked against the checksums: for messages and for deciding whose file it is).
+struct CheckpointIdentity {
+  std::string run_id;  // "" in a version-1 checkpoint
+  std::string scene_hash;
+  std::string output_file;
+  std::uint64_t n = 0;
+  int dimension = 0;
+  std::uint64_t step = 0;
+};
+CheckpointIdentity read_checkpoint_identity(const std::filesystem::path& file);
+
+// The hash a checkpoint records of the resolved scene (16 hex digits).
+std::string scene_hash(const std::string& resolved_toml);
+
 // The previous checkpoint of `file`: run.ckpt.h5 -> run.ckpt.prev.h5.
 std::filesystem::path previous_checkpoint(const std::filesystem::path& file);
 
@@ -52,7 +71,8 @@ std::filesystem::path previous_checkpoint(const std::filesystem::path& file);
 // and the new one takes its name. On failure (disk full, permissions) throws RunError naming
 // the path; the checkpoints already on disk are untouched.
 void write_checkpoint(const std::filesystem::path& file, const CheckpointData& c);
-// Throws RunError naming the file and what is missing or malformed.
+// Throws RunError naming the file and what is missing, malformed or damaged (a part whose
+// contents do not match the checksum written with it).
 CheckpointData read_checkpoint(const std::filesystem::path& file);
 
 }  // namespace modmd

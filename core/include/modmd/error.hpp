@@ -16,4 +16,11 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A run refused before it wrote anything: its files are in use by another process, an output or
+// checkpoint would be replaced, the checkpoint belongs to another run or is damaged. `modmd
+// run` exits with status 2 and leaves every file as it was.
+struct Refusal : RunError {
+  using RunError::RunError;
+};
+
 }  // namespace modmd

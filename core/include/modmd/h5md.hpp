@@ -15,7 +15,7 @@ namespace modmd {
 //     (edges: the D x D matrix of edge vectors, diagonal; time-dependent {step,time,value} when a
 //     trajectory is written, a fixed dataset otherwise)
 //   /observables/<name>/{step,time,value}
-//   /parameters/scene   the resolved scene (TOML text)
+//   /parameters/scene   the resolved scene (TOML text); attribute run_id (the run that writes it)
 // The root attribute `complete` is 0 while the run goes on and set to 1 only after the last
 // step; a crashed or failed run leaves 0.
 class H5mdWriter {
@@ -23,6 +23,17 @@ class H5mdWriter {
   // `<file>.journal`: non-empty only while a flush is applied, or after a process was killed
   // then (the file may be half-updated until `--continue` applies it; docs/reliability.md).
   static std::filesystem::path journal_of(const std::filesystem::path& file);
+
+  // Whose output a file is: its run id ("" when it has none), its resolved scene and the
+  // particles of its frames (0 without a trajectory). Applies a journal a stopped run left
+  // first (journal::recover), so call it with the file's lock held (modmd/run_files.hpp).
+  // Throws RunError naming the file and the reason when it cannot be read.
+  struct Identity {
+    std::string run_id;
+    std::string scene;
+    std::uint64_t particles = 0;
+  };
+  static Identity identity(const std::filesystem::path& file);
 
   struct Frame {
     std::uint64_t step;
@@ -37,9 +48,11 @@ class H5mdWriter {
     std::vector<std::pair<std::string, const double*>> fields = {};  // more per-particle fields (n values)
   };
 
+  // A new file. `run_id` (modmd::new_run_id) goes into /parameters: the checkpoints of the run
+  // carry it too, so that a restart can tell whether a checkpoint belongs to this output.
   H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
              const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
-             const std::vector<double>& box_edges);
+             const std::vector<double>& box_edges, const std::string& run_id = "");
   // Continues an existing output file (a restart): every time series is cut back to the rows
   // given (the rows it had at the checkpoint), series and summaries not in `rows` are removed,
   // and `complete` is set to 0 until the continued run ends.
