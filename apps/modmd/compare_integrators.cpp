@@ -81,6 +81,9 @@ Scene make_scene(const Base& b, const std::string& integrator, double dt, std::u
   t.insert_or_assign("integrator", std::move(integ));
   toml::table run;
   run.insert_or_assign("steps", static_cast<std::int64_t>(steps));
+  // the comparison tells blow-ups itself (a non-finite value, or an energy error above
+  // --threshold): the divergence guard is off
+  run.insert_or_assign("max_temperature", std::numeric_limits<double>::infinity());
   t.insert_or_assign("run", std::move(run));
   toml::array an;
   an.push_back(toml::table{{"plugin", "thermo"}, {"every", static_cast<std::int64_t>(every)}});

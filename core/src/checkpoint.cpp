@@ -6,7 +6,7 @@
 //   /particles   x v f inv_mass id [image] fields/<name> (attr components); attrs n, next_id,
 //                generation, checksum
 //   /box         lengths, periodic; attr checksum
-//   /pipeline    counters, potential; series/<name> (attr unit); output/{names,rows}
+//   /pipeline    counters, potential, guard; series/<name> (attr unit); output/{names,rows}
 //                (attr file); attr checksum
 //   /components/<label>  attrs plugin, checksum; rng (4 x u64); state/<key> (double, uint64 or
 //                int64 arrays)
@@ -219,7 +219,7 @@ std::uint64_t particles_digest(const CheckpointData& d) {
 std::uint64_t box_digest(const CheckpointData& d) { return Digest().add(d.box_lengths).add(d.box_periodic).value(); }
 std::uint64_t pipeline_digest(const CheckpointData& d) {
   Digest g;
-  g.add(d.evaluations).add(d.builds).add(d.final_step).add(d.potential_energy).add(d.virial);
+  g.add(d.evaluations).add(d.builds).add(d.final_step).add(d.potential_energy).add(d.virial).add(d.guard_energy);
   for (const auto& [name, s] : d.series) g.add(name).add(s.first).add(s.second);
   g.add(d.output_file);
   for (const auto& [name, rows] : d.output_lengths) g.add(name).add(rows);
@@ -280,6 +280,7 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   attr<std::uint64_t>(c, pl, "checksum", pipeline_digest(d));
   put(c, pl, "counters", std::vector<std::uint64_t>{d.evaluations, d.builds, d.final_step});
   put(c, pl, "potential", std::vector<double>{d.potential_energy, d.virial});
+  put(c, pl, "guard", std::vector<double>{d.guard_energy});
   hid_t se = make_group(c, pl, "series");
   for (const auto& [name, s] : d.series) {
     put(c, se, name, s.first);
@@ -467,6 +468,11 @@ CheckpointData read_checkpoint(const fs::path& file) {
   d.final_step = cnt[2];
   d.potential_energy = pot[0];
   d.virial = pot[1];
+  if (!d.legacy) {
+    const auto guard = get<double>(c, pl, "guard");
+    if (guard.size() != 1) c.fail("malformed /pipeline/guard");
+    d.guard_energy = guard[0];
+  }
   hid_t se = c.ok(H5Gopen2(pl, "series", H5P_DEFAULT), "opening /pipeline/series");
   H5Gget_info(se, &info);
   for (hsize_t k = 0; k < info.nlinks; ++k) {

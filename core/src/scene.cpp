@@ -103,7 +103,17 @@ const std::vector<CoreSection>& core_sections() {
                                "how loops split over the threads: fixed (by their work counts; bit-reproducible for a "
                                "fixed count) or measured (also by each thread's measured speed, for unequal cores; "
                                "reproducible only up to the summation order)",
-                               {"fixed", "measured"})}});
+                               {"fixed", "measured"}),
+                  optional_param(positive(param_float(
+                      "max_temperature", std::nullopt, "energy",
+                      "the divergence guard: the run stops when its temperature (sum of v^2 / (D sum of 1/m)) exceeds "
+                      "this, checked after every step (default: the temperature at which the rms speed would carry the "
+                      "particles ten times the box's shortest edge in one step; inf: no bound; docs/reliability.md)"))),
+                  param_float("max_energy_drift", 0.0, "energy",
+                              "the divergence guard on the total energy per particle: the run stops when it is this "
+                              "far from the run's first energy sample, checked on the steps where an analyzer "
+                              "samples the energy (0: off)",
+                              0.0)}});
     v.push_back({"plugins", "where to look for plugins besides the built-in directory and MODMD_PLUGIN_PATH",
                  {[] {
                     ParamSpec p;
@@ -556,6 +566,8 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
   if (run.count("steps")) S.steps = static_cast<std::uint64_t>(std::get<std::int64_t>(run["steps"]));
   if (run.count("threads")) S.threads = static_cast<int>(std::get<std::int64_t>(run["threads"]));
   if (run.count("balance")) S.balance_measured = std::get<std::string>(run["balance"]) == "measured";
+  if (run.count("max_temperature")) S.max_temperature = std::get<double>(run["max_temperature"]);
+  if (run.count("max_energy_drift")) S.max_energy_drift = std::get<double>(run["max_energy_drift"]);
 
   auto plug = val.validate(section("plugins"), core_keys("plugins"), {}, "[plugins]", dim, nullptr);
   const fs::path scene_dir = fs::path(source_name).has_parent_path() ? fs::path(source_name).parent_path() : fs::path(".");

@@ -10,9 +10,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <numeric>
 #include <set>
 
+#include "guard.hpp"
 #include "modmd/checkpoint.hpp"
 #include "modmd/error.hpp"
 #include "modmd/h5md.hpp"
@@ -183,10 +185,17 @@ struct Simulation<D>::State {
   std::string last_checkpoint;
   std::vector<FileLock> locks;  // the output and checkpoint files, from restore() or run() on
   std::string run_id;           // in the output and every checkpoint (modmd/run_files.hpp)
+  DivergenceGuard divergence;
 
   explicit State(const Scene& sc) : scene(sc) {}
   void lock_files() {
     if (locks.empty()) locks = lock_run_files(scene.settings);
+  }
+  void setup_guard() {
+    double sum_inv_mass = 0, shortest = std::numeric_limits<double>::infinity();
+    for (double im : p.inv_mass) sum_inv_mass += im;
+    for (int k = 0; k < D; ++k) shortest = std::min(shortest, box.length(k));
+    divergence.setup(scene.settings, D, p.size(), sum_inv_mass, shortest, dt);
   }
   void allocate_fields();
   void setup_components();
@@ -236,6 +245,7 @@ struct Simulation<D>::State {
     c.final_step = final_step;
     c.potential_energy = potential.energy;
     c.virial = potential.virial;
+    c.guard_energy = divergence.reference_energy;
     c.series = series;
     if (out) {
       c.output_file = out->path().string();
@@ -525,31 +535,28 @@ struct Simulation<D>::State {
     out->write_frame(f);
   }
 
-  // ---- non-finite values ----
-  static bool finite(const std::vector<Vec<D>>& a) {
-    const std::size_t n = a.size();
-    if (n == 0) return true;
-    double s = 0;
-    const double* v = a.data()->data();
-    const std::size_t m = n * D;
-    // (as finite3: each term is 0 or NaN, so `simd` may reorder the sum)
-#pragma omp parallel for simd schedule(static) reduction(+ : s) if (n >= parallel_min)
-    for (std::size_t i = 0; i < m; ++i) s += v[i] * 0.0;  // NaN or inf anywhere makes s NaN
-    return s == 0.0;
-  }
-  // x, v and f in one pass (one parallel region)
-  static bool finite3(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v, const std::vector<Vec<D>>& f) {
-    if (x.size() != v.size() || x.size() != f.size()) return finite(x) && finite(v) && finite(f);
-    double s = 0;
+  // ---- non-finite values and the divergence guard ----
+  // One pass over x, v and f after every step (one parallel region): whether all are finite,
+  // and the sum of v^2 for the guard's temperature.
+  struct Scan {
+    bool finite;
+    double sum_v2;
+  };
+  static Scan scan(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v, const std::vector<Vec<D>>& f) {
+    double s = 0, v2 = 0;
     const std::size_t n = x.size();
-    if (n == 0) return true;
-    // (each term is 0 or NaN, so the sum is 0 or NaN in any order: `simd` may reorder it, and
-    // the loop runs on vectors instead of one chain of dependent additions)
+    if (n == 0) return {true, 0.0};
+    // (each term of s is 0 or NaN, so the sum is 0 or NaN in any order: `simd` may reorder it,
+    // and the loop runs on vectors instead of one chain of dependent additions; v2 is compared
+    // with a bound only, so its order does not matter either)
     const double *a = x.data()->data(), *b = v.data()->data(), *c = f.data()->data();
     const std::size_t m = n * D;
-#pragma omp parallel for simd schedule(static) reduction(+ : s) if (n >= parallel_min)
-    for (std::size_t i = 0; i < m; ++i) s += a[i] * 0.0 + b[i] * 0.0 + c[i] * 0.0;  // NaN or inf anywhere: s NaN
-    return s == 0.0;
+#pragma omp parallel for simd schedule(static) reduction(+ : s, v2) if (n >= parallel_min)
+    for (std::size_t i = 0; i < m; ++i) {
+      s += a[i] * 0.0 + b[i] * 0.0 + c[i] * 0.0;  // NaN or inf anywhere: s NaN
+      v2 += b[i] * b[i];
+    }
+    return {s == 0.0, v2};
   }
   std::string culprit_energy() {
     for (auto& f : forces) {
@@ -564,8 +571,21 @@ struct Simulation<D>::State {
     }
     return "";
   }
-  void check_finite(std::uint64_t s) {
-    if (finite3(p.x, p.v, p.f)) return;
+  void check_state(std::uint64_t s) {
+    const Scan sc = scan(p.x, p.v, p.f);
+    if (!sc.finite) fail_with_last_good(s, non_finite_culprit());
+    if (!divergence.temperature_within(sc.sum_v2)) fail_with_last_good(s, divergence.temperature_failure(sc.sum_v2));
+  }
+  // The guard on the total energy, on a step whose final evaluation computed it.
+  void check_energy(std::uint64_t s) {
+    if (!divergence.watches_energy() || final_step != s || !request.energy) return;
+    double two_k = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.inv_mass[i] > 0) two_k += dot<D>(p.v[i], p.v[i]) / p.inv_mass[i];
+    const std::string what = divergence.energy_failure((0.5 * two_k + potential.energy) / static_cast<double>(p.size()));
+    if (!what.empty()) fail_with_last_good(s, what);
+  }
+  std::string non_finite_culprit() {
     std::string what;
     for (std::size_t i = 0; i < p.size() && what.empty(); ++i) {
       for (int k = 0; k < D; ++k) {
@@ -593,7 +613,7 @@ struct Simulation<D>::State {
         }
       }
     }
-    fail_with_last_good(s, what);
+    return what;
   }
   [[noreturn]] void fail_with_last_good(std::uint64_t s, const std::string& what) {
     std::string saved;
@@ -723,6 +743,10 @@ void Simulation<D>::State::setup_components() {
     auto ctx = setup_ctx(e);
     guard(*e.spec, [&] { e.obj->setup(ctx); });
   }
+  if (scene.settings.max_energy_drift > 0 &&
+      std::none_of(analyzers.begin(), analyzers.end(), [](const auto& a) { return a.obj->requirements().energy; }))
+    diags.push_back({scene.source, "[run] max_energy_drift is checked on the steps where an analyzer samples the "
+                                   "energy, and no analyzer does: add one (e.g. plugin = \"thermo\") or remove the key"});
   if (!diags.empty()) throw SceneError(diags);
 }
 
@@ -870,6 +894,7 @@ void Simulation<D>::restore(const std::filesystem::path& file) {
   st.series = c.series;
   for (const auto& [name, ser] : st.series)
     if (!ser.first.empty()) st.last[name] = ser.first.back();
+  st.divergence.reference_energy = c.guard_energy;
   if (appends) st.run_id = c.run_id;
   st.restored = std::move(c);
   st.restored_from = file;
@@ -897,6 +922,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
                                             S.trajectory_every > 0, edges, st.run_id);
     }
   }
+  st.setup_guard();
   std::uint64_t first = 1;
   if (resumed) {
     first = st.step + 1;
@@ -913,7 +939,8 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     st.time = 0;
     st.request = st.request_for(0);
     st.compute_forces(Stage::Final);
-    st.check_finite(0);
+    st.check_state(0);
+    st.check_energy(0);
     st.sample(0);
   }
 
@@ -964,10 +991,11 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
           throw RunError(fmt::format("step {}: {} failed: {}", s, t.spec->label, e.what()));
         }
       }
-      st.check_finite(s);
+      st.check_state(s);
       if (sampled) {
         const ForceRequest r = st.request;
         if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
+        st.check_energy(s);
         st.sample(s);
       }
       if (opts.on_step) opts.on_step(s);

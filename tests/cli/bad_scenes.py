@@ -139,7 +139,7 @@ s = edit("cutoff = 2.5", "cutoff = 2.5\ncutof = 3.0")
 case("unknown-key-plugin", s, [at(s, "cutof = 3.0", "key") + r"force\[0\] \(lennard-jones\): unknown key 'cutof'; "
                                r"accepted keys: epsilon, sigma, cutoff, shift, variant, tail_correction, plugin$"])
 s = edit("steps = 10", "steps = 10\nstep = 3")
-case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps, threads, balance$"])
+case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps, threads, balance, max_temperature, max_energy_drift$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
 case("unknown-key-output", s, [at(s, "fiel =", "key") + r"\[output\]: unknown key 'fiel'; accepted keys: file, "
                                r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, fields, checkpoint$"])

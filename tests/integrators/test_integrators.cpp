@@ -18,7 +18,7 @@ using namespace modmd;
 
 namespace {
 std::string oscillator(const std::string& integrator, double dt, std::uint64_t steps, std::uint64_t every,
-                       const std::string& extra = "") {
+                       const std::string& extra = "", const std::string& run_extra = "") {
   // one particle, k = 1, m = 1: x0 = c + (0.5, 0, 0), v0 = 0 set by hand after initialize()
   return fmt::format(R"(
 [box]
@@ -40,8 +40,9 @@ plugin = "thermo"
 every = {}
 [run]
 steps = {}
+{}
 )",
-                     integrator, dt, extra, every, steps);
+                     integrator, dt, extra, every, steps, run_extra);
 }
 
 struct Series {
@@ -50,8 +51,8 @@ struct Series {
   Vec<3> x, v;
 };
 Series run_oscillator(const std::string& integrator, double dt, std::uint64_t steps, std::uint64_t every,
-                      const std::string& extra = "") {
-  Simulation<3> sim(test::scene_from(oscillator(integrator, dt, steps, every, extra)));
+                      const std::string& extra = "", const std::string& run_extra = "") {
+  Simulation<3> sim(test::scene_from(oscillator(integrator, dt, steps, every, extra, run_extra)));
   sim.initialize();
   sim.particles().x[0] = {2.5, 2.0, 2.0};
   sim.particles().v[0] = {0.0, 0.3, 0.0};
@@ -136,7 +137,8 @@ TEST_CASE("10^6 oscillator steps: VV bounded, Euler (1 + w^2 dt^2)^n, RK4 slow d
     CHECK(w2 < 1.01 * w1);
   }
   {
-    const Series s = run_oscillator("euler", dt, n, 1000);
+    // (Euler's growth is the measurement: the divergence guard, which would stop it, is off)
+    const Series s = run_oscillator("euler", dt, n, 1000, "", "max_temperature = inf");
     double worst = 0;
     for (std::size_t i = 0; i < s.e.size(); ++i) {
       const double k = std::round(s.t[i] / dt);

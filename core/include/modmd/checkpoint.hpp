@@ -2,6 +2,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -37,6 +38,7 @@ struct CheckpointData {
   // pipeline
   std::uint64_t evaluations = 0, builds = 0, final_step = 0;
   double potential_energy = 0, virial = 0;
+  double guard_energy = std::numeric_limits<double>::quiet_NaN();  // the divergence guard's reference (NaN: none yet)
   std::map<std::string, std::pair<std::vector<double>, std::string>> series;  // scalar series, unit
   std::string output_file;
   std::map<std::string, std::uint64_t> output_lengths;  // rows of each time series group at this step

@@ -51,6 +51,8 @@ struct SceneSettings {
   std::uint64_t steps = 0;
   int threads = 0;  // [run] threads; 0: not given (OMP_NUM_THREADS, else 1: modmd::resolve_threads)
   bool balance_measured = false;  // [run] balance = "measured" (modmd::RowSplit)
+  std::optional<double> max_temperature;  // [run] divergence guard; absent: the default bound (core/src/guard.hpp)
+  double max_energy_drift = 0;            // [run] divergence guard on the total energy; 0: off
   std::vector<std::filesystem::path> plugin_path;
 };
 
