@@ -22,104 +22,18 @@ same final state (the final checkpoints compared entry by entry).
                (step 149, exact = 0), the regular one (step 100) restarts the fixed scene; a
                restart from the failure checkpoint computes the forces it does not hold
 """
-import argparse, os, random, resource, shutil, signal, subprocess, sys, time
+import os, random, resource, signal, subprocess, time
 import h5py, numpy as np
 
-ap = argparse.ArgumentParser()
-ap.add_argument("--modmd", required=True)
-ap.add_argument("--work", required=True)
+from harness import SCENE, check, datasets, enter, finish, parser, run, same, start, wait_for
+
+ap = parser(__doc__)
 ap.add_argument("--trials", type=int, default=20)
 ap.add_argument("--plugin-root", help="tests/cli test plugins (misbehaving-force)")
 args = ap.parse_args()
-work = os.path.abspath(args.work)
-shutil.rmtree(work, ignore_errors=True)
-os.makedirs(work)
-os.chdir(work)
+enter(args)
 
-SCENE = """
-[system]
-dimension = 3
-seed = 17
-[[init]]
-plugin = "lattice"
-lattice = "fcc"
-cells = [4, 4, 4]
-density = 0.8
-[[init]]
-plugin = "maxwell-boltzmann"
-temperature = 1.2
-[neighbours]
-plugin = "cell-list"
-skin = 0.3
-sort_every = 4
-[[force]]
-plugin = "lennard-jones"
-cutoff = 2.5
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.004
-[thermostat]
-plugin = "langevin"
-temperature = 1.0
-[[analyzer]]
-plugin = "thermo"
-every = 10
-[[analyzer]]
-plugin = "rdf"
-every = 100
-r_max = 3.0
-[[analyzer]]
-plugin = "minkowski"
-every = 500
-r_count = 6
-r_stop = 1.0
-[output]
-trajectory_every = 20
-checkpoint_every = 100
-[run]
-steps = 3000
-"""
 open("lj.toml", "w").write(SCENE)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
-    return ok
-
-
-def run(*a, **kw):
-    return subprocess.run([args.modmd, "run", *a], capture_output=True, text=True, **kw)
-
-
-def start(*a, **kw):
-    return subprocess.Popen([args.modmd, "run", *a], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
-
-
-def datasets(path):
-    out = {}
-    with h5py.File(path, "r") as f:
-        def visit(name, obj):
-            if isinstance(obj, h5py.Dataset) and not name.startswith("parameters"):
-                out[name] = obj[()]
-        f.visititems(visit)
-        complete = int(f.attrs["complete"]) if "complete" in f.attrs else None
-    return out, complete
-
-
-def same(path_a, path_b):
-    a, ca = datasets(path_a)
-    b, cb = datasets(path_b)
-    if set(a) != set(b):
-        return False, f"datasets differ: {sorted(set(a) ^ set(b))[:5]}"
-    for k in a:
-        if np.shape(a[k]) != np.shape(b[k]) or not np.array_equal(a[k], b[k]):
-            return False, f"{k} differs"
-    return True, ""
-
-
 def like_reference(c, out):
     """(ok, why, complete) of a finished continuation c into out: its datasets bit-identical to
     ref.h5's, and no journal left next to it."""
@@ -185,12 +99,6 @@ for point in ("journal", "applying", "applied"):
               f"kill in flush {k} at '{point}', continued: identical to the uninterrupted run, no journal left {why}")
 
 # ---- SIGTERM ----
-def wait_for(path, timeout=30):
-    t1 = time.time()
-    while not os.path.exists(path) and time.time() - t1 < timeout:
-        time.sleep(0.01)
-    return os.path.exists(path)
-
 p = start("lj.toml", "-q", "-o", "term.h5")
 wait_for("term.ckpt.h5")
 p.send_signal(signal.SIGTERM)
@@ -316,5 +224,4 @@ if args.plugin_root:
     check(ok, f"failing plugin: a restart from the failure checkpoint (forces computed at its state) reaches the "
           f"uninterrupted run's positions at step 150: {r.stderr.strip()[:200]}")
 
-print(f"\n{len(failures)} check(s) failed" if failures else "\nall checks passed")
-sys.exit(1 if failures else 0)
+finish()
