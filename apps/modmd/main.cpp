@@ -1,5 +1,6 @@
 // modmd: the command line. Exit status: 0 success, 1 the run failed, 2 bad input (scene,
-// options, plugins), 75 a run stopped by SIGINT/SIGTERM after writing its checkpoint.
+// options, plugins) or a run refused before it wrote anything (modmd::Refusal: files in use, a
+// foreign or damaged checkpoint), 75 a run stopped by SIGINT/SIGTERM after writing its checkpoint.
 #include <CLI/CLI.hpp>
 #if defined(__GLIBC__) || defined(__linux__)
 #include <malloc.h>

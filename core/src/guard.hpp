@@ -19,8 +19,9 @@ class DivergenceGuard {
   // run grows exponentially and passes it within a few steps; a healthy one stays far below
   // (20 particles in a harmonic trap that fills a box of 4, velocity Verlet at omega dt = 1.99,
   // just below its stability limit: 140 times). An integrator whose velocities swell near its
-  // limit (symplectic Euler: T by 1 / (1 - (omega dt / 2)^2)) meets it in the last few percent
-  // before the limit, where a stability study turns the guard off (max_temperature = inf).
+  // limit (symplectic Euler: 5 times below at omega dt = 1.9, above at 1.99) meets it in the last
+  // few percent before the limit, where a stability study turns the guard off
+  // (max_temperature = inf).
   static constexpr double kDefaultEdgesPerStep = 10;
 
   // At the start of a run. The guard's temperature is sum v^2 / (D sum 1/m): the kinetic
