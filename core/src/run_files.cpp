@@ -51,6 +51,8 @@ std::string cannot_create(const fs::path& file, const fs::path& lock, int error)
   std::string why;
   if (error == EACCES || error == EPERM || error == EROFS) why = fmt::format(" (the directory {} is not writable)", dir.string());
   if (error == ENOENT) why = fmt::format(" (the directory {} does not exist)", dir.string());
+  std::error_code ec;
+  if (error == EACCES && fs::exists(lock, ec)) why = " (the lock file exists and is not writable: another user's run?)";
   return fmt::format("{}: cannot create the lock file {}: {}{}", file.string(), lock.string(), std::strerror(error), why);
 }
 

@@ -21,7 +21,8 @@ struct RunOptions {
   // Called for every scalar observable sample (tools and tests that want the time series
   // without reading the output file).
   std::function<void(const std::string& name, std::uint64_t step, double time, double value)> on_scalar;
-  // An existing output file is replaced only when true (the CLI sets it from --overwrite).
+  // An existing output or checkpoint file is replaced by a new run only when true (the CLI sets
+  // it from --overwrite; modmd::check_new_run_files).
   bool overwrite = true;
   // Set asynchronously (signal handlers): checked after every step. stop: write a checkpoint,
   // close the output (not complete) and return with RunSummary::interrupted. checkpoint: write
@@ -68,8 +69,11 @@ class Simulation {
   void initialize();
   // Instead of initialize(): the state of a checkpoint (docs/reliability.md). The scene must
   // have the same components (section, position and plugin) as the run that wrote it; run()
-  // then goes on from the checkpoint's step and appends to its output file.
+  // then goes on from the checkpoint's step and appends to its output file, which must be that
+  // run's (the same run id). Anything that does not fit throws Refusal.
   void restore(const std::filesystem::path& checkpoint);
+  // restore() and run() lock the output and checkpoint files first (modmd::FileLock); run()
+  // releases them when it returns.
   RunSummary run(const RunOptions& opts = {});
 
   // Evaluates every force at the current positions (forces into particles().f) and returns the
