@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 #include <hdf5.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include "modmd/abi.hpp"
 #include "modmd/error.hpp"
@@ -32,6 +36,20 @@ hid_t quiet_cache_fapl() {
   return fapl;
 }
 
+// ": <the system's reason>" when the file driver saw a failed call on `file` (a full disk, a
+// file-size limit, permissions), else "".
+std::string reason(const std::filesystem::path& file) {
+  const std::string why = journal::failure_reason(file);
+  return why.empty() ? "" : ": " + why;
+}
+
+// Why an existing file cannot be opened: the system's reason when it cannot be read at all, else
+// that its contents are not a readable HDF5 file.
+std::string open_failure(const std::filesystem::path& file) {
+  if (::access(file.c_str(), R_OK) != 0) return std::strerror(errno);
+  return "not a readable HDF5 file (damaged, e.g. by a full disk?)";
+}
+
 // A restart rewrites the output before appending to it: every object is copied into a fresh
 // file, which then replaces the old one (rename). Whatever a killed process left half-updated in
 // the old file's bookkeeping does not carry over; a kill during the copy leaves the old file.
@@ -40,10 +58,12 @@ void rewrite_copy(const std::filesystem::path& file) {
   journal::recover(file);  // a flush the stopped run did not finish applying
   hid_t src = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (src < 0)
-    throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, e.g. by a full disk, or not "
-                               "writable); go on into a new file with --restart CHECKPOINT -o NEW.h5",
-                               file.string()));
-  hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    throw RunError(fmt::format("{}: cannot open the output file to continue it: {}; go on into a new file with "
+                               "--restart CHECKPOINT -o NEW.h5",
+                               file.string(), open_failure(file)));
+  const hid_t fapl = journal::fapl();  // (plain POSIX writes for a new file; failures keep their reason)
+  hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
   bool ok = dst >= 0;
   if (ok) {
     H5G_info_t info;
@@ -65,18 +85,21 @@ void rewrite_copy(const std::filesystem::path& file) {
   std::error_code ec;
   if (ok) std::filesystem::rename(tmp, file, ec);
   if (!ok || ec) {
+    const std::string why = ec ? ec.message() : journal::failure_reason(tmp);
     std::filesystem::remove(tmp, ec);
-    throw RunError(fmt::format("{}: cannot copy the output file to continue it (damaged, e.g. by a killed run or a "
-                               "full disk?); go on into a new file with --restart CHECKPOINT -o NEW.h5",
-                               file.string()));
+    throw RunError(fmt::format("{}: cannot copy the output file to continue it{}; go on into a new file with "
+                               "--restart CHECKPOINT -o NEW.h5",
+                               file.string(),
+                               why.empty() ? " (its contents are damaged, e.g. by a killed run or a full disk?)"
+                                           : ": " + why));
   }
 }
 
 void check(herr_t r, const std::filesystem::path& p, const char* what) {
-  if (r < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
+  if (r < 0) throw RunError(fmt::format("{}: HDF5 error while {}{}", p.string(), what, reason(p)));
 }
 hid_t checked(hid_t id, const std::filesystem::path& p, const char* what) {
-  if (id < 0) throw RunError(fmt::format("{}: HDF5 error while {}", p.string(), what));
+  if (id < 0) throw RunError(fmt::format("{}: HDF5 error while {}{}", p.string(), what, reason(p)));
   return id;
 }
 void attr_string(hid_t obj, const char* name, const std::string& value) {
@@ -90,6 +113,32 @@ void attr_string(hid_t obj, const char* name, const std::string& value) {
   H5Aclose(a);
   H5Sclose(s);
   H5Tclose(t);
+}
+// The string attribute attr_string() wrote (fixed length), at `object` below `file`.
+std::string read_attr_string(hid_t file, const char* object, const char* name) {
+  const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t t = H5Aget_type(a);
+  std::string out(H5Tget_size(t), '\0');
+  const bool ok = a >= 0 && H5Aread(a, t, out.data()) >= 0;
+  H5Tclose(t);
+  H5Aclose(a);
+  if (!ok) return "";
+  out.resize(std::strlen(out.c_str()));
+  return out;
+}
+// A scalar variable-length string dataset (/parameters/scene).
+std::string read_text_dataset(hid_t file, const char* name) {
+  const hid_t d = H5Dopen2(file, name, H5P_DEFAULT);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  char* p = nullptr;
+  std::string out;
+  if (d >= 0 && H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p) >= 0 && p) out = p;
+  if (p) H5free_memory(p);
+  H5Tclose(t);
+  H5Dclose(d);
+  return out;
 }
 void attr_int(hid_t obj, const char* name, std::vector<int> v, bool scalar) {
   hsize_t n = v.size();
@@ -164,7 +213,8 @@ struct H5mdWriter::Series {
     const std::int64_t s64 = static_cast<std::int64_t>(st);
     if (append(step, H5T_NATIVE_INT64, n, {}, &s64) < 0 || append(time, H5T_NATIVE_DOUBLE, n, {}, &t) < 0 ||
         append(value, type, n, rec, v) < 0)
-      throw RunError(fmt::format("{}: writing a time series failed (disk full? file removed?)", file.string()));
+      throw RunError(fmt::format("{}: writing a time series failed{}", file.string(),
+                                 reason(file).empty() ? " (disk full? file removed?)" : reason(file)));
     ++n;
   }
   void cut(hsize_t rows) {  // back to the first `rows` records
@@ -182,13 +232,15 @@ struct H5mdWriter::Series {
 
 H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
                        const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
-                       const std::vector<double>& box_edges)
+                       const std::vector<double>& box_edges, const std::string& run_id)
     : path_(file), dim_(dimension) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the path
   hid_t fapl = quiet_cache_fapl();
   file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   H5Pclose(fapl);
-  if (file_ < 0) throw RunError(fmt::format("{}: cannot create the output file (permissions? directory exists?)", file.string()));
+  if (file_ < 0)
+    throw RunError(fmt::format("{}: cannot create the output file{}", file.string(),
+                               reason(file).empty() ? " (permissions? directory exists?)" : reason(file)));
   attr_int(file_, "complete", {0}, true);
 
   hid_t h5md = checked(group(file_, "h5md"), path_, "creating /h5md");
@@ -241,6 +293,7 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
     H5Sclose(s);
     H5Tclose(t);
   }
+  if (!run_id.empty()) attr_string(par, "run_id", run_id);
   H5Gclose(par);
   flush();
 }
@@ -398,6 +451,28 @@ void H5mdWriter::summary(const std::string& name, double mean, double error, std
 }
 
 std::filesystem::path H5mdWriter::journal_of(const std::filesystem::path& file) { return journal::journal_path(file); }
+
+H5mdWriter::Identity H5mdWriter::identity(const std::filesystem::path& file) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (!std::filesystem::exists(file)) throw RunError(fmt::format("{}: the output file does not exist", file.string()));
+  journal::recover(file);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw RunError(fmt::format("{}: cannot open the output file: {}", file.string(), open_failure(file)));
+  Identity id;
+  if (H5Aexists_by_name(f, "parameters", "run_id", H5P_DEFAULT) > 0) id.run_id = read_attr_string(f, "parameters", "run_id");
+  if (H5Lexists(f, "parameters/scene", H5P_DEFAULT) > 0) id.scene = read_text_dataset(f, "parameters/scene");
+  if (H5Lexists(f, "particles/all/position/value", H5P_DEFAULT) > 0) {
+    const hid_t d = H5Dopen2(f, "particles/all/position/value", H5P_DEFAULT);
+    const hid_t sp = H5Dget_space(d);
+    hsize_t dims[3] = {0, 0, 0};
+    if (H5Sget_simple_extent_ndims(sp) == 3) H5Sget_simple_extent_dims(sp, dims, nullptr);
+    id.particles = dims[1];
+    H5Sclose(sp);
+    H5Dclose(d);
+  }
+  H5Fclose(f);
+  return id;
+}
 
 void H5mdWriter::flush(bool durable) { check(journal::flush(file_, durable), path_, "flushing"); }
 

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "checksum.hpp"
 #include "fsync.hpp"
 #include "modmd/error.hpp"
 
@@ -36,59 +37,6 @@ using Bytes = std::vector<unsigned char>;
 
 constexpr char kMagic[8] = {'M', 'O', 'D', 'M', 'D', 'J', '0', '1'};
 constexpr char kEnd[8] = {'M', 'O', 'D', 'M', 'D', 'E', 'N', 'D'};
-
-std::uint64_t get64(const unsigned char* p) {
-  std::uint64_t v;
-  std::memcpy(&v, p, 8);
-  return v;
-}
-
-// A checksum of the journal (it has to tell a complete journal from one a kill cut short or a
-// crash tore): four 64-bit multiply-rotate lanes over 32-byte blocks, fed in pieces.
-class Checksum {
- public:
-  void add(const unsigned char* p, std::size_t n) {
-    len_ += n;
-    while (nt_ > 0 && n > 0) {
-      tail_[nt_++] = *p++;
-      --n;
-      if (nt_ == 32) {
-        block(tail_);
-        nt_ = 0;
-      }
-    }
-    if (n == 0) return;  // (all of it went into the tail)
-    for (; n >= 32; p += 32, n -= 32) block(p);
-    std::memcpy(tail_, p, n);
-    nt_ = n;
-  }
-  std::uint64_t value() const {
-    std::uint64_t l[4] = {lane_[0], lane_[1], lane_[2], lane_[3]};
-    unsigned char last[32] = {};
-    std::memcpy(last, tail_, nt_);
-    for (int k = 0; k < 4; ++k) l[k] = mix(l[k], get64(last + 8 * k));
-    std::uint64_t h = len_;
-    for (int k = 0; k < 4; ++k) h = (h ^ l[k]) * 0x9E3779B97F4A7C15ULL;
-    h ^= h >> 33;
-    h *= 0xFF51AFD7ED558CCDULL;
-    return h ^ (h >> 33);
-  }
-
- private:
-  static std::uint64_t mix(std::uint64_t h, std::uint64_t w) {
-    w *= 0x87C37B91114253D5ULL;
-    w = (w << 31) | (w >> 33);
-    h ^= w * 0x4CF5AD432745937FULL;
-    return ((h << 27) | (h >> 37)) * 5 + 0x52DCE729;
-  }
-  void block(const unsigned char* p) {
-    for (int k = 0; k < 4; ++k) lane_[k] = mix(lane_[k], get64(p + 8 * k));
-  }
-  std::uint64_t lane_[4] = {1, 2, 3, 4};
-  std::uint64_t len_ = 0;
-  unsigned char tail_[32] = {};
-  std::size_t nt_ = 0;
-};
 
 bool pwrite_all(int fd, const unsigned char* p, std::size_t n, off_t at) {
   while (n > 0) {
@@ -262,7 +210,23 @@ void maybe_kill(KillAt here) {
 
 // ---- the driver ----
 
+// The last failed system call of the driver: the file and errno, for the writers' messages
+// (failure_reason()). A file opened again under that name starts without one.
+struct LastFailure {
+  std::string file;
+  int error = 0;
+};
+LastFailure& last_failure() {
+  static LastFailure f;
+  return f;
+}
+herr_t record_failure(const std::string& file, int error) {
+  last_failure() = {file, error};
+  return -1;
+}
+
 struct File {
+  std::string name;
   int fd = -1;
   int jfd = -1;  // the journal, opened at the first flush that needs it
   std::string jname;  // the journal's path
@@ -339,7 +303,7 @@ herr_t read_file(H5FD_t* h, H5FD_mem_t, hid_t, haddr_t at, size_t n, void* buf) 
   File& f = *as_file(h);
   if (at == HADDR_UNDEF || at + n > f.eoa) return -1;
   auto* p = static_cast<unsigned char*>(buf);
-  if (!pread_zero(f.fd, p, n, static_cast<off_t>(at))) return -1;
+  if (!pread_zero(f.fd, p, n, static_cast<off_t>(at))) return record_failure(f.name, errno);
   const haddr_t end = at + n;
   if (f.hole < f.committed && at < f.committed && end > f.hole) {
     const haddr_t lo = std::max(at, f.hole), hi = std::min(end, f.committed);
@@ -368,12 +332,12 @@ herr_t write_file(H5FD_t* h, H5FD_mem_t, hid_t, haddr_t at, size_t n, const void
     }
   } catch (const std::bad_alloc&) {
     f.failed = true;
-    return -1;
+    return record_failure(f.name, ENOMEM);
   }
   if (at < end) {
     if (!pwrite_all(f.fd, p, static_cast<std::size_t>(end - at), static_cast<off_t>(at))) {
       f.failed = true;  // the metadata HDF5 still holds would refer to bytes that are not there
-      return -1;
+      return record_failure(f.name, errno);
     }
   }
   f.eof = std::max(f.eof, end);
@@ -388,7 +352,7 @@ herr_t truncate_file(H5FD_t* h, hid_t, hbool_t) {
   // past it the file follows at once.
   if (::ftruncate(f.fd, static_cast<off_t>(std::max(f.eoa, f.committed))) != 0) {
     f.failed = true;
-    return -1;
+    return record_failure(f.name, errno);
   }
   if (f.eoa < f.committed) f.hole = std::min(f.hole, f.eoa);
   f.eof = f.eoa;
@@ -401,7 +365,7 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
   if (!f.writable) return 0;
   if (f.failed) return -1;  // the file stays the last good flush's
   if (f.held.empty() && f.hole >= f.committed && f.eof >= f.committed) {  // only new bytes past the committed part
-    if (f.durable && ::fdatasync(f.fd) != 0) return -1;
+    if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
     f.committed = f.hole = f.eof;
     return 0;
   }
@@ -410,13 +374,13 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
   try {
     journal = encode(f.held, f.eof, words);
   } catch (const std::bad_alloc&) {
-    return -1;
+    return record_failure(f.name, ENOMEM);
   }
   // the new bytes the journal's metadata refers to reach the disk before the journal
-  if (f.durable && ::fdatasync(f.fd) != 0) return -1;
+  if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
   if (f.jfd < 0) {
     f.jfd = ::open(f.jname.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (f.jfd < 0) return -1;
+    if (f.jfd < 0) return record_failure(f.name, errno);
     if (f.durable) fsync_directory_of(f.jname);
   }
   KillHook& hook = kill_hook();
@@ -430,14 +394,15 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
     }
   }
   if (!pwritev_all(f.jfd, journal) || (f.durable && ::fdatasync(f.jfd) != 0)) {
+    const int error = errno;
     (void)::ftruncate(f.jfd, 0);  // an incomplete journal: the file still is the last flush's
-    return -1;
+    return record_failure(f.name, error);
   }
   // From here a kill leaves a complete journal that recover() applies again (idempotent); a
   // failed write leaves it for recover() as well, and nothing more is committed.
   const auto fail = [&f] {
     f.failed = true;
-    return herr_t{-1};
+    return record_failure(f.name, errno);
   };
   if (hook.at == KillAt::applying && hook.seen == hook.flush) {  // the worst partial update: torn
     for (const auto& [at, bytes] : f.held) {
@@ -490,7 +455,9 @@ H5FD_t* open_file(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
   File* f = nullptr;
   try {
     f = new File{};
+    f->name = name;
     f->jname = journal_path(name).string();
+    if (last_failure().file == f->name) last_failure() = {};
     // An existing file with a complete journal is half-updated until recover() (--continue)
     // applies the journal: it is not opened. (A new file's old journal is removed below.)
     Bytes b;
@@ -501,6 +468,7 @@ H5FD_t* open_file(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
     }
     f->fd = ::open(name, o | O_CLOEXEC, 0666);
     if (f->fd < 0) {
+      record_failure(f->name, errno);
       delete f;
       return nullptr;
     }
@@ -560,6 +528,11 @@ hid_t fapl() {
 }
 
 std::filesystem::path journal_path(const std::filesystem::path& file) { return file.string() + ".journal"; }
+
+std::string failure_reason(const std::filesystem::path& file) {
+  const LastFailure& l = last_failure();
+  return l.error != 0 && l.file == file.string() ? std::strerror(l.error) : "";
+}
 
 bool recover(const std::filesystem::path& file) {
   const std::filesystem::path jp = journal_path(file);

@@ -10,14 +10,17 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <numeric>
 #include <set>
 
+#include "guard.hpp"
 #include "modmd/checkpoint.hpp"
 #include "modmd/pair_list.hpp"
-#include "modmd/parallel.hpp"
 #include "modmd/error.hpp"
 #include "modmd/h5md.hpp"
+#include "modmd/parallel.hpp"
+#include "modmd/run_files.hpp"
 
 namespace modmd {
 
@@ -174,8 +177,20 @@ struct Simulation<D>::State {
   std::filesystem::path restored_from;
   std::uint64_t checkpoints = 0;
   std::string last_checkpoint;
+  std::vector<FileLock> locks;  // the output and checkpoint files, from restore() or run() on
+  std::string run_id;           // in the output and every checkpoint (modmd/run_files.hpp)
+  DivergenceGuard divergence;
 
   explicit State(const Scene& sc) : scene(sc) {}
+  void lock_files() {
+    if (locks.empty()) locks = lock_run_files(scene.settings);
+  }
+  void setup_guard() {
+    double sum_inv_mass = 0, shortest = std::numeric_limits<double>::infinity();
+    for (double im : p.inv_mass) sum_inv_mass += im;
+    for (int k = 0; k < D; ++k) shortest = std::min(shortest, box.length(k));
+    divergence.setup(scene.settings, D, p.size(), sum_inv_mass, shortest, dt);
+  }
   void scene_box(Box<D>& b, bool& b_set) const;
   std::optional<std::size_t> plan_initializers(Box<D>& b, bool& b_set);
   void check_box_and_particles(std::size_t n);
@@ -197,6 +212,7 @@ struct Simulation<D>::State {
     c.step = step;
     c.time = time;
     c.scene = scene.resolved_toml;
+    c.run_id = run_id;
     c.n = p.size();
     c.x.resize(c.n * D);
     c.v.resize(c.n * D);
@@ -226,6 +242,7 @@ struct Simulation<D>::State {
     c.final_step = final_step;
     c.potential_energy = potential.energy;
     c.virial = potential.virial;
+    c.guard_energy = divergence.reference_energy;
     c.series = series;
     if (out) {
       c.output_file = out->path().string();
@@ -515,31 +532,28 @@ struct Simulation<D>::State {
     out->write_frame(f);
   }
 
-  // ---- non-finite values ----
-  static bool finite(const std::vector<Vec<D>>& a) {
-    const std::size_t n = a.size();
-    if (n == 0) return true;
-    double s = 0;
-    const double* v = a.data()->data();
-    const std::size_t m = n * D;
-    // (as finite3: each term is 0 or NaN, so `simd` may reorder the sum)
-#pragma omp parallel for simd schedule(static) reduction(+ : s) if (n >= parallel_min)
-    for (std::size_t i = 0; i < m; ++i) s += v[i] * 0.0;  // NaN or inf anywhere makes s NaN
-    return s == 0.0;
-  }
-  // x, v and f in one pass (one parallel region)
-  static bool finite3(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v, const std::vector<Vec<D>>& f) {
-    if (x.size() != v.size() || x.size() != f.size()) return finite(x) && finite(v) && finite(f);
-    double s = 0;
+  // ---- non-finite values and the divergence guard ----
+  // One pass over x, v and f after every step (one parallel region): whether all are finite,
+  // and the sum of v^2 for the guard's temperature.
+  struct Scan {
+    bool finite;
+    double sum_v2;
+  };
+  static Scan scan(const std::vector<Vec<D>>& x, const std::vector<Vec<D>>& v, const std::vector<Vec<D>>& f) {
+    double s = 0, v2 = 0;
     const std::size_t n = x.size();
-    if (n == 0) return true;
-    // (each term is 0 or NaN, so the sum is 0 or NaN in any order: `simd` may reorder it, and
-    // the loop runs on vectors instead of one chain of dependent additions)
+    if (n == 0) return {true, 0.0};
+    // (each term of s is 0 or NaN, so the sum is 0 or NaN in any order: `simd` may reorder it,
+    // and the loop runs on vectors instead of one chain of dependent additions; v2 is compared
+    // with a bound only, so its order does not matter either)
     const double *a = x.data()->data(), *b = v.data()->data(), *c = f.data()->data();
     const std::size_t m = n * D;
-#pragma omp parallel for simd schedule(static) reduction(+ : s) if (n >= parallel_min)
-    for (std::size_t i = 0; i < m; ++i) s += a[i] * 0.0 + b[i] * 0.0 + c[i] * 0.0;  // NaN or inf anywhere: s NaN
-    return s == 0.0;
+#pragma omp parallel for simd schedule(static) reduction(+ : s, v2) if (n >= parallel_min)
+    for (std::size_t i = 0; i < m; ++i) {
+      s += a[i] * 0.0 + b[i] * 0.0 + c[i] * 0.0;  // NaN or inf anywhere: s NaN
+      v2 += b[i] * b[i];
+    }
+    return {s == 0.0, v2};
   }
   std::string culprit_energy() {
     for (auto& f : forces) {
@@ -554,8 +568,21 @@ struct Simulation<D>::State {
     }
     return "";
   }
-  void check_finite(std::uint64_t s) {
-    if (finite3(p.x, p.v, p.f)) return;
+  void check_state(std::uint64_t s) {
+    const Scan sc = scan(p.x, p.v, p.f);
+    if (!sc.finite) fail_with_last_good(s, non_finite_culprit());
+    if (!divergence.temperature_within(sc.sum_v2)) fail_with_last_good(s, divergence.temperature_failure(sc.sum_v2));
+  }
+  // The guard on the total energy, on a step whose final evaluation computed it.
+  void check_energy(std::uint64_t s) {
+    if (!divergence.watches_energy() || final_step != s || !request.energy) return;
+    double two_k = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.inv_mass[i] > 0) two_k += dot<D>(p.v[i], p.v[i]) / p.inv_mass[i];
+    const std::string what = divergence.energy_failure((0.5 * two_k + potential.energy) / static_cast<double>(p.size()));
+    if (!what.empty()) fail_with_last_good(s, what);
+  }
+  std::string non_finite_culprit() {
     std::string what;
     for (std::size_t i = 0; i < p.size() && what.empty(); ++i) {
       for (int k = 0; k < D; ++k) {
@@ -583,7 +610,7 @@ struct Simulation<D>::State {
         }
       }
     }
-    fail_with_last_good(s, what);
+    return what;
   }
   [[noreturn]] void fail_with_last_good(std::uint64_t s, const std::string& what) {
     std::string saved;
@@ -711,6 +738,10 @@ void Simulation<D>::State::setup_components() {
     auto ctx = setup_ctx(e);
     guard(*e.spec, [&] { e.obj->setup(ctx); });
   }
+  if (scene.settings.max_energy_drift > 0 &&
+      std::none_of(analyzers.begin(), analyzers.end(), [](const auto& a) { return a.obj->requirements().energy; }))
+    diags.push_back({scene.source, "[run] max_energy_drift is checked on the steps where an analyzer samples the "
+                                   "energy, and no analyzer does: add one (e.g. plugin = \"thermo\") or remove the key"});
   if (!diags.empty()) throw SceneError(diags);
 }
 
@@ -808,8 +839,17 @@ Validation Simulation<D>::validate() {
 template <int D>
 void Simulation<D>::restore(const std::filesystem::path& file) {
   auto& st = *s_;
+  st.lock_files();
   CheckpointData c = read_checkpoint(file);
-  auto bad = [&](const std::string& what) { throw RunError(fmt::format("{}: {}", file.string(), what)); };
+  const bool appends = records_output(c, st.scene.settings.output_file);
+  if (appends) check_checkpoint_belongs(c, file, st.scene.settings.output_file);
+  else if (c.legacy)
+    std::fprintf(stderr,
+                 "modmd: warning: %s is a checkpoint of an older modmd (format version 1, without checksums): damage "
+                 "to it cannot be detected\n",
+                 file.c_str());
+  // (nothing is written before run(): whatever does not fit refuses the restart)
+  auto bad = [&](const std::string& what) { throw Refusal(fmt::format("{}: {}", file.string(), what)); };
   if (c.dimension != D) bad(fmt::format("is a {}D checkpoint, the scene is {}D", c.dimension, D));
   if (!c.exact)
     std::fprintf(stderr,
@@ -894,6 +934,8 @@ void Simulation<D>::restore(const std::filesystem::path& file) {
   st.series = c.series;
   for (const auto& [name, ser] : st.series)
     if (!ser.first.empty()) st.last[name] = ser.first.back();
+  st.divergence.reference_energy = c.guard_energy;
+  if (appends) st.run_id = c.run_id;
   st.restored = std::move(c);
   st.restored_from = file;
 }
@@ -904,23 +946,23 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   const auto& S = st.scene.settings;
   st.on_scalar = opts.on_scalar;
   const bool resumed = st.restored.has_value();
-  if (!S.output_file.empty()) {
-    const bool append = resumed && std::filesystem::path(st.restored->output_file) == std::filesystem::path(S.output_file);
-    if (append) {
-      st.out = std::make_unique<H5mdWriter>(S.output_file, D, st.restored->output_lengths);
-    } else {
-      // A new file (also for a restart into another output, e.g. when the old one was damaged by
-      // a full disk: it then holds the steps after the checkpoint).
-      if (!opts.overwrite && std::filesystem::exists(S.output_file))
-        throw RunError(fmt::format("{}: the output file exists; pass --overwrite to replace it, --continue {} to go "
-                                   "on with it, or set [output] file",
-                                   S.output_file, S.output_file));
+  st.lock_files();
+  const bool append = resumed && records_output(*st.restored, S.output_file);
+  if (append) {
+    st.out = std::make_unique<H5mdWriter>(S.output_file, D, st.restored->output_lengths);
+  } else {
+    // A new run (also a restart into another output, e.g. when the old one was damaged by a full
+    // disk: it then holds the steps after the checkpoint).
+    check_new_run_files(S, opts.overwrite);
+    st.run_id = new_run_id();
+    if (!S.output_file.empty()) {
       std::vector<double> edges(st.box.lengths().begin(), st.box.lengths().end());
       std::vector<bool> periodic(st.box.periodic().begin(), st.box.periodic().end());  // as initialized
       st.out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, st.scene.resolved_toml, periodic,
-                                            S.trajectory_every > 0, edges);
+                                            S.trajectory_every > 0, edges, st.run_id);
     }
   }
+  st.setup_guard();
   std::uint64_t first = 1;
   if (resumed) {
     first = st.step + 1;
@@ -937,7 +979,8 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     st.time = 0;
     st.request = st.request_for(0);
     st.compute_forces(Stage::Final);
-    st.check_finite(0);
+    st.check_state(0);
+    st.check_energy(0);
     st.sample(0);
   }
 
@@ -988,10 +1031,11 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
           throw RunError(fmt::format("step {}: {} failed: {}", s, t.spec->label, e.what()));
         }
       }
-      st.check_finite(s);
+      st.check_state(s);
       if (sampled) {
         const ForceRequest r = st.request;
         if (st.final_step != s && (r.energy || r.virial || r.per_particle_energy)) st.compute_forces(Stage::Final);
+        st.check_energy(s);
         st.sample(s);
       }
       if (opts.on_step) opts.on_step(s);
@@ -1054,6 +1098,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
     st.out->flush();
     st.out.reset();
   }
+  st.locks.clear();
   sum.interrupted = interrupted;
   sum.first_step = first;
   sum.checkpoints = st.checkpoints;

@@ -18,6 +18,13 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A run refused before it wrote anything: its files are in use by another process, an output or
+// checkpoint would be replaced, the checkpoint belongs to another run or is damaged. `modmd
+// run` exits with status 2 and leaves every file as it was.
+struct Refusal : RunError {
+  using RunError::RunError;
+};
+
 // `text` as messages show a name, key or value that came from outside (a scene, a --set, a
 // file): characters that are not printable as '?', and cut after max_shown characters, with
 // "..." appended, so that a 1 MB name makes a short message.
