@@ -27,6 +27,11 @@
 namespace {
 using namespace modmd;
 
+// At cell_size 1 the cells touching a cell already hold every partner; larger cells only add
+// candidates. The bound keeps the edges of cells with a basis within about 100 list radii, where
+// the stencil's derivation (Voronoi vertices within absolute tolerances) holds.
+constexpr double max_cell_size = 16;
+
 template <int D>
 class CellList final : public NeighbourFinder<D> {
  public:
@@ -1061,7 +1066,8 @@ MODMD_PLUGIN(modmd::PluginManifest{
          "default square / cubic")),
      modmd::positive(modmd::param_float(
          "cell_size", 1.0 / 3.0, "",
-         "cell scale relative to the one at which the touching cells hold every partner (measured fastest: 1/3)")),
+         "cell scale relative to the one at which the touching cells hold every partner (measured fastest: 1/3)", 0.0,
+         max_cell_size)),
      modmd::param_string("mode", "verlet",
                          "verlet: half Verlet list with skin, rebuilt on need; cells: pairs from the cells at "
                          "every evaluation (no skin)",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -205,10 +206,69 @@ double one_ring_scale_of(const Geometry<D>& g) {
   return cache[g.name] = 1.0 / gap;  // unit geometry scaled by r / gap: the one ring suffices
 }
 
-}  // namespace
+// Cells along axis k for conventional cells of edge a: the periodic length divided into whole
+// cells (at least one), or the open extent [lo, hi] covered with a spare cell on each side (at
+// least three). A double, so that the count of a huge box or a tiny edge cannot overflow.
+template <int D>
+double cells_along(const Box<D>& box, int k, double lo, double hi, double a) {
+  if (box.periodic(k)) return std::max(1.0, std::floor(box.length(k) / a));
+  return std::max(3.0, std::ceil((hi - lo) / a) + 2);
+}
 
 template <int D>
-void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r) {
+double grid_cells(const Box<D>& box, const Vec<D>& lo, const Vec<D>& hi, const Vec<D>& edge, std::size_t sites) {
+  double cells = static_cast<double>(sites);
+  for (int k = 0; k < D; ++k) cells *= cells_along<D>(box, k, lo[k], hi[k], edge[k]);
+  return cells;
+}
+
+// The smallest edge from a0 on at which a grid of cubic (square) cells has at most cap cells
+// (the count falls as the edge grows; at an edge beyond every length and extent it is 3^D at most).
+template <int D>
+double coarse_edge(const Box<D>& box, const Vec<D>& lo, const Vec<D>& hi, double a0, double cap) {
+  const auto fits = [&](double a) {
+    Vec<D> edge;
+    edge.fill(a);
+    return grid_cells<D>(box, lo, hi, edge, 1) <= cap;
+  };
+  double below = a0, above = a0;
+  while (!fits(above)) below = above, above *= 2;
+  for (int halving = 0; halving < 64; ++halving) {
+    const double mid = below + 0.5 * (above - below);
+    if (mid <= below || mid >= above) break;  // (adjacent doubles)
+    (fits(mid) ? above : below) = mid;
+  }
+  return above;
+}
+
+// Open-axis positions beyond +-max_coordinate would put the grid's faces beyond the doubles.
+template <int D>
+void check_extent(const Box<D>& box, const Vec<D>& lo, const Vec<D>& hi) {
+  for (int k = 0; k < D; ++k) {
+    if (box.periodic(k) || lo[k] > hi[k]) continue;  // (no particles: lo = inf, hi = -inf)
+    const double far = std::fabs(lo[k]) > std::fabs(hi[k]) ? lo[k] : hi[k];
+    if (!(std::fabs(far) > Tiling<D>::max_coordinate)) continue;
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "cell-list: a particle is at %c = %g on the open axis %c; the cells cover positions "
+                  "within +-%g", "xyz"[k], far, "xyz"[k], Tiling<D>::max_coordinate);
+    throw std::runtime_error(msg);
+  }
+}
+
+}  // namespace
+
+// The derivation works in units of the power of two at or below the list radius: an exact
+// rescaling (the same offsets at any length unit) that gives the absolute tolerances of the
+// vertex and distance computations numbers of order one, whether lengths are 1e-9 or 1e9.
+// Cells of one site wider than 2 r along an axis (a coarse grid) reach their partners in the
+// next cell along it, as cells exactly 2 r wide do: their edges enter at 2 r, so that CGAL never
+// meets lengths far beyond r (squared, they would overflow its exact number type at 1e40).
+template <int D>
+void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& edges, double radius) {
+  const double unit = std::ldexp(1.0, std::ilogb(radius));
+  const double r = radius / unit;
+  Vec<D> A;
+  for (int k = 0; k < D; ++k) A[k] = g.basis.size() == 1 ? std::min(edges[k] / unit, 2 * r) : edges[k] / unit;
   const int nb = static_cast<int>(g.basis.size());
   std::vector<std::vector<Vec<D>>> verts(static_cast<std::size_t>(nb));
   double rc = 0;
@@ -218,7 +278,7 @@ void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r) 
   }
   offsets_.assign(static_cast<std::size_t>(nb), {});
   cell_volume_ = 1;
-  for (int k = 0; k < D; ++k) cell_volume_ *= A[k];
+  for (int k = 0; k < D; ++k) cell_volume_ *= edges[k];
   cell_volume_ /= nb;
   for (int b = 0; b < nb; ++b)
     for_cells_near<D>(g, A, b, r + 2 * rc + 1e-9, verts, [&](const std::array<int, D>& c, int b2, double dist) {
@@ -240,34 +300,45 @@ void Tiling<D>::derive_offsets(const Geometry<D>& g, const Vec<D>& A, double r) 
 template <int D>
 void Tiling<D>::setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
                       const Vec<D>& hi, double pencil_particles, std::size_t particles) {
-  if (g.name != geom_.name) {
-    geom_ = g;
-    one_ring_ = one_ring_scale_of(g);
-    simple_ = g.basis.size() == 1;
+  check_extent<D>(box, lo, hi);
+  // The asked cells, or beyond the cap the coarse grid: cubic (square) cells as small as the cap
+  // allows, never smaller than cell_size asks.
+  static const Geometry<D> simple_geometry = geometries<D>().front();
+  const double cap = static_cast<double>(max_cells(particles));
+  const double one_ring = one_ring_scale_of(g);
+  Vec<D> edge;
+  for (int k = 0; k < D; ++k) edge[k] = g.conventional[k] * one_ring * cell_size * r;
+  coarse_ = grid_cells<D>(box, lo, hi, edge, g.basis.size()) > cap;
+  if (coarse_)
+    edge.fill(coarse_edge<D>(box, lo, hi, one_ring_scale_of(simple_geometry) * cell_size * r, cap));
+  const Geometry<D>& used = coarse_ ? simple_geometry : g;
+  if (used.name != geom_.name) {
+    geom_ = used;
+    one_ring_ = one_ring_scale_of(used);
+    simple_ = used.basis.size() == 1;
   }
   Vec<D> A;
   for (int k = 0; k < D; ++k) {
     periodic_[k] = box.periodic(k);
-    const double target = g.conventional[k] * one_ring_ * cell_size * r;
+    n_[k] = static_cast<int>(cells_along<D>(box, k, lo[k], hi[k], edge[k]));
     if (periodic_[k]) {
-      n_[k] = std::clamp(static_cast<int>(std::floor(box.length(k) / target)), 1, 1 << 16);
       A[k] = box.length(k) / n_[k];  // stretched to tile the box exactly
       origin_[k] = 0;
     } else {
-      A[k] = target;
-      n_[k] = std::clamp(static_cast<int>(std::ceil((hi[k] - lo[k]) / A[k])) + 2, 3, 1 << 16);
+      A[k] = edge[k];
       origin_[k] = lo[k] - A[k];  // one spare cell on each side: every nearest site exists
     }
   }
-  if (A != derived_A_ || r != derived_r_) {
-    derive_offsets(g, A, r);
+  if (A != derived_A_ || r != derived_r_ || used.name != derived_name_) {
+    derive_offsets(used, A, r);
     derived_A_ = A;
     derived_r_ = r;
+    derived_name_ = used.name;
     rel_.clear();  // force the relative stencil or the table below to be made again
     expanded_cells_ = 0;
   }
   A_ = A;
-  std::size_t cells = g.basis.size();
+  std::size_t cells = used.basis.size();
   for (int k = 0; k < D; ++k) cells *= static_cast<std::size_t>(n_[k]);
   n_cells_ = cells;
   const auto pencils_before = pen_lo_;  // (the pencils' bounds per axis: their count too)

@@ -13,6 +13,7 @@
 // already contain every partner, i.e. the smallest gap between non-touching cells equals the
 // list radius; smaller cells need larger stencils, derived the same way.
 #include <modmd/box.hpp>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,9 @@ class Tiling {
  public:
   // Sets up cells of the named geometry for list radius r. Periodic axes are tiled exactly;
   // non-periodic axes cover [lo, hi] (the particles' extent) with one spare cell each side.
+  // At most max_cells(particles) cells: a box that would need more gets the coarse grid, cubic
+  // (square) cells of the smallest common edge that keeps within the cap (coarse()). Positions
+  // along an open axis must lie within +-max_coordinate (else std::runtime_error).
   // Cell numbering: pencils, blocks of cells across axes 0 .. D-2 that run the whole length of
   // axis D-1, one after another (axis 0 fastest); within a pencil the cells in grid order (axis
   // 0 fastest, the basis innermost). Pencils are as few as can be with a slab of each two list
@@ -50,6 +54,15 @@ class Tiling {
   void setup(const Geometry<D>& g, double cell_size, double r, const Box<D>& box, const Vec<D>& lo,
              const Vec<D>& hi, double pencil_particles = 0, std::size_t particles = 0);
   std::size_t cells() const { return n_cells_; }
+  // The cap on the cells: 16 per particle, at least 2^18 (a small system in a large box), at
+  // most 2^30 (cell indices are 32 bits). Boxes of liquid density need about 1.5 per particle.
+  static std::size_t max_cells(std::size_t particles) {
+    return std::clamp<std::size_t>(16 * particles, std::size_t{1} << 18, std::size_t{1} << 30);
+  }
+  // 2^1020: the grid's faces then stay finite doubles whatever the cells' edge.
+  static constexpr double max_coordinate = 0x1p1020;
+  // true: the asked cells would have been more than max_cells; the grid is the coarse one.
+  bool coarse() const { return coarse_; }
   // The cell (nearest site) of a position.
   std::uint32_t cell_of(const Vec<D>& x) const;
   // The index of the cell at grid coordinates cc, basis site b.
@@ -101,6 +114,7 @@ class Tiling {
   std::size_t n_cells_ = 0;
   double cell_volume_ = 0, one_ring_ = 0;
   bool simple_ = false;  // one site per conventional cell at its centre: cell_of is a floor
+  bool coarse_ = false;
   std::vector<std::vector<Offset>> offsets_;  // per basis type
   // relative mode: per basis type, the half stencil as ranges of in-row offsets (in memory
   // order: x-cell * basis count + basis) on rows displaced by d[1..D-1] conventional cells
