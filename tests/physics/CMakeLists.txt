@@ -4,7 +4,13 @@ add_test(NAME physics.lj-forces COMMAND test_lj_forces)
 
 add_executable(test_cell_list test_cell_list.cpp)
 target_link_libraries(test_cell_list PRIVATE modmd_test_main)
-add_test(NAME physics.cell-list COMMAND test_cell_list)
+add_test(NAME physics.cell-list COMMAND test_cell_list "--test-case-exclude=huge and dilute boxes*")
+# huge and dilute boxes under a 1 GB address-space limit and a timeout: a cell grid without bound
+# fails at once, a hang fails in a minute
+add_test(NAME physics.cell-list.huge-boxes
+         COMMAND sh -c "ulimit -v 1048576 && exec \"$0\" \"$@\"" $<TARGET_FILE:test_cell_list>
+                 "--test-case=huge and dilute boxes*")
+set_tests_properties(physics.cell-list.huge-boxes PROPERTIES TIMEOUT 60)
 
 add_executable(test_nve test_nve.cpp)
 target_link_libraries(test_nve PRIVATE modmd_test_main)
@@ -37,3 +43,4 @@ add_executable(test_tiling test_tiling.cpp ${PROJECT_SOURCE_DIR}/plugins/neighbo
 target_include_directories(test_tiling PRIVATE ${PROJECT_SOURCE_DIR}/plugins/neighbours/cell-list)
 target_link_libraries(test_tiling PRIVATE modmd_test_main CGAL::CGAL)
 add_test(NAME physics.cell-tiling COMMAND test_tiling)
+set_tests_properties(physics.cell-tiling PROPERTIES TIMEOUT 300)  # (a hang in the stencil derivation fails)

@@ -140,6 +140,7 @@ TEST_CASE_TEMPLATE("every geometry and mode finds exactly the pairs within the c
       for (const char* mode : {"verlet", "cells"})
         for (double cell_size : {1.0, 1.0 / 3.0}) check<D>(g, mode, cell_size, 1.5, L, periodic, Config::Random, true, 2);
       check<D>(g, "verlet", 0.5, 1.5, L, periodic, Config::Random, false, 1);
+      check<D>(g, "verlet", 16.0, 1.5, L, periodic, Config::Random, true, 8);  // the largest cell_size
       check<D>(g, "verlet", 1.0, 1.5, L, periodic, Config::Lattice, false, 3);
       check<D>(g, "cells", 0.5, 1.0, L, periodic, Config::Clustered, false, 4);
     }

@@ -855,3 +855,136 @@ steps = 0
   crossed.put("image", bad_image);
   CHECK_THROWS_WITH_AS(c->load_state(crossed), doctest::Contains("malformed"), std::runtime_error);
 }
+
+// Huge and dilute boxes that `validate` accepts. Before the cap on the cells: a 1e4 box with a
+// few particles asked for 1.2e12 cells (std::bad_alloc), a 1e40 box and fcc at density 1e-100
+// raised SIGFPE in CGAL, a 1e300 box hung. Registered also as physics.cell-list.huge-boxes,
+// under an address-space limit and a timeout (tests/physics/CMakeLists.txt).
+namespace {
+using PairIds = std::set<std::pair<std::int64_t, std::int64_t>>;
+
+// The pairs closer than rc that the finder lists for the scene's particles moved to x (wrapped
+// into the box by the evaluation); cells: the finder's cell count.
+template <int D>
+PairIds found_pairs(const std::string& scene, const std::string& finder, const std::vector<Vec<D>>& x, double rc,
+                    std::size_t& cells) {
+  Simulation<D> sim(test::scene_from(scene, {"neighbours.plugin=\"" + finder + "\""}));
+  sim.initialize();
+  auto& p = sim.particles();
+  REQUIRE(p.size() == x.size());
+  std::copy(x.begin(), x.end(), p.x.begin());
+  sim.evaluate(false, false);
+  cells = sim.pairs()->cells;
+  std::vector<Vec<D>> at(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) at[static_cast<std::size_t>(p.id[i])] = p.x[i];
+  PairIds within;
+  for (const auto& [a, b] : listed(sim, p)) {
+    const Vec<D> d = sim.box().displacement_exact(at[static_cast<std::size_t>(a)], at[static_cast<std::size_t>(b)]);
+    if (dot<D>(d, d) < rc * rc) within.insert({a, b});
+  }
+  return within;
+}
+
+// The scene's initial positions with two pairs planted: one near the origin, one across the
+// face x = 0 (at 1e40 the far particle rounds to the face itself and is wrapped to 0).
+template <int D>
+std::vector<Vec<D>> with_planted_pairs(const std::string& scene) {
+  Simulation<D> sim(test::scene_from(scene));
+  sim.initialize();
+  std::vector<Vec<D>> x(sim.particles().x.begin(), sim.particles().x.end());
+  REQUIRE(x.size() >= 4);
+  for (int k = 0; k < D; ++k) x[0][k] = x[1][k] = x[2][k] = x[3][k] = 1.0;
+  x[1][0] = 1.9;
+  x[1][1] = 1.4;
+  x[2][1] = x[3][1] = 3.0;
+  x[2][0] = 0.2;
+  x[3][0] = sim.box().length(0) - 0.3;
+  return x;
+}
+
+// cell-list and brute-force find the same pairs (the planted ones among them: across the face
+// only if x is periodic), within the cap.
+template <int D>
+void check_against_brute_force(const std::string& scene, bool periodic_x = true) {
+  const auto x = with_planted_pairs<D>(scene);
+  std::size_t cells = 0, unused = 0;
+  const PairIds got = found_pairs<D>(scene, "cell-list", x, 2.5, cells);
+  const PairIds want = found_pairs<D>(scene, "brute-force", x, 2.5, unused);
+  CHECK(want.count({0, 1}) == 1);
+  CHECK(want.count({2, 3}) == (periodic_x ? 1u : 0u));
+  CHECK(got == want);
+  CHECK(cells <= std::size_t{1} << 18);  // the cap's floor (plugins/neighbours/cell-list/README.md)
+}
+
+std::string box_scene(int D, double L, bool periodic_x) {
+  std::string lengths = fmt::format("{}, {}", L, 0.7 * L), periodic = periodic_x ? "true, true" : "false, true";
+  if (D == 3) lengths += fmt::format(", {}", 1.3 * L), periodic += ", true";
+  return fmt::format(R"(
+[system]
+dimension = {}
+[box]
+lengths = [{}]
+periodic = [{}]
+[[init]]
+plugin = "random"
+count = 30
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[run]
+steps = 0
+)",
+                     D, lengths, periodic);
+}
+std::string dilute_lattice_scene(int D, double density) {
+  return fmt::format(R"(
+[system]
+dimension = {}
+[[init]]
+plugin = "lattice"
+lattice = "{}"
+cells = [{}]
+density = {}
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[run]
+steps = 0
+)",
+                     D, D == 3 ? "fcc" : "square", D == 3 ? "2, 2, 2" : "3, 3", density);
+}
+}  // namespace
+
+TEST_CASE("huge and dilute boxes: the pairs of brute-force, 2D and 3D") {
+  for (double L : {1e4, 1e40, 1e300})
+    for (bool periodic_x : {true, false}) {
+      CAPTURE(L);
+      CAPTURE(periodic_x);
+      check_against_brute_force<3>(box_scene(3, L, periodic_x), periodic_x);
+      check_against_brute_force<2>(box_scene(2, L, periodic_x), periodic_x);
+    }
+  check_against_brute_force<3>(dilute_lattice_scene(3, 1e-100));  // a box of 3.2e33
+  check_against_brute_force<2>(dilute_lattice_scene(2, 1e-100));  // 3e50
+}
+
+TEST_CASE("huge and dilute boxes: colliding pairs, forces of all pairs after every step") {
+  // Two particles meet head-on in a 1e4 box, across its face x = 0, and in a 1e40 box: the list
+  // is rebuilt in the coarse grid (exact test and half-skin) and the forces are those of all
+  // pairs (lj_forces_brute) after every step.
+  for (const auto& [L, positions] : {std::pair<double, const char*>{1e4, "1, 1, 1, 4.3, 1, 1"},
+                                     {1e4, "0.5, 5, 5, 9996.7, 5, 5"},
+                                     {1e40, "1, 1, 1, 4.3, 1, 1"}}) {
+    CAPTURE(L);
+    CAPTURE(positions);
+    const std::string velocities = std::string(positions).find("9996") != std::string::npos ? "-1, 0, 0, 1, 0, 0"
+                                                                                             : "1, 0, 0, -1, 0, 0";
+    for (const char* rebuild : {"exact", "half-skin"}) {
+      CAPTURE(rebuild);
+      const auto builds = check_forces_brute_every_step<3>(pair_scene(L, positions, velocities, 300),
+                                                           {std::string("neighbours.rebuild=\"") + rebuild + "\""});
+      CHECK(builds >= 2);
+    }
+  }
+}

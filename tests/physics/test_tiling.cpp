@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "tiling.hpp"
@@ -157,4 +158,155 @@ TEST_CASE("boxes too small for distinct offsets, and open axes, keep the per-cel
   t.setup(cubic, 1.0 / 3.0, 2.8, big, Vec<3>{}, big.lengths());
   CHECK(t.relative());
   CHECK(t.table_bytes() == 0);
+}
+
+namespace {
+
+// Grid coordinates of every cell index (index() is a bijection, checked above).
+template <int D>
+std::vector<std::array<int, D>> coordinates_of_cells(const Tiling<D>& t) {
+  std::vector<std::array<int, D>> at(t.cells());
+  std::array<int, D> cc{};
+  for (bool more = true; more;) {
+    at[t.index(cc, 0)] = cc;
+    int k = 0;
+    while (k < D && ++cc[k] == t.grid()[k]) cc[k++] = 0;
+    more = k < D;
+  }
+  return at;
+}
+
+// The coarse grid of box (extent [0, L) on open axes) for `particles` particles: within the cap
+// and using at least 1/2^D of it, cubic (square) cells at least r wide, and as stencils exactly
+// the one ring: every pair of cells at most one cell apart on every axis (minimum image on
+// periodic ones), each once. Positions across the box land in the cell that holds them.
+template <int D>
+void check_coarse(const Box<D>& box, double r, std::size_t particles) {
+  Tiling<D> t;
+  Vec<D> lo{}, hi = box.lengths();
+  t.setup(geometries<D>().front(), 1.0 / 3.0, r, box, lo, hi, 65536, particles);
+  const std::size_t cap = Tiling<D>::max_cells(particles);
+  REQUIRE(t.coarse());
+  CHECK(t.cells() <= cap);
+  CHECK(t.cells() * (std::size_t{1} << D) > cap);
+  for (int k = 0; k < D; ++k) CHECK(t.conventional_cell()[k] >= r);
+  const auto at = coordinates_of_cells(t);
+  double ordered = 1;  // pairs (a, b), a == b included, at most one cell apart on every axis
+  for (int k = 0; k < D; ++k) {
+    const double n = t.grid()[k];  // (periodic and 1 or 2 wide: the neighbours coincide)
+    ordered *= box.periodic(k) ? n * std::min(n, 3.0) : 3 * n - 2;
+  }
+  const auto pairs = cell_pairs(t);
+  CHECK(static_cast<double>(pairs.size()) == (ordered + static_cast<double>(t.cells())) / 2);
+  CHECK(std::adjacent_find(pairs.begin(), pairs.end()) == pairs.end());
+  std::size_t far = 0;
+  for (const std::uint64_t p : pairs) {
+    const auto& a = at[p >> 32];
+    const auto& b = at[p & 0xffffffffu];
+    for (int k = 0; k < D; ++k) {
+      int d = std::abs(a[k] - b[k]);
+      if (box.periodic(k)) d = std::min(d, t.grid()[k] - d);
+      far += d > 1;
+    }
+  }
+  CHECK(far == 0);
+  for (double u : {0.0, 1e-300, 0.25, 0.5, 0.999999}) {
+    Vec<D> x;
+    for (int k = 0; k < D; ++k) x[k] = u * box.length(k);
+    const std::uint32_t c = t.cell_of(x);
+    REQUIRE(c < t.cells());
+    for (int k = 0; k < D; ++k) {
+      const double a = t.origin()[k] + at[c][k] * t.conventional_cell()[k];
+      CHECK(x[k] >= a);
+      CHECK(x[k] <= a + t.conventional_cell()[k]);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("boxes beyond the cap: a coarse grid within it, the one ring as stencil") {
+  // Ten particles in boxes of 1e4 (1.2e12 cells of r/3: std::bad_alloc before the cap), 1e40 and
+  // 1e300 (cell counts beyond int, then CGAL on lengths of 1e40: SIGFPE, or a hang at 1e300),
+  // periodic and with open axes, 2D and 3D; and 20000 particles in a box of 1e4 (the cap grows
+  // with the particles).
+  for (double L : {1e4, 1e40, 1e300})
+    for (bool periodic : {true, false}) {
+      INFO("L " << L << (periodic ? " periodic" : " open x"));
+      std::array<bool, 3> p3{periodic, true, true};
+      std::array<bool, 2> p2{periodic, true};
+      check_coarse<3>(Box<3>(Vec<3>{L, 0.7 * L, 1.3 * L}, p3), 2.8, 10);
+      check_coarse<2>(Box<2>(Vec<2>{L, 0.7 * L}, p2), 2.8, 10);
+    }
+  check_coarse<3>(Box<3>(Vec<3>{1e4, 1e4, 1e4}, {true, true, true}), 2.8, 20000);
+  // a box long on one axis only: one cell across each short axis
+  check_coarse<3>(Box<3>(Vec<3>{1e40, 6.0, 6.0}, {true, true, true}), 2.8, 10);
+  // every geometry: beyond the cap the cells are cubes (squares)
+  for (const auto& g : geometries<3>()) {
+    Tiling<3> t;
+    Box<3> box(Vec<3>{1e40, 1e40, 1e40}, {true, true, true});
+    t.setup(g, 1.0 / 3.0, 2.8, box, Vec<3>{}, box.lengths(), 65536, 10);
+    CHECK(t.coarse());
+    CHECK(t.simple());
+    CHECK(t.cells() <= Tiling<3>::max_cells(10));
+  }
+}
+
+TEST_CASE("boxes within the cap keep the cells they ask for: in.lj, 10^7 atoms at liquid density") {
+  const double r = 2.8;
+  for (std::size_t n : {std::size_t{32000}, std::size_t{10000000}}) {
+    const double L = std::cbrt(static_cast<double>(n) / 0.8442);
+    Box<3> box(Vec<3>{L, L, L}, {true, true, true});
+    for (const auto& g : geometries<3>()) {
+      INFO(n << " atoms, " << g.name);
+      Tiling<3> t;
+      t.setup(g, 1.0 / 3.0, r, box, Vec<3>{}, box.lengths(), 65536, n);
+      CHECK_FALSE(t.coarse());
+      CHECK(t.basis_count() == g.basis.size());
+      std::size_t asked = g.basis.size();  // cells of the geometry at cell_size 1/3, stretched to divide L
+      for (int k = 0; k < 3; ++k)
+        asked *= static_cast<std::size_t>(std::floor(L / (g.conventional[k] * t.one_ring_scale() * r / 3.0)));
+      CHECK(t.cells() == asked);
+    }
+  }
+}
+
+TEST_CASE("lengths in any unit: the stencils at r = 2.8e-9 and 2.8e9 are those at 2.8") {
+  // Before the derivation worked in units of r, CGAL ran for more than ten minutes at 1e-9
+  // (vertex tolerances of 1e-9 larger than the cells).
+  // (3D cells with a basis at 1e-9 only: their derivation takes a second each)
+  const double r = 2.8;
+  for (double unit : {1e-9, 1e9}) {
+    for (const auto& g : geometries<3>()) {
+      if (unit > 1 && g.basis.size() > 1) continue;
+      INFO(g.name << " unit " << unit);
+      Box<3> box(Vec<3>{31.0, 29.5, 30.0}, {true, true, true}), scaled(Vec<3>{31.0 * unit, 29.5 * unit, 30.0 * unit}, {true, true, true});
+      Tiling<3> a, b;
+      a.setup(g, 1.0 / 3.0, r, box, Vec<3>{}, box.lengths(), 65536, 1000);
+      b.setup(g, 1.0 / 3.0, r * unit, scaled, Vec<3>{}, scaled.lengths(), 65536, 1000);
+      REQUIRE(a.grid() == b.grid());
+      CHECK(cell_pairs(a) == cell_pairs(b));
+    }
+    for (const auto& g : geometries<2>()) {
+      INFO(g.name << " unit " << unit);
+      Box<2> box(Vec<2>{41.0, 37.5}, {true, true}), scaled(Vec<2>{41.0 * unit, 37.5 * unit}, {true, true});
+      Tiling<2> a, b;
+      a.setup(g, 1.0 / 3.0, r, box, Vec<2>{}, box.lengths(), 65536, 1000);
+      b.setup(g, 1.0 / 3.0, r * unit, scaled, Vec<2>{}, scaled.lengths(), 65536, 1000);
+      REQUIRE(a.grid() == b.grid());
+      CHECK(cell_pairs(a) == cell_pairs(b));
+    }
+  }
+}
+
+TEST_CASE("open axes: positions within +-2^1020 are tiled, beyond it an error naming the axis") {
+  Box<3> box(Vec<3>{10.0, 10.0, 10.0}, {true, false, true});
+  Tiling<3> t;
+  const double m = Tiling<3>::max_coordinate;
+  t.setup(geometries<3>().front(), 1.0 / 3.0, 2.8, box, Vec<3>{0, -m, 0}, Vec<3>{10, m, 10}, 65536, 2);
+  CHECK(t.coarse());
+  for (double y : {-m, 0.0, m}) CHECK(t.cell_of(Vec<3>{5, y, 5}) < t.cells());
+  CHECK(t.cell_of(Vec<3>{5, -m, 5}) != t.cell_of(Vec<3>{5, m, 5}));
+  CHECK_THROWS_WITH_AS(t.setup(geometries<3>().front(), 1.0 / 3.0, 2.8, box, Vec<3>{0, 1, 0}, Vec<3>{10, 1e308, 10}),
+                       doctest::Contains("at y = 1e+308 on the open axis y"), std::runtime_error);
 }
