@@ -12,7 +12,11 @@ hang the test: every command runs under a timeout, and a timeout is a failure.
     and an infinite time step;
   * an extended-XYZ input with a position far outside the box: refused, also with wrap = true
     (too far to wrap); positions just outside: refused without wrap, wrapped with it (the output
-    holds them in the box, with the image counters).
+    holds them in the box, with the image counters);
+  * huge and dilute boxes (1e4 with a few particles, 1e40, fcc at density 1e-100, an XYZ Lattice
+    of 1e300 in 3D and 2D): valid, and run by cell-list within the timeout and 1 GB of address
+    space to the energies brute-force gets; a particle at 1e308 on an open axis: a failed run
+    naming it.
 
 Usage: bad_inputs.py MODMD --work DIR
 Run by Debian's /usr/bin/python3 (it has h5py).
@@ -223,6 +227,87 @@ def xyz_positions_outside_the_box(args):
                               f"particle 2 at [7, 2, 0] with images [-1, 1, 1]")
     else:
         c.problems.append("near-wrap: no OUT.h5")
+    return c
+
+
+# Boxes that validate accepts and the cell list once died on (std::bad_alloc, SIGFPE inside CGAL,
+# a hang): each scene has a pair within the cutoff near the origin (in the 1e4 box also one
+# across its face x = 0). Scene, extra files.
+DILUTE_TAIL = """
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[integrator]
+plugin = "velocity-verlet"
+dt = 0.001
+[[analyzer]]
+plugin = "thermo"
+every = 5
+[output]
+trajectory_every = 0
+[run]
+steps = 20
+"""
+PAIR = "1, 1, 1, 1.9, 1.4, 1"
+DILUTE = {
+    "box-1e4": (f'[box]\nlengths = [1e4, 7e3, 1.3e4]\n[[init]]\nplugin = "particles"\n'
+                f'positions = [{PAIR}, 0.5, 3, 3, 9999.5, 3, 3, 5000, 3000, 6000]\n', {}),
+    "box-1e40": (f'[box]\nlengths = [1e40, 1e40, 1e40]\n[[init]]\nplugin = "particles"\n'
+                 f'positions = [{PAIR}, 4e39, 3e39, 1e39]\n', {}),
+    "fcc-density-1e-100": ('[[init]]\nplugin = "lattice"\nlattice = "fcc"\ncells = [2, 2, 2]\ndensity = 1e-100\n'
+                           f'[[init]]\nplugin = "particles"\npositions = [{PAIR}]\n', {}),
+    "xyz-lattice-1e300": ('[[init]]\nplugin = "from-file"\npath = "big.xyz"\n',
+                          {"big.xyz": '4\nLattice="1e300 0 0 0 1e300 0 0 0 1e300" Properties=species:S:1:pos:R:3\n'
+                                      'A 1 1 1\nA 1.9 1.4 1\nA 5e299 5e299 5e299\nA 2e299 7e299 1e299\n'}),
+    "xyz-lattice-1e300-2d": ('[system]\ndimension = 2\n[[init]]\nplugin = "from-file"\npath = "big.xyz"\n',
+                             {"big.xyz": '3\nLattice="1e300 0 0 1e300" Properties=species:S:1:pos:R:2\n'
+                                         'A 1 1\nA 1.9 1.4\nA 5e299 5e299\n'}),
+}
+
+
+@case
+def huge_and_dilute_boxes(args):
+    c = Case(args, "huge-and-dilute-boxes")
+    # each command within TIMEOUT and 1 GB of address space; cell-list's energies are brute-force's
+    for name, (head, files) in DILUTE.items():
+        for f, text in files.items():
+            c.write(f, text)
+        c.write(f"{name}.toml", head + DILUTE_TAIL)
+        c.expect(["validate", f"{name}.toml"], 0, stdout=[rf"^{re.escape(name)}\.toml: valid"], as_limit=1 << 30)
+        energies = {}
+        for finder in ("cell-list", "brute-force"):
+            out = f"{name}-{finder}.h5"
+            r = c.expect(["run", f"{name}.toml", "-q", "-o", out, "--set", f'neighbours.plugin="{finder}"'], 0,
+                         as_limit=1 << 30)
+            if r is None or r[0] != 0:
+                continue  # (the problem is recorded)
+            with h5py.File(c.path(out), "r") as h:
+                if int(h.attrs["complete"]) != 1:
+                    c.problems.append(f"{name}, {finder}: {out} is not complete")
+                else:
+                    energies[finder] = h["observables/potential_energy/value"][()].tolist()
+        if len(energies) == 2:
+            cl, bf = energies["cell-list"], energies["brute-force"]
+            if len(cl) != len(bf) or any(abs(a - b) > 1e-12 * abs(b) for a, b in zip(cl, bf)) or not any(bf):
+                c.problems.append(f"{name}: potential energy {cl} with cell-list, {bf} with brute-force (the same, "
+                                  f"not all 0, expected)")
+    return c
+
+
+@case
+def open_axis_beyond_the_cells(args):
+    c = Case(args, "open-axis-beyond-the-cells")
+    # a particle at 1e308 on an open axis: the grid's faces would not be finite doubles
+    c.write(SCENE, '[box]\nlengths = [10, 10, 10]\nperiodic = [false, true, true]\n[[init]]\nplugin = "particles"\n'
+                   'positions = [1e308, 1, 1, 2, 2, 2]\n' + DILUTE_TAIL)
+    c.expect(["run", SCENE, "-q", "-o", "OUT.h5"], 1,
+             [r"cell-list: a particle is at x = 1e\+308 on the open axis x; the cells cover positions within "
+              r"\+-1\.12356e\+307$"], as_limit=1 << 30)
+    if os.path.exists(c.path("OUT.h5")):
+        with h5py.File(c.path("OUT.h5"), "r") as h:
+            if int(h.attrs["complete"]) != 0:
+                c.problems.append("the failed run left OUT.h5 marked complete")
     return c
 
 

@@ -209,6 +209,12 @@ case("cell-size-too-small-2d", s, [at(s, "cell_size", "value") + r"\[neighbours\
                                    r"cell_size >= 0\.0079$"])
 s = edit("skin = 0.3", "skin = 0.3\ncell_size = 0.06")
 case("control-cell-size-above-the-bound", s, [], code=0)
+# and above: cells far beyond the list radius, where the stencil's derivation no longer holds
+s = edit("skin = 0.3", "skin = 0.3\ncell_size = 100")
+case("cell-size-too-large", s, [at(s, "cell_size", "value") + r"\[neighbours\] \(cell-list\): 'cell_size' = 100 is out of "
+                                r"range: allowed > 0 and <= 16$"])
+s = edit("skin = 0.3", "skin = 0.3\ncell_size = 16")
+case("control-cell-size-at-the-upper-bound", s, [], code=0)
 
 # ---- huge names: cut to 80 characters in every message ---------------------------------------
 LONG = "x" * 1_000_000
