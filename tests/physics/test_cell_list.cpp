@@ -856,10 +856,10 @@ steps = 0
   CHECK_THROWS_WITH_AS(c->load_state(crossed), doctest::Contains("malformed"), std::runtime_error);
 }
 
-// Huge and dilute boxes that `validate` accepts. Before the cap on the cells: a 1e4 box with a
-// few particles asked for 1.2e12 cells (std::bad_alloc), a 1e40 box and fcc at density 1e-100
-// raised SIGFPE in CGAL, a 1e300 box hung. Registered also as physics.cell-list.huge-boxes,
-// under an address-space limit and a timeout (tests/physics/CMakeLists.txt).
+// Huge and dilute boxes that `validate` accepts: a 1e4 box with a few particles would ask for
+// 1.2e12 cells of r/3, a 1e40 box, fcc at density 1e-100 and a 1e300 box for cells whose lengths
+// squared overflow (CGAL, the Voronoi vertices). Run as physics.cell-list.huge-boxes, under an
+// address-space limit and a timeout (tests/physics/CMakeLists.txt).
 namespace {
 using PairIds = std::set<std::pair<std::int64_t, std::int64_t>>;
 

@@ -226,10 +226,9 @@ void check_coarse(const Box<D>& box, double r, std::size_t particles) {
 }  // namespace
 
 TEST_CASE("boxes beyond the cap: a coarse grid within it, the one ring as stencil") {
-  // Ten particles in boxes of 1e4 (1.2e12 cells of r/3: std::bad_alloc before the cap), 1e40 and
-  // 1e300 (cell counts beyond int, then CGAL on lengths of 1e40: SIGFPE, or a hang at 1e300),
-  // periodic and with open axes, 2D and 3D; and 20000 particles in a box of 1e4 (the cap grows
-  // with the particles).
+  // Ten particles in boxes of 1e4 (1.2e12 cells of r/3 asked for), 1e40 and 1e300 (cell counts
+  // beyond int, cells whose lengths squared overflow), periodic and with open axes, 2D and 3D;
+  // and 20000 particles in a box of 1e4 (the cap grows with the particles).
   for (double L : {1e4, 1e40, 1e300})
     for (bool periodic : {true, false}) {
       INFO("L " << L << (periodic ? " periodic" : " open x"));
@@ -272,8 +271,8 @@ TEST_CASE("boxes within the cap keep the cells they ask for: in.lj, 10^7 atoms a
 }
 
 TEST_CASE("lengths in any unit: the stencils at r = 2.8e-9 and 2.8e9 are those at 2.8") {
-  // Before the derivation worked in units of r, CGAL ran for more than ten minutes at 1e-9
-  // (vertex tolerances of 1e-9 larger than the cells).
+  // (In absolute units the vertex tolerances of 1e-9 would exceed cells of 1e-9: CGAL then runs
+  // for many minutes.)
   // (3D cells with a basis at 1e-9 only: their derivation takes a second each)
   const double r = 2.8;
   for (double unit : {1e-9, 1e9}) {
