@@ -230,38 +230,37 @@ def xyz_positions_outside_the_box(args):
     return c
 
 
-# Boxes that validate accepts and the cell list once died on (std::bad_alloc, SIGFPE inside CGAL,
-# a hang): each scene has a pair within the cutoff near the origin (in the 1e4 box also one
-# across its face x = 0). Scene, extra files.
-DILUTE_TAIL = """
-[neighbours]
-plugin = "cell-list"
-[[force]]
-plugin = "lennard-jones"
-[integrator]
-plugin = "velocity-verlet"
-dt = 0.001
-[[analyzer]]
-plugin = "thermo"
-every = 5
-[output]
-trajectory_every = 0
-[run]
-steps = 20
-"""
+def lj_scene(init, box="", dimension=3):
+    """bad_scenes.py's valid LJ scene with the [[init]] entry (or entries) `init`, a [box]
+    section (its keys) and the dimension."""
+    s = edit(LATTICE, init)
+    if box:
+        s = edit("[run]", f"[box]\n{box}\n\n[run]", s)
+    return edit("dimension = 3", f"dimension = {dimension}", s)
+
+
+def with_finder(text, finder):
+    """The scene with its cell-list replaced by `finder`."""
+    return edit('plugin = "cell-list"\nskin = 0.3\n', f'plugin = "{finder}"\n', text)
+
+
+# Boxes that validate accepts and that need far more cells of r/3 than the cap allows, or cells
+# whose lengths squared overflow: each scene has a pair within the cutoff near the origin (in
+# the 1e4 box also one across its face x = 0). Scene, extra files.
 PAIR = "1, 1, 1, 1.9, 1.4, 1"
+XYZ_1E300 = "big.xyz"
 DILUTE = {
-    "box-1e4": (f'[box]\nlengths = [1e4, 7e3, 1.3e4]\n[[init]]\nplugin = "particles"\n'
-                f'positions = [{PAIR}, 0.5, 3, 3, 9999.5, 3, 3, 5000, 3000, 6000]\n', {}),
-    "box-1e40": (f'[box]\nlengths = [1e40, 1e40, 1e40]\n[[init]]\nplugin = "particles"\n'
-                 f'positions = [{PAIR}, 4e39, 3e39, 1e39]\n', {}),
-    "fcc-density-1e-100": ('[[init]]\nplugin = "lattice"\nlattice = "fcc"\ncells = [2, 2, 2]\ndensity = 1e-100\n'
-                           f'[[init]]\nplugin = "particles"\npositions = [{PAIR}]\n', {}),
-    "xyz-lattice-1e300": ('[[init]]\nplugin = "from-file"\npath = "big.xyz"\n',
-                          {"big.xyz": '4\nLattice="1e300 0 0 0 1e300 0 0 0 1e300" Properties=species:S:1:pos:R:3\n'
+    "box-1e4": (lj_scene(f'plugin = "particles"\npositions = [{PAIR}, 0.5, 3, 3, 9999.5, 3, 3, 5000, 3000, 6000]\n',
+                         "lengths = [1e4, 7e3, 1.3e4]"), {}),
+    "box-1e40": (lj_scene(f'plugin = "particles"\npositions = [{PAIR}, 4e39, 3e39, 1e39]\n',
+                          "lengths = [1e40, 1e40, 1e40]"), {}),
+    "fcc-density-1e-100": (lj_scene('plugin = "lattice"\nlattice = "fcc"\ncells = [2, 2, 2]\ndensity = 1e-100\n\n'
+                                    f'[[init]]\nplugin = "particles"\npositions = [{PAIR}]\n'), {}),
+    "xyz-lattice-1e300": (lj_scene(f'plugin = "from-file"\npath = "{XYZ_1E300}"\n'),
+                          {XYZ_1E300: '4\nLattice="1e300 0 0 0 1e300 0 0 0 1e300" Properties=species:S:1:pos:R:3\n'
                                       'A 1 1 1\nA 1.9 1.4 1\nA 5e299 5e299 5e299\nA 2e299 7e299 1e299\n'}),
-    "xyz-lattice-1e300-2d": ('[system]\ndimension = 2\n[[init]]\nplugin = "from-file"\npath = "big.xyz"\n',
-                             {"big.xyz": '3\nLattice="1e300 0 0 1e300" Properties=species:S:1:pos:R:2\n'
+    "xyz-lattice-1e300-2d": (lj_scene(f'plugin = "from-file"\npath = "{XYZ_1E300}"\n', dimension=2),
+                             {XYZ_1E300: '3\nLattice="1e300 0 0 1e300" Properties=species:S:1:pos:R:2\n'
                                          'A 1 1\nA 1.9 1.4\nA 5e299 5e299\n'}),
 }
 
@@ -270,16 +269,16 @@ DILUTE = {
 def huge_and_dilute_boxes(args):
     c = Case(args, "huge-and-dilute-boxes")
     # each command within TIMEOUT and 1 GB of address space; cell-list's energies are brute-force's
-    for name, (head, files) in DILUTE.items():
-        for f, text in files.items():
-            c.write(f, text)
-        c.write(f"{name}.toml", head + DILUTE_TAIL)
+    for name, (text, files) in DILUTE.items():
+        for f, content in files.items():
+            c.write(f, content)
+        c.write(f"{name}.toml", text)
+        c.write(f"{name}-brute-force.toml", with_finder(text, "brute-force"))
         c.expect(["validate", f"{name}.toml"], 0, stdout=[rf"^{re.escape(name)}\.toml: valid"], as_limit=1 << 30)
         energies = {}
-        for finder in ("cell-list", "brute-force"):
+        for finder, scene_file in (("cell-list", f"{name}.toml"), ("brute-force", f"{name}-brute-force.toml")):
             out = f"{name}-{finder}.h5"
-            r = c.expect(["run", f"{name}.toml", "-q", "-o", out, "--set", f'neighbours.plugin="{finder}"'], 0,
-                         as_limit=1 << 30)
+            r = c.expect(["run", scene_file, "-q", "-o", out], 0, as_limit=1 << 30)
             if r is None or r[0] != 0:
                 continue  # (the problem is recorded)
             with h5py.File(c.path(out), "r") as h:
@@ -299,8 +298,8 @@ def huge_and_dilute_boxes(args):
 def open_axis_beyond_the_cells(args):
     c = Case(args, "open-axis-beyond-the-cells")
     # a particle at 1e308 on an open axis: the grid's faces would not be finite doubles
-    c.write(SCENE, '[box]\nlengths = [10, 10, 10]\nperiodic = [false, true, true]\n[[init]]\nplugin = "particles"\n'
-                   'positions = [1e308, 1, 1, 2, 2, 2]\n' + DILUTE_TAIL)
+    c.write(SCENE, lj_scene('plugin = "particles"\npositions = [1e308, 1, 1, 2, 2, 2]\n',
+                            "lengths = [10, 10, 10]\nperiodic = [false, true, true]"))
     c.expect(["run", SCENE, "-q", "-o", "OUT.h5"], 1,
              [r"cell-list: a particle is at x = 1e\+308 on the open axis x; the cells cover positions within "
               r"\+-1\.12356e\+307$"], as_limit=1 << 30)

@@ -916,6 +916,15 @@ void check_against_brute_force(const std::string& scene, bool periodic_x = true)
   CHECK(cells <= std::size_t{1} << 18);  // the cap's floor (plugins/neighbours/cell-list/README.md)
 }
 
+// (the scenes' finder, force and run)
+const char* const lj_no_steps = R"(
+[neighbours]
+plugin = "cell-list"
+[[force]]
+plugin = "lennard-jones"
+[run]
+steps = 0
+)";
 std::string box_scene(int D, double L, bool periodic_x) {
   std::string lengths = fmt::format("{}, {}", L, 0.7 * L), periodic = periodic_x ? "true, true" : "false, true";
   if (D == 3) lengths += fmt::format(", {}", 1.3 * L), periodic += ", true";
@@ -928,14 +937,9 @@ periodic = [{}]
 [[init]]
 plugin = "random"
 count = 30
-[neighbours]
-plugin = "cell-list"
-[[force]]
-plugin = "lennard-jones"
-[run]
-steps = 0
 )",
-                     D, lengths, periodic);
+                     D, lengths, periodic) +
+         lj_no_steps;
 }
 std::string dilute_lattice_scene(int D, double density) {
   return fmt::format(R"(
@@ -946,14 +950,9 @@ plugin = "lattice"
 lattice = "{}"
 cells = [{}]
 density = {}
-[neighbours]
-plugin = "cell-list"
-[[force]]
-plugin = "lennard-jones"
-[run]
-steps = 0
 )",
-                     D, D == 3 ? "fcc" : "square", D == 3 ? "2, 2, 2" : "3, 3", density);
+                     D, D == 3 ? "fcc" : "square", D == 3 ? "2, 2, 2" : "3, 3", density) +
+         lj_no_steps;
 }
 }  // namespace
 
