@@ -9,7 +9,10 @@
 # and x86-64-v4 (AVX-512) as x86-64-v3/modmd-<name>.so and x86-64-v4/modmd-<name>.so beside
 # it; the registry loads the widest the processor runs (docs/writing-plugins.md). Every level is
 # compiled with -ffp-contract=off, so that all of them compute a pair with the same basic
-# floating-point operations (docs/writing-plugins.md lists the exceptions).
+# floating-point operations (docs/writing-plugins.md lists the exceptions), and with
+# -fno-trapping-math -fno-math-errno: no floating-point operation is relied on to trap or to set
+# errno, so the compiler may compute what depends only on loop invariants (a pair's radii when all
+# radii are equal) once, outside the pair loop. Results stay IEEE (no reassociation).
 set(MODMD_SIMD_LEVELS x86-64-v3 x86-64-v4)
 
 function(_modmd_plugin_target target name sources libraries)
@@ -61,11 +64,12 @@ function(modmd_add_plugin)
   _modmd_plugin_target(${target} ${ARG_NAME} "${ARG_SOURCES}" "${ARG_LIBRARIES}")
   _modmd_plugin_place(${target} "${ARG_OUTPUT_DIRECTORY}" "")
   if(ARG_SIMD)
-    target_compile_options(${target} PRIVATE -ffp-contract=off)
+    set(simd_flags -ffp-contract=off -fno-trapping-math -fno-math-errno)
+    target_compile_options(${target} PRIVATE ${simd_flags})
     foreach(level ${MODMD_SIMD_LEVELS})
       set(t ${target}-${level})
       _modmd_plugin_target(${t} ${ARG_NAME} "${ARG_SOURCES}" "${ARG_LIBRARIES}")
-      target_compile_options(${t} PRIVATE -march=${level} -ffp-contract=off)
+      target_compile_options(${t} PRIVATE -march=${level} ${simd_flags})
       _modmd_plugin_place(${t} "${ARG_OUTPUT_DIRECTORY}" ${level})
       add_dependencies(${target} ${t})  # building the plugin builds all its levels
     endforeach()

@@ -33,10 +33,11 @@ class WillettBridge {
 
   explicit WillettBridge(const Params& p) : radius_(p.has("radius") ? p.number("radius") : 0.0) {
     const double theta = p.number("contact_angle");
-    gcos_ = p.number("surface_tension") * std::cos(theta);
-    V_ = p.number("volume");
-    sc_ = (1.0 + 0.5 * theta) * std::cbrt(V_);
-    kn_ = 4.0 / 3.0 * p.number("modulus");
+    const double V = p.number("volume");
+    sc_ = (1.0 + 0.5 * theta) * std::cbrt(V);
+    a_scale_ = 2.0 * std::numbers::pi * p.number("surface_tension") * std::cos(theta);
+    q_scale_ = 0.5 / std::sqrt(V);
+    kc_scale_ = 4.0 / 3.0 * p.number("modulus") * std::sqrt(0.5);
     if (!(std::cos(theta) > 0)) throw ParamError("contact_angle", "must be below pi/2 (radians) for an attractive bridge");
   }
   double radius() const { return radius_; }
@@ -66,16 +67,16 @@ class WillettBridge {
   template <class P>
   void operator()(P& p) const {
     const auto S = p.radius_i + p.radius_j;
-    const auto r = pair::sqrt(p.r2), inv_r = 1.0 / r, s = r - S;
-    const auto c = coefficients(p.radius_i, p.radius_j);
+    const auto r = pair::sqrt(p.r2), s = r - S;
+    const auto c = coefficients(p.radius_i, p.radius_j, S);
     const auto overlap = s <= 0.0;
     const auto delta = pair::select(overlap, -s, 0.0);
     const auto x = c.q * pair::select(overlap, 0.0, s);
     const auto A = pair::select(p.bonded, c.A, 0.0);
-    // core (overlap) and bridge; positive = repulsive
+    // core (overlap) and bridge A / den; positive = repulsive; one division for both over r
     const auto Fcore = c.kc * delta * pair::sqrt(delta);
-    const auto Fcap = pair::select(overlap, A, A / (1.0 + x * (kA + kB * x)));
-    p.force = (Fcore - Fcap) * inv_r;
+    const auto den = pair::select(overlap, 1.0, 1.0 + x * (kA + kB * x));
+    p.force = (Fcore * den - A) / (den * r);
     const auto ub = pair::select(overlap, A * s, A / c.q * (2.0 / w_) * (pair::atan((2.0 * kB * x + kA) / w_) - at0_));
     p.energy = ub + 0.4 * c.kc * delta * delta * pair::sqrt(delta);
   }
@@ -84,7 +85,7 @@ class WillettBridge {
   // step that crossed s_c, from the separation speed (the formula continued past s_c).
   template <int D>
   double event(const pair::Event<D>& e) const {
-    const auto c = coefficients(e.radius_i, e.radius_j);
+    const auto c = coefficients(e.radius_i, e.radius_j, e.radius_i + e.radius_j);
     const double s = e.r - (e.radius_i + e.radius_j);
     if (e.formed) return -ubridge(c, s);
     const double rdot = dot<D>(e.dv, e.d) / e.r;
@@ -92,16 +93,17 @@ class WillettBridge {
   }
 
  private:
-  // Per pair: R (Derjaguin), contact force A = 2 pi R gamma cos(theta), q = sqrt(R / V) / 2,
-  // core stiffness kc = (4/3) E* sqrt(R_eff).
+  // Per pair, from one square root of R (Derjaguin) and one division by S = R_i + R_j: the contact
+  // force A = 2 pi R gamma cos(theta), q = sqrt(R / V) / 2, core stiffness kc = (4/3) E* sqrt(R_eff)
+  // with R_eff = R / 2.
   template <class T>
   struct Coefficients {
     T A, q, kc;
   };
   template <class T>
-  Coefficients<T> coefficients(const T& Ri, const T& Rj) const {
-    const T Rd = 2.0 * Ri * Rj / (Ri + Rj);
-    return {(2.0 * std::numbers::pi * gcos_) * Rd, 0.5 * pair::sqrt(Rd / V_), kn_ * pair::sqrt(0.5 * Rd)};
+  Coefficients<T> coefficients(const T& Ri, const T& Rj, const T& S) const {
+    const T Rd = 2.0 * Ri * Rj / S, sqrt_Rd = pair::sqrt(Rd);
+    return {a_scale_ * Rd, q_scale_ * sqrt_Rd, kc_scale_ * sqrt_Rd};
   }
   double ubridge(const Coefficients<double>& c, double s) const {  // stored capillary energy, zero at contact
     if (s <= 0) return c.A * s;
@@ -109,7 +111,7 @@ class WillettBridge {
     return c.A / c.q * (2.0 / w_) * (std::atan((2.0 * kB * x + kA) / w_) - at0_);
   }
 
-  double radius_, gcos_ = 0, V_ = 0, sc_ = 0, kn_ = 0, cutoff_ = 0;
+  double radius_, sc_ = 0, a_scale_ = 0, q_scale_ = 0, kc_scale_ = 0, cutoff_ = 0;
   double w_ = std::sqrt(4.0 * kB - kA * kA), at0_ = std::atan(kA / std::sqrt(4.0 * kB - kA * kA));
 };
 }  // namespace
