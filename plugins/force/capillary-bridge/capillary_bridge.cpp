@@ -65,10 +65,11 @@ class CapillaryBridge {
   }
   template <class P>
   void operator()(P& p) const {
+    // xi = r / S and 1 / r from one square root and one division: t = 1 / (S r)
     const auto S = p.radius_i + p.radius_j;
-    const auto inv_r = 1.0 / pair::sqrt(p.r2);
-    const auto r = p.r2 * inv_r;
-    const auto xi = r / S, xinv = S * inv_r;
+    const auto t = 1.0 / (S * pair::sqrt(p.r2));
+    const auto inv_r = S * t;
+    const auto xi = p.r2 * t, xinv = S * inv_r;
     const auto x2 = xinv * xinv, x4 = x2 * x2, x12 = x4 * x4 * x4;
     auto F = f0_ * (x12 * xinv - (xi - 1.0) * inv_c_ - 1.0);
     auto U = S * f0_ * ((x12 - 1.0) / 12.0 + (xi - 1.0) * (xi - 1.0) * (0.5 * inv_c_) + (xi - 1.0));

@@ -61,9 +61,10 @@ class Hertz {
   void operator()(P& p) const {
     constexpr int D = static_cast<int>(std::tuple_size_v<decltype(p.d)>);
     const auto S = p.radius_i + p.radius_j;
-    const auto r = pair::sqrt(p.r2), inv_r = 1.0 / r;
+    const auto r = pair::sqrt(p.r2), u = 1.0 / (r * S);  // 1 / r and 1 / S from one division
+    const auto inv_r = S * u;
     const auto delta = S - r, sd = pair::sqrt(delta);
-    const auto k = (4.0 / 3.0 * E_) * pair::sqrt(p.radius_i * p.radius_j / S);
+    const auto k = (4.0 / 3.0 * E_) * pair::sqrt(p.radius_i * p.radius_j * (r * u));
     auto vn = p.dv[0] * p.d[0];
     for (int a = 1; a < D; ++a) vn = vn + p.dv[a] * p.d[a];
     vn = vn * inv_r;

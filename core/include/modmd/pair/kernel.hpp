@@ -151,6 +151,17 @@ class RowLoop {
   using P = PairOf<real, D, E>;
   static constexpr unsigned in = inputs_of<E>();
   static constexpr int K = Loop<D, E>::K, X = Loop<D, E>::X, H = Loop<D, E>::H;
+  // One row: particle i's values broadcast to every lane, its sums, where its partners are. A
+  // local of run(), so that the compiler keeps it in registers (as a member of the loop, every
+  // store of a partner's force could change it, and it would go through memory).
+  struct Row {
+    std::size_t i;
+    std::array<real, D> xi, vi, fi;
+    std::array<real, X> xacc;
+    real Ri, mi, ui;
+    const std::uint32_t* partners;
+    std::uint32_t split, total, ord0;
+  };
 
  public:
   explicit RowLoop(Loop<D, E>& k) : k_(k), e_(*k.e), rc2_(k.rc2), safe2_(k.safe2) {
@@ -163,11 +174,12 @@ class RowLoop {
     for (std::size_t i = lo; i < hi; ++i) {
       if constexpr (M::compact)
         if (i + 1 < hi) decode(i + 1);  // before row i: its vector stores are done when row i + 1 reads them
-      begin_row(i);
+      Row r;
+      begin_row(r, i);
       std::uint32_t q = 0;
-      for (; q + 2 * width <= total_; q += 2 * width) two_chunks(i, q);
-      for (; q < total_; q += width) chunk(i, q);
-      end_row(i);
+      for (; q + 2 * width <= r.total; q += 2 * width) two_chunks(r, q);
+      for (; q < r.total; q += width) chunk(r, q);
+      end_row(r);
     }
     if constexpr (M::energy) {
       k_.energy += sum(en_);
@@ -180,77 +192,80 @@ class RowLoop {
     detail::decode_row(k_.code, k_.offset, k_.image, r, k_.rowbuf + (r & 1) * k_.rowcap, split_of_[r & 1], total_of_[r & 1]);
   }
   // Particle i's values broadcast to every lane, its sums zeroed, and where its partners are.
-  MODMD_PAIR_INLINE void begin_row(std::size_t i) {
-    for (int a = 0; a < D; ++a) xi_[a] = real(k_.x[D * i + a]);
+  MODMD_PAIR_INLINE void begin_row(Row& r, std::size_t i) {
+    r.i = i;
+    for (int a = 0; a < D; ++a) r.xi[a] = real(k_.x[D * i + a]);
     if constexpr ((in & velocity) != 0)
-      for (int a = 0; a < D; ++a) vi_[a] = real(k_.v[D * i + a]);
-    if constexpr ((in & radius) != 0) Ri_ = real(M::uniform ? k_.uniform_radius : k_.radius[i]);
-    if constexpr ((in & mass) != 0) mi_ = real(k_.inv_mass[i]);
-    fi_.fill(real(0.0));
-    xacc_.fill(real(0.0));
-    ui_ = real(0.0);
+      for (int a = 0; a < D; ++a) r.vi[a] = real(k_.v[D * i + a]);
+    if constexpr ((in & radius) != 0) r.Ri = real(M::uniform ? k_.uniform_radius : k_.radius[i]);
+    if constexpr ((in & mass) != 0) r.mi = real(k_.inv_mass[i]);
+    r.fi.fill(real(0.0));
+    r.xacc.fill(real(0.0));
+    r.ui = real(0.0);
     if constexpr (M::compact) {
-      partners_ = k_.rowbuf + (i & 1) * k_.rowcap;
-      split_ = split_of_[i & 1];
-      total_ = total_of_[i & 1];
-      ord0_ = k_.row_start ? k_.row_start[i] : 0;
+      r.partners = k_.rowbuf + (i & 1) * k_.rowcap;
+      r.split = split_of_[i & 1];
+      r.total = total_of_[i & 1];
+      r.ord0 = k_.row_start ? k_.row_start[i] : 0;
     } else {
-      partners_ = k_.j + k_.offset[i];
-      split_ = k_.image[i] - k_.offset[i];
-      total_ = k_.offset[i + 1] - k_.offset[i];
-      ord0_ = k_.offset[i];
+      r.partners = k_.j + k_.offset[i];
+      r.split = k_.image[i] - k_.offset[i];
+      r.total = k_.offset[i + 1] - k_.offset[i];
+      r.ord0 = k_.offset[i];
     }
   }
-  MODMD_PAIR_INLINE void end_row(std::size_t i) {
-    for (int a = 0; a < D; ++a) k_.f[D * i + a] += sum(fi_[a]);
-    if constexpr (M::per_particle) k_.channels[k_.stride * i + k_.c_energy] += sum(ui_);
+  MODMD_PAIR_INLINE void end_row(const Row& r) {
+    const std::size_t i = r.i;
+    for (int a = 0; a < D; ++a) k_.f[D * i + a] += sum(r.fi[a]);
+    if constexpr (M::per_particle) k_.channels[k_.stride * i + k_.c_energy] += sum(r.ui);
     if constexpr (M::extras)
-      for (int c = 0; c < X; ++c) k_.channels[k_.stride * i + k_.c_extra + static_cast<std::size_t>(c)] += sum(xacc_[c]);
+      for (int c = 0; c < X; ++c) k_.channels[k_.stride * i + k_.c_extra + static_cast<std::size_t>(c)] += sum(r.xacc[c]);
   }
 
   // Partners q ... q + width - 1 of row i (lanes past the row's end: i itself, masked).
-  MODMD_PAIR_INLINE void chunk(std::size_t i, std::uint32_t q) {
-    const unsigned n = std::min<std::uint32_t>(width, total_ - q);
-    const std::uint32_t* jl = partners_ + q;
+  MODMD_PAIR_INLINE void chunk(Row& r, std::uint32_t q) {
+    const std::size_t i = r.i;
+    const unsigned n = std::min<std::uint32_t>(width, r.total - q);
+    const std::uint32_t* jl = r.partners + q;
     if (!M::compact && n < unsigned(width)) {  // (the compact buffer is padded already)
       for (unsigned l = 0; l < unsigned(width); ++l) tail_[l] = l < n ? jl[l] : static_cast<std::uint32_t>(i);
       jl = tail_;
     }
     const mask valid = first(n);
     P p;
-    fill(p, i, jl, q, valid);
-    if constexpr (bonded_of<E>()) bonds(p, i, jl, ord0_ + q, n, valid);
+    fill(p, r, jl, q, valid);
+    if constexpr (bonded_of<E>()) bonds(p, r, jl, r.ord0 + q, n, valid);
     const mask m = interacting(p, valid);
     if (none(m)) return;
     e_(p);
-    add(p, m, jl);
+    add(r, p, m, jl);
   }
   // Two full chunks, q and q + width, in one step: the evaluator's work of one overlaps the
   // other's (two independent chains of dependent operations, where one chunk's chain alone
   // leaves the processor waiting), and their sums follow in order.
-  MODMD_PAIR_INLINE void two_chunks(std::size_t i, std::uint32_t q) {
-    const std::uint32_t *ja = partners_ + q, *jb = ja + width;
+  MODMD_PAIR_INLINE void two_chunks(Row& r, std::uint32_t q) {
+    const std::uint32_t *ja = r.partners + q, *jb = ja + width;
     const mask valid = first(width);
     P a, b;
-    fill(a, i, ja, q, valid);
-    fill(b, i, jb, q + width, valid);
+    fill(a, r, ja, q, valid);
+    fill(b, r, jb, q + width, valid);
     if constexpr (bonded_of<E>()) {
-      bonds(a, i, ja, ord0_ + q, width, valid);
-      bonds(b, i, jb, ord0_ + q + width, width, valid);
+      bonds(a, r, ja, r.ord0 + q, width, valid);
+      bonds(b, r, jb, r.ord0 + q + width, width, valid);
     }
     const mask ma = interacting(a, valid), mb = interacting(b, valid);
     const bool in_a = any(ma), in_b = any(mb);
     if (in_a && in_b) {
       e_(a);
       e_(b);
-      add(a, ma, ja);
-      add(b, mb, jb);
+      add(r, a, ma, ja);
+      add(r, b, mb, jb);
     } else if (in_a) {
       e_(a);
-      add(a, ma, ja);
+      add(r, a, ma, ja);
     } else if (in_b) {
       e_(b);
-      add(b, mb, jb);
+      add(r, b, mb, jb);
     }
   }
   MODMD_PAIR_INLINE mask interacting(const P& p, const mask& valid) const {
@@ -259,11 +274,11 @@ class RowLoop {
   }
   // The displacement (minimum image where the chunk reaches across a periodic face) and what
   // the evaluator reads.
-  MODMD_PAIR_INLINE void fill(P& p, std::size_t i, const std::uint32_t* jl, std::uint32_t q, const mask& valid) const {
+  MODMD_PAIR_INLINE void fill(P& p, const Row& r, const std::uint32_t* jl, std::uint32_t q, const mask& valid) const {
     std::array<real, D> xj;
     load_vectors<D>(k_.x, jl, xj);
-    for (int a = 0; a < D; ++a) p.d[a] = xi_[a] - xj[a];
-    if (q + width > split_)  // (for a plain partner the image shift is zero)
+    for (int a = 0; a < D; ++a) p.d[a] = r.xi[a] - xj[a];
+    if (q + width > r.split)  // (for a plain partner the image shift is zero)
       for (int a = 0; a < D; ++a)
         p.d[a] = p.d[a] - Lp_[a] * (xsimd::trunc(p.d[a] * invL_[a] + real(8.5)) - real(8.0));
     real r2 = p.d[0] * p.d[0];
@@ -272,26 +287,26 @@ class RowLoop {
     if constexpr ((in & velocity) != 0) {
       std::array<real, D> vj;
       load_vectors<D>(k_.v, jl, vj);
-      for (int a = 0; a < D; ++a) p.dv[a] = vi_[a] - vj[a];
+      for (int a = 0; a < D; ++a) p.dv[a] = r.vi[a] - vj[a];
     }
     if constexpr ((in & radius) != 0) {
-      p.radius_i = Ri_;
-      p.radius_j = M::uniform ? Ri_ : gather(k_.radius, jl);
+      p.radius_i = r.Ri;
+      p.radius_j = M::uniform ? r.Ri : gather(k_.radius, jl);
     }
     if constexpr ((in & mass) != 0) {
-      p.inv_mass_i = mi_;
+      p.inv_mass_i = r.mi;
       p.inv_mass_j = gather(k_.inv_mass, jl);
     }
     if constexpr (K > 0) {
       alignas(64) std::uint32_t idx[width];
-      const std::uint32_t si = k_.species[i] * k_.species_count;
+      const std::uint32_t si = k_.species[r.i] * k_.species_count;
       for (int l = 0; l < width; ++l) idx[l] = (si + k_.species[jl[l]]) * static_cast<std::uint32_t>(K);
       for (int c = 0; c < K; ++c) p.c[c] = gather(k_.table + c, idx);
     }
   }
   // The chunk's bonds (pair ordinals ord ...); at an accepted state the evaluator's bond() gives
   // the new ones, and the lanes that changed are recorded for the events.
-  MODMD_PAIR_INLINE void bonds(P& p, std::size_t i, const std::uint32_t* jl, std::uint32_t ord, unsigned n,
+  MODMD_PAIR_INLINE void bonds(P& p, const Row& r, const std::uint32_t* jl, std::uint32_t ord, unsigned n,
                                const mask& valid) {
     const mask old = from_bits(bits_of_bytes(k_.on + ord)) & valid;
     p.bonded = old;
@@ -299,28 +314,24 @@ class RowLoop {
     if constexpr (M::fused) {
       const mask now = e_.bond(p) & valid;
       const unsigned formed = bits(now);
-      if (const unsigned changed = formed ^ bits(old)) {  // (xsimd 8.1's ^ of AVX-512 masks is an or)
-        for (unsigned l = 0; l < n; ++l)
-          if ((changed >> l) & 1u) {
-            k_.on[ord + l] = static_cast<std::uint8_t>((formed >> l) & 1u);
-            k_.changes->push_back({static_cast<std::uint32_t>(i), jl[l], ord + l, ((formed >> l) & 1u) != 0});
-          }
-      }
+      if (const unsigned changed = formed ^ bits(old))  // (xsimd 8.1's ^ of AVX-512 masks is an or)
+        record_changes(k_, r.i, partners_of(jl), ord, n, changed, formed);
       p.bonded = now;
       for (int h = 0; h < H; ++h) detail::store_first(k_.history[h] + ord, select(now, p.history[h], real(0.0)), n);
     }
   }
   // The interacting lanes' forces (on i into the row's sum, on the partners at once: Newton's
   // third law), energy, virial and per-particle channels.
-  MODMD_PAIR_INLINE void add(const P& p, const mask& m, const std::uint32_t* jl) {
+  MODMD_PAIR_INLINE void add(Row& r, const P& p, const mask& m, const std::uint32_t* jl) {
     const real zero(0.0);
+    const unsigned set = bits(m);
     const real fr = select(m, p.force, zero);
     std::array<real, D> g;
     for (int a = 0; a < D; ++a) g[a] = fr * p.d[a];
     if constexpr (noncentral_of<E>())
       for (int a = 0; a < D; ++a) g[a] = g[a] + select(m, p.fv[a], zero);
-    for (int a = 0; a < D; ++a) fi_[a] = fi_[a] + g[a];
-    add_vectors<D, true>(k_.f, jl, g);
+    for (int a = 0; a < D; ++a) r.fi[a] = r.fi[a] + g[a];
+    add_vectors<D, true>(k_.f, jl, set, g);
     if constexpr (M::energy) {
       en_ = en_ + select(m, p.energy, zero);
       if constexpr (noncentral_of<E>()) {
@@ -333,13 +344,31 @@ class RowLoop {
     }
     if constexpr (M::per_particle) {
       const real u = select(m, real(0.5) * p.energy, zero);
-      ui_ = ui_ + u;
-      add_scalars(k_.channels, k_.stride, k_.c_energy, jl, u);
+      r.ui = r.ui + u;
+      add_scalars(k_.channels, k_.stride, k_.c_energy, jl, set, u);
     }
     if constexpr (M::extras)
       for (int c = 0; c < X; ++c) {
-        xacc_[c] = xacc_[c] + select(m, p.extra_i[c], zero);
-        add_scalars(k_.channels, k_.stride, k_.c_extra + static_cast<std::size_t>(c), jl, select(m, p.extra_j[c], zero));
+        r.xacc[c] = r.xacc[c] + select(m, p.extra_i[c], zero);
+        add_scalars(k_.channels, k_.stride, k_.c_extra + static_cast<std::size_t>(c), jl, set, p.extra_j[c]);
+      }
+  }
+
+  // Bonds that formed or broke in a chunk (rare): flags and events, out of the loop's code.
+  // (The partners by value: a pointer into the row's padded chunk would let the row escape.)
+  using Partners = std::array<std::uint32_t, width>;
+  static MODMD_PAIR_INLINE Partners partners_of(const std::uint32_t* jl) {
+    Partners js;
+    std::copy_n(jl, width, js.begin());
+    return js;
+  }
+  [[gnu::noinline, gnu::cold]] static void record_changes(Loop<D, E>& k, std::size_t i, Partners jl,
+                                                          std::uint32_t ord, unsigned n, unsigned changed,
+                                                          unsigned formed) {
+    for (unsigned l = 0; l < n; ++l)
+      if ((changed >> l) & 1u) {
+        k.on[ord + l] = static_cast<std::uint8_t>((formed >> l) & 1u);
+        k.changes->push_back({static_cast<std::uint32_t>(i), jl[l], ord + l, ((formed >> l) & 1u) != 0});
       }
   }
 
@@ -348,20 +377,16 @@ class RowLoop {
   const real rc2_, safe2_;
   std::array<real, D> Lp_, invL_;
   real en_ = real(0.0), vir_ = real(0.0);
-  // the row
-  std::array<real, D> xi_, vi_, fi_;
-  std::array<real, X> xacc_;
-  real Ri_ = real(0.0), mi_ = real(0.0), ui_ = real(0.0);
-  const std::uint32_t* partners_ = nullptr;
-  std::uint32_t split_ = 0, total_ = 0, ord0_ = 0;
   std::uint32_t split_of_[2] = {0, 0}, total_of_[2] = {0, 0};  // compact form: the two decoded rows
   alignas(64) std::uint32_t tail_[width];                        // plain form: a row's last chunk, padded
 };
 #undef MODMD_PAIR_INLINE
 
-// Rows [lo, hi) into the loop's targets.
+// Rows [lo, hi) into the loop's targets. Flattened: everything the loop calls, the evaluator
+// included, is inlined into it (a call would send the pair's lanes through memory), except
+// record_changes.
 template <int D, class E, class M>
-void rows(Loop<D, E>& k, std::size_t lo, std::size_t hi) {
+[[gnu::flatten]] void rows(Loop<D, E>& k, std::size_t lo, std::size_t hi) {
   RowLoop<D, E, M>(k).run(lo, hi);
 }
 

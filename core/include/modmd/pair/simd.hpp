@@ -180,24 +180,49 @@ MODMD_PAIR_INLINE void load_xyz(const double* X, const std::uint32_t* j, real& x
   y = _mm512_permutex2var_pd(t1, sel_a(), t3);
   z = _mm512_permutex2var_pd(t0, sel_b(), t2);
 }
-// F[j[l]] += s * (gx, gy, gz)[l] (s = +1 or -1) for every lane: the reverse transpose, then per
-// partner a 128-bit load-add-store of (x, y) and a 64-bit one of z. The 8 partners must be
-// distinct (one row of a half list; spare lanes may repeat one with g = 0 there). Exact-size
-// accesses: a 32-byte window per partner would cover the next particle's x, and with neighbouring
-// particles in neighbouring lanes every load would wait for the previous lane's store.
+// F[j[l]] += s * (gx, gy, gz)[l] (s = +1 or -1) for the lanes l set in `lanes`: the reverse
+// transpose, then per such partner a 128-bit load-add-store of (x, y) and a 64-bit one of z (for
+// at most 4 lanes the components one by one, which costs less than the transpose).
+// The partners must be distinct. Only the interacting lanes are written: in a sparse chunk (a
+// short row, few pairs within the cutoff) the others would cost a read-modify-write each, and
+// spare lanes that repeat one particle would wait on each other's stores. Exact-size accesses:
+// a 32-byte window per partner would cover the next particle's x, and with neighbouring particles
+// in neighbouring lanes every load would wait for the previous lane's store.
 template <bool Subtract>
-MODMD_PAIR_INLINE void add_xyz(double* F, const std::uint32_t* j, const real& gx, const real& gy, const real& gz) {
+MODMD_PAIR_INLINE void add_xyz(double* F, const std::uint32_t* j, unsigned lanes, const real& gx, const real& gy,
+                               const real& gz) {
+  if (__builtin_popcount(lanes) <= 4) {  // few lanes: component by component, without the transpose
+    alignas(64) double bx[8], by[8], bz[8];
+    gx.store_aligned(bx);
+    gy.store_aligned(by);
+    gz.store_aligned(bz);
+    for (unsigned b = lanes; b; b &= b - 1) {
+      const unsigned l = static_cast<unsigned>(__builtin_ctz(b));
+      double* p = F + 3 * j[l];
+      if constexpr (Subtract) p[0] -= bx[l], p[1] -= by[l], p[2] -= bz[l];
+      else p[0] += bx[l], p[1] += by[l], p[2] += bz[l];
+    }
+    return;
+  }
   const __m512d zero = _mm512_setzero_pd();
   const __m512d u0 = _mm512_permutex2var_pd(gx, sel_a(), gz), u2 = _mm512_permutex2var_pd(gx, sel_b(), gz);
   const __m512d v1 = _mm512_permutex2var_pd(gy, sel_a(), zero), v3 = _mm512_permutex2var_pd(gy, sel_b(), zero);
   const __m512d b0 = _mm512_unpacklo_pd(u0, v1), b1 = _mm512_unpackhi_pd(u0, v1);
   const __m512d b2 = _mm512_unpacklo_pd(u2, v3), b3 = _mm512_unpackhi_pd(u2, v3);
-  const __m256d g[8] = {_mm512_castpd512_pd256(b0),    _mm512_castpd512_pd256(b1),    _mm512_castpd512_pd256(b2),
-                        _mm512_castpd512_pd256(b3),    _mm512_extractf64x4_pd(b0, 1), _mm512_extractf64x4_pd(b1, 1),
-                        _mm512_extractf64x4_pd(b2, 1), _mm512_extractf64x4_pd(b3, 1)};
-  for (int l = 0; l < 8; ++l) {
+  // lane l's (x, y, z, 0) at g + 4 l
+  alignas(64) double g[32];
+  _mm256_store_pd(g, _mm512_castpd512_pd256(b0));
+  _mm256_store_pd(g + 4, _mm512_castpd512_pd256(b1));
+  _mm256_store_pd(g + 8, _mm512_castpd512_pd256(b2));
+  _mm256_store_pd(g + 12, _mm512_castpd512_pd256(b3));
+  _mm256_store_pd(g + 16, _mm512_extractf64x4_pd(b0, 1));
+  _mm256_store_pd(g + 20, _mm512_extractf64x4_pd(b1, 1));
+  _mm256_store_pd(g + 24, _mm512_extractf64x4_pd(b2, 1));
+  _mm256_store_pd(g + 28, _mm512_extractf64x4_pd(b3, 1));
+  for (unsigned b = lanes; b; b &= b - 1) {
+    const unsigned l = static_cast<unsigned>(__builtin_ctz(b));
     double* p = F + 3 * j[l];
-    const __m128d xy = _mm256_castpd256_pd128(g[l]), zz = _mm256_extractf128_pd(g[l], 1);
+    const __m128d xy = _mm_load_pd(g + 4 * l), zz = _mm_load_sd(g + 4 * l + 2);
     if constexpr (Subtract) {
       _mm_storeu_pd(p, _mm_sub_pd(_mm_loadu_pd(p), xy));
       _mm_store_sd(p + 2, _mm_sub_sd(_mm_load_sd(p + 2), zz));
@@ -226,29 +251,35 @@ inline void load_vectors(const double* a, const std::uint32_t* j, std::array<rea
     out[static_cast<std::size_t>(k)] = real::load_aligned(v.data());
   }
 }
-// a[j[l]] -= g[l] (Subtract) or += g[l] for the D-vectors of every lane (distinct partners;
-// lanes with nothing to add carry g = 0).
+// a[j[l]] -= g[l] (Subtract) or += g[l] for the D-vectors of the lanes l set in `lanes`
+// (distinct partners).
 template <int D, bool Subtract = true>
-inline void add_vectors(double* a, const std::uint32_t* j, const std::array<real, D>& g) {
+inline void add_vectors(double* a, const std::uint32_t* j, unsigned lanes, const std::array<real, D>& g) {
 #if MODMD_PAIR_AVX512
   if constexpr (D == 3) {
-    avx512::add_xyz<Subtract>(a, j, g[0], g[1], g[2]);
+    avx512::add_xyz<Subtract>(a, j, lanes, g[0], g[1], g[2]);
     return;
   }
 #endif
   alignas(64) std::array<std::array<double, width>, D> v;
   for (int k = 0; k < D; ++k) g[static_cast<std::size_t>(k)].store_aligned(v[static_cast<std::size_t>(k)].data());
-  for (int l = 0; l < width; ++l)
+  for (unsigned b = lanes; b; b &= b - 1) {
+    const unsigned l = static_cast<unsigned>(__builtin_ctz(b));
     for (int k = 0; k < D; ++k) {
       double& t = a[D * j[l] + k];
-      if constexpr (Subtract) t -= v[static_cast<std::size_t>(k)][static_cast<std::size_t>(l)];
-      else t += v[static_cast<std::size_t>(k)][static_cast<std::size_t>(l)];
+      if constexpr (Subtract) t -= v[static_cast<std::size_t>(k)][l];
+      else t += v[static_cast<std::size_t>(k)][l];
     }
+  }
 }
-// a[stride j[l] + c] += g[l] for every lane (per-particle channels).
-inline void add_scalars(double* a, std::size_t stride, std::size_t c, const std::uint32_t* j, const real& g) {
+// a[stride j[l] + c] += g[l] for the lanes l set in `which` (per-particle channels).
+inline void add_scalars(double* a, std::size_t stride, std::size_t c, const std::uint32_t* j, unsigned which,
+                        const real& g) {
   const auto v = lanes(g);
-  for (int l = 0; l < width; ++l) a[stride * j[l] + c] += v[static_cast<std::size_t>(l)];
+  for (unsigned b = which; b; b &= b - 1) {
+    const unsigned l = static_cast<unsigned>(__builtin_ctz(b));
+    a[stride * j[l] + c] += v[l];
+  }
 }
 // The sum of the lanes.
 inline double sum(const real& v) { return xsimd::hadd(v); }
