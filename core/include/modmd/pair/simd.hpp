@@ -180,12 +180,13 @@ MODMD_PAIR_INLINE void load_xyz(const double* X, const std::uint32_t* j, real& x
   y = _mm512_permutex2var_pd(t1, sel_a(), t3);
   z = _mm512_permutex2var_pd(t0, sel_b(), t2);
 }
-// F[j[l]] += s * (gx, gy, gz)[l] (s = +1 or -1) for the lanes l set in `lanes`: the reverse
-// transpose, then per such partner a 128-bit load-add-store of (x, y) and a 64-bit one of z (for
-// at most 4 lanes the components one by one, which costs less than the transpose).
-// The partners must be distinct. Only the interacting lanes are written: in a sparse chunk (a
-// short row, few pairs within the cutoff) the others would cost a read-modify-write each, and
-// spare lanes that repeat one particle would wait on each other's stores. Exact-size accesses:
+// F[j[l]] += s * (gx, gy, gz)[l] (s = +1 or -1), where the lanes set in `lanes` carry what is
+// added and the others zero. A sparse chunk (at most 4 such lanes: a short row, few pairs within
+// the cutoff) writes only those lanes, component by component; the others would cost a
+// read-modify-write each, and spare lanes that repeat one particle would wait on each other's
+// stores. A dense chunk writes every lane, without a branch per lane: the reverse transpose,
+// then per partner a 128-bit load-add-store of (x, y) and a 64-bit one of z. The partners must
+// be distinct (spare lanes may repeat one with zero there). Exact-size accesses:
 // a 32-byte window per partner would cover the next particle's x, and with neighbouring particles
 // in neighbouring lanes every load would wait for the previous lane's store.
 template <bool Subtract>
@@ -210,19 +211,12 @@ MODMD_PAIR_INLINE void add_xyz(double* F, const std::uint32_t* j, unsigned lanes
   const __m512d b0 = _mm512_unpacklo_pd(u0, v1), b1 = _mm512_unpackhi_pd(u0, v1);
   const __m512d b2 = _mm512_unpacklo_pd(u2, v3), b3 = _mm512_unpackhi_pd(u2, v3);
   // lane l's (x, y, z, 0) at g + 4 l
-  alignas(64) double g[32];
-  _mm256_store_pd(g, _mm512_castpd512_pd256(b0));
-  _mm256_store_pd(g + 4, _mm512_castpd512_pd256(b1));
-  _mm256_store_pd(g + 8, _mm512_castpd512_pd256(b2));
-  _mm256_store_pd(g + 12, _mm512_castpd512_pd256(b3));
-  _mm256_store_pd(g + 16, _mm512_extractf64x4_pd(b0, 1));
-  _mm256_store_pd(g + 20, _mm512_extractf64x4_pd(b1, 1));
-  _mm256_store_pd(g + 24, _mm512_extractf64x4_pd(b2, 1));
-  _mm256_store_pd(g + 28, _mm512_extractf64x4_pd(b3, 1));
-  for (unsigned b = lanes; b; b &= b - 1) {
-    const unsigned l = static_cast<unsigned>(__builtin_ctz(b));
+  const __m256d g[8] = {_mm512_castpd512_pd256(b0),    _mm512_castpd512_pd256(b1),    _mm512_castpd512_pd256(b2),
+                        _mm512_castpd512_pd256(b3),    _mm512_extractf64x4_pd(b0, 1), _mm512_extractf64x4_pd(b1, 1),
+                        _mm512_extractf64x4_pd(b2, 1), _mm512_extractf64x4_pd(b3, 1)};
+  for (int l = 0; l < 8; ++l) {  // every lane (g = 0 where nothing is added): no branch per lane
     double* p = F + 3 * j[l];
-    const __m128d xy = _mm_load_pd(g + 4 * l), zz = _mm_load_sd(g + 4 * l + 2);
+    const __m128d xy = _mm256_castpd256_pd128(g[l]), zz = _mm256_extractf128_pd(g[l], 1);
     if constexpr (Subtract) {
       _mm_storeu_pd(p, _mm_sub_pd(_mm_loadu_pd(p), xy));
       _mm_store_sd(p + 2, _mm_sub_sd(_mm_load_sd(p + 2), zz));
@@ -251,8 +245,8 @@ inline void load_vectors(const double* a, const std::uint32_t* j, std::array<rea
     out[static_cast<std::size_t>(k)] = real::load_aligned(v.data());
   }
 }
-// a[j[l]] -= g[l] (Subtract) or += g[l] for the D-vectors of the lanes l set in `lanes`
-// (distinct partners).
+// a[j[l]] -= g[l] (Subtract) or += g[l] for the D-vectors, where the lanes set in `lanes` carry
+// what is added and the others zero; sparse and dense chunks as in add_xyz.
 template <int D, bool Subtract = true>
 inline void add_vectors(double* a, const std::uint32_t* j, unsigned lanes, const std::array<real, D>& g) {
 #if MODMD_PAIR_AVX512
@@ -263,13 +257,17 @@ inline void add_vectors(double* a, const std::uint32_t* j, unsigned lanes, const
 #endif
   alignas(64) std::array<std::array<double, width>, D> v;
   for (int k = 0; k < D; ++k) g[static_cast<std::size_t>(k)].store_aligned(v[static_cast<std::size_t>(k)].data());
-  for (unsigned b = lanes; b; b &= b - 1) {
-    const unsigned l = static_cast<unsigned>(__builtin_ctz(b));
+  const auto add = [&](unsigned l) {
     for (int k = 0; k < D; ++k) {
       double& t = a[D * j[l] + k];
       if constexpr (Subtract) t -= v[static_cast<std::size_t>(k)][l];
       else t += v[static_cast<std::size_t>(k)][l];
     }
+  };
+  if (2 * __builtin_popcount(lanes) <= width) {  // sparse: the lanes that carry something
+    for (unsigned b = lanes; b; b &= b - 1) add(static_cast<unsigned>(__builtin_ctz(b)));
+  } else {  // dense: every lane, no branch per lane
+    for (unsigned l = 0; l < unsigned(width); ++l) add(l);
   }
 }
 // a[stride j[l] + c] += g[l] for the lanes l set in `which` (per-particle channels).
