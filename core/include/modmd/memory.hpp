@@ -1,7 +1,7 @@
 #pragma once
 // Large arrays on transparent huge pages. The pair loops gather positions from all over arrays
-// of 10^6 - 10^7 particles; with 4 kB pages most of those gathers also miss the TLB (LJ at 10^7
-// atoms: 292 ns per atom-step with 4 kB pages, 243 with 2 MB pages; docs/performance.md). With
+// of 10^6 - 10^7 particles; with 4 kB pages most of those gathers also miss the TLB, with 2 MB
+// pages far fewer do (docs/performance.md). With
 // the kernel's THP setting "madvise" (Debian's default) a range gets huge pages only if asked
 // before its pages are first touched; glibc serves blocks this large with mmap, untouched, so
 // reserving, advising and then filling works. Below 2 MB nothing is done; errors (no THP) are

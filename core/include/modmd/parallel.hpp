@@ -98,9 +98,9 @@ inline void thread_range(std::size_t n, int t, int T, std::size_t& lo, std::size
 // with `[run] balance = "measured"` moved towards the threads that were faster: each thread's
 // busy time in the loop (begin() .. end(), its own rows only, not the barrier) gives its speed
 // in entries per second, and the shares follow the speeds (an exponential average over
-// evaluations, so one interrupted evaluation does not swing them). On a host whose cores differ
-// in speed (in.lj on this project's 2-vCPU hosts: by 5 - 20 % in the LJ loop, up to 60 % in the
-// list build, for minutes; docs/performance.md) the fixed split waits for the slower one. The split
+// evaluations, so one interrupted evaluation does not swing them). Where the cores differ in
+// speed (virtual machines whose cores are shared, for minutes at a time; docs/performance.md)
+// the fixed split waits for the slower one. The split
 // then depends on timing, so the forces are reproducible only up to the summation order: that
 // is why it is not the default. With "fixed" begin() / end() / update() do nothing (unless the
 // loop's result does not depend on the split: RowSplit(true)).
