@@ -8,7 +8,7 @@ namespace modmd {
 // Mean and standard error of a correlated time series by blocking (Flyvbjerg & Petersen,
 // J. Chem. Phys. 91, 461 (1989)): the series is halved repeatedly (pairwise averages); the error
 // at each level is sigma_l / sqrt(n_l - 1), and the block size is chosen automatically as the
-// first level whose error agrees with the next one within its own statistical uncertainty
+// first level whose error agrees with every later one within their statistical uncertainty
 // (the plateau). `block` is the block length in samples at that level.
 struct BlockEstimate {
   double mean = 0;

@@ -93,7 +93,9 @@ class Simulation {
   RunSummary run(const RunOptions& opts = {});
 
   // Evaluates every force at the current positions (forces into particles().f) and returns the
-  // total energy and virial. For tests and tools; does not commit force history.
+  // total energy and virial, through the step loop's force path (the neighbour list updated
+  // first). For tests and tools; does not commit force history and is not counted as a force
+  // evaluation of the run.
   ForceResult evaluate(bool energy, bool virial);
 
   Particles<D>& particles();
