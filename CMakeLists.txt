@@ -36,7 +36,6 @@ find_package(tomlplusplus REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)     # threads of the hot loops (libgomp comes with g++)
 find_package(xsimd 8 REQUIRED)                   # the pair layer's SIMD type (header-only)
 
