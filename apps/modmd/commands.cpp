@@ -254,6 +254,7 @@ PluginRegistry registry_with(const std::vector<std::string>& plugin_path, const 
 std::string params_text(const std::vector<ParamSpec>& ps) {
   std::string out;
   for (const auto& s : ps) {
+    if (!s.removed.empty()) continue;  // no longer accepted: not documented
     std::string def = s.default_value ? format_value(*s.default_value) : (s.optional ? "(optional)" : "(required)");
     std::string range;
     constexpr double unbounded = 9.0e18;  // int64 limits: no bound worth printing
@@ -273,9 +274,7 @@ std::string describe_text(const PluginInfo& p) {
                                 describe_kind(m.kind), m.version, m.make2 ? "2" : "", m.make2 && m.make3 ? "," : "",
                                 m.make3 ? "3" : "", m.description, p.file.string());
   out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n", "key", "type", "default", "unit");
-  if (m.kind == Kind::Analyzer)
-    out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n      {}\n", "every", "integer", "100", "-",
-                       "sample every N steps (step 0 included)");
+  if (m.kind == Kind::Analyzer) out += params_text({analyzer_every()});
   return out + params_text(m.params);
 }
 }  // namespace

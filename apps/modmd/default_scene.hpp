@@ -33,7 +33,6 @@ dt = 0.005
 
 [[analyzer]]
 plugin = "thermo"
-every = 100
 
 [output]
 trajectory_every = 500

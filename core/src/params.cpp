@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 
 #include "modmd/component.hpp"
@@ -183,5 +184,53 @@ ParamSpec positive(ParamSpec s) {
 ParamSpec allow_infinite(ParamSpec s) {
   s.infinite = true;
   return s;
+}
+ParamSpec removed_param(std::string name, std::string instead) {
+  ParamSpec s;
+  s.name = std::move(name);
+  s.removed = std::move(instead);
+  return s;
+}
+
+namespace {
+// Edits (insertions, deletions, substitutions, transpositions of neighbours) between a and b,
+// both lower case: the optimal string alignment distance.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+}  // namespace
+
+// A misspelling is taken to be at most one edit per three characters of the shorter name, at
+// least one from three characters on and at most three: 'cutof' -> 'cutoff', 'lenard-jones'
+// -> 'lennard-jones', but 'x' suggests nothing. Ties go to the earlier entry.
+std::optional<std::string> closest_match(std::string_view typed, const std::vector<std::string>& accepted) {
+  constexpr std::size_t longest = 200;  // longer input is no misspelling worth the quadratic cost
+  if (typed.size() > longest) return std::nullopt;
+  const std::string t = lower(typed);
+  std::optional<std::string> best;
+  std::size_t best_distance = 0;
+  for (const auto& name : accepted) {
+    const std::size_t shorter = std::min(t.size(), name.size());
+    const std::size_t allowed = std::min<std::size_t>(3, shorter < 3 ? 0 : std::max<std::size_t>(1, shorter / 3));
+    const std::size_t d = edit_distance(t, lower(name));
+    if (d <= allowed && (!best || d < best_distance)) {
+      best = name;
+      best_distance = d;
+    }
+  }
+  return best;
 }
 }  // namespace modmd

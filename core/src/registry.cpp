@@ -245,6 +245,24 @@ bool wait_readable(int fd, std::chrono::steady_clock::time_point deadline) {
   }
 }
 
+// Reads a child's records from fd into out until the child closes the pipe (true) or sends
+// nothing for `patience` (false).
+template <class Records>
+bool read_records(int fd, std::chrono::steady_clock::duration patience, Records& out) {
+  std::string buf;
+  for (;;) {
+    if (!wait_readable(fd, std::chrono::steady_clock::now() + patience)) return false;
+    char chunk[4096];
+    const ssize_t n = ::read(fd, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return true;
+    buf.append(chunk, static_cast<std::size_t>(n));
+    std::size_t index = 0;
+    while (auto rec = take_record(buf, index))
+      if (index == out.size()) out.push_back({rec->first, std::move(rec->second)});
+  }
+}
+
 std::string why_child_ended(bool timed_out, int status, double timeout) {
   if (timed_out)
     return fmt::format("did not finish loading within {} s (MODMD_PLUGIN_TIMEOUT); the process was killed", timeout);
@@ -290,22 +308,7 @@ std::vector<PluginRegistry::Inspected> PluginRegistry::inspect_each(
       _exit(0);
     }
     ::close(fds[1]);
-    std::string buf;
-    bool timed_out = false;
-    for (;;) {
-      if (!wait_readable(fds[0], std::chrono::steady_clock::now() + patience)) {
-        timed_out = true;
-        break;
-      }
-      char chunk[4096];
-      const ssize_t n = ::read(fds[0], chunk, sizeof chunk);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;
-      buf.append(chunk, static_cast<std::size_t>(n));
-      std::size_t index = 0;
-      while (auto rec = take_record(buf, index))
-        if (index == out.size()) out.push_back({rec->first, std::move(rec->second)});
-    }
+    const bool timed_out = !read_records(fds[0], patience, out);
     ::close(fds[0]);
     if (timed_out) ::kill(pid, SIGKILL);
     int status = 0;

@@ -120,10 +120,11 @@ CASES = []
 
 
 def case(name, scene, patterns, code=2, args=(), vcode=None, plugin_dirs=(), min_diags=None, h5=None,
-         max_stderr=None):
+         max_stderr=None, absent=()):
     """vcode: expected exit status of validate (default: as run). h5: extra check of OUT.h5.
-    max_stderr: the most characters stderr may have (a huge input must not make a huge message)."""
-    CASES.append(dict(name=name, scene=scene, patterns=patterns, code=code, args=list(args),
+    max_stderr: the most characters stderr may have (a huge input must not make a huge message).
+    absent: regexes that stderr must not match."""
+    CASES.append(dict(name=name, scene=scene, patterns=patterns, absent=list(absent), code=code, args=list(args),
                       vcode=code if vcode is None else vcode, plugin_dirs=list(plugin_dirs),
                       min_diags=min_diags, h5=h5, max_stderr=max_stderr))
 
@@ -141,15 +142,30 @@ case("toml-duplicate-key", s, [at(s, "cutoff = 3.0") + r"TOML syntax error: .*cu
 s = BASE + "\n[bogus]\nx = 1\n"
 case("unknown-section", s, [at(s, "[bogus]", 2) + r"unknown section \[bogus\]; sections are: .*\bintegrator\b.*\brun\b"])
 s = edit("cutoff = 2.5", "cutoff = 2.5\ncutof = 3.0")
-case("unknown-key-plugin", s, [at(s, "cutof = 3.0", "key") + r"force\[0\] \(lennard-jones\): unknown key 'cutof'; "
-                               r"accepted keys: epsilon, sigma, cutoff, shift, variant, tail_correction, plugin$"])
+case("unknown-key-plugin", s, [at(s, "cutof = 3.0", "key") + r"force\[0\] \(lennard-jones\): unknown key 'cutof' "
+                               r"\(did you mean 'cutoff'\?\); accepted keys: epsilon, sigma, cutoff, shift, "
+                               r"variant, tail_correction, plugin$"])
 s = edit("steps = 10", "steps = 10\nstep = 3")
-case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step'; accepted keys: steps, threads, balance, max_temperature, max_energy_drift$"])
+case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step' \(did you mean 'steps'\?\); accepted keys: steps, threads, balance, max_temperature, max_energy_drift$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
-case("unknown-key-output", s, [at(s, "fiel =", "key") + r"\[output\]: unknown key 'fiel'; accepted keys: file, "
+case("unknown-key-output", s, [at(s, "fiel =", "key") + r"\[output\]: unknown key 'fiel' \(did you mean 'file'\?\); accepted keys: file, "
                                r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, fields, checkpoint$"])
 s = edit("seed = 1", "seed = 1\ndim = 3")
-case("unknown-key-system", s, [at(s, "dim = 3", "key") + r"\[system\]: unknown key 'dim'; accepted keys: dimension, seed$"])
+case("unknown-key-system", s, [at(s, "dim = 3", "key") + r"\[system\]: unknown key 'dim'; accepted keys: dimension, seed$"],
+     absent=[r"did you mean"])  # 'dim' is six edits from 'dimension': no suggestion
+# "did you mean": the closest accepted key, section or plugin of the kind, only when it is close
+s = edit("cutoff = 2.5", "cutoff = 2.5\ntail_corection = true")
+case("did-you-mean-plugin-key", s, [at(s, "tail_corection", "key") + r"force\[0\] \(lennard-jones\): unknown key "
+                                    r"'tail_corection' \(did you mean 'tail_correction'\?\); accepted keys: "])
+s = edit("cutoff = 2.5", "cutoff = 2.5\nwobble = 1")
+case("no-suggestion-far-plugin-key", s, [at(s, "wobble", "key") + r"force\[0\] \(lennard-jones\): unknown key "
+                                         r"'wobble'; accepted keys: "], absent=[r"did you mean"])
+s = edit("[neighbours]", "[neighbors]")
+case("did-you-mean-section", s, [at(s, "[neighbors]", 2) + r"unknown section \[neighbors\] \(did you mean "
+                                 r"\[neighbours\]\?\); sections are: "])
+s = edit('plugin = "lennard-jones"', 'plugin = "quantum-foam"')
+case("no-suggestion-far-plugin", s, [at(s, "quantum-foam", "value") + r"force\[0\] \(quantum-foam\): no plugin called "
+                                     r"'quantum-foam'", r"^  available force plugins: "], absent=[r"did you mean"])
 
 # ---- wrong types -----------------------------------------------------------------------------
 s = edit("cutoff = 2.5", 'cutoff = "2.5"')
@@ -261,7 +277,8 @@ case("unknown-plugin", s, [at(s, "lenard-jones", "value") + r"force\[0\] \(lenar
                            r"'lenard-jones' \(looked for modmd-lenard-jones\.so in: ",
                            # the list holds the force plugins and nothing else
                            r"^  available force plugins: (?=.*\bharmonic-trap\b)(?=.*\blennard-jones\b)"
-                           r"(?!.*\b(thermo|lattice|random|cell-list|velocity-verlet)\b)"])
+                           r"(?!.*\b(thermo|lattice|random|cell-list|velocity-verlet)\b)",
+                           r"^  did you mean 'lennard-jones'\?$"])
 s = edit('plugin = "lennard-jones"', 'plugin = "thermo"')
 case("plugin-wrong-kind", s, [at(s, 'plugin = "thermo"', "value", which=0) + r"force\[0\] \(thermo\): 'thermo' is an? "
                               r"analyzer plugin, not an? force plugin \(it belongs in \[analyzer\]\)"])
@@ -317,7 +334,8 @@ for name, opt, msg in [
     ("set-makes-dt-negative", "integrator.dt=-1",
      r"\[integrator\] \(velocity-verlet\): 'dt' = -1 is out of range: allowed > 0$"),
     ("set-makes-steps-a-string", "run.steps=abc", r"\[run\]: 'steps' must be an integer, got string \"abc\"$"),
-    ("set-adds-unknown-key", "force.cutof=2", r"force\[0\] \(lennard-jones\): unknown key 'cutof'; accepted keys: "),
+    ("set-adds-unknown-key", "force.cutof=2",
+     r"force\[0\] \(lennard-jones\): unknown key 'cutof' \(did you mean 'cutoff'\?\); accepted keys: "),
     ("set-plugin-rejects-value", "init.lattice=square", r"init\[0\] \(lattice\): 'lattice': in 3D use fcc, bcc or sc$"),
     ("set-wrong-kind", "thermostat.plugin=velocity-verlet",
      r"\[thermostat\] \(velocity-verlet\): 'velocity-verlet' is an? integrator plugin, not an? thermostat plugin"),
@@ -436,6 +454,9 @@ def check_case(c, modmd, work, base_env):
             for p in c["patterns"]:
                 if not re.search(p, r.stderr, re.M):
                     problems.append(f"{tag} stderr does not match {p!r}")
+            for p in c["absent"]:
+                if re.search(p, r.stderr, re.M):
+                    problems.append(f"{tag} stderr matches {p!r}, which it must not")
         if c["max_stderr"] is not None and len(r.stderr) > c["max_stderr"]:
             problems.append(f"{tag} stderr has {len(r.stderr)} characters, at most {c['max_stderr']} expected")
             r.stderr = r.stderr[:c["max_stderr"]] + "..."

@@ -139,6 +139,20 @@ steps = 10
   }
 }
 
+TEST_CASE("closest_match: a misspelling finds its name, a far-off or too short one nothing") {
+  const std::vector<std::string> keys{"epsilon", "sigma", "cutoff", "variant", "tail_correction"};
+  CHECK(closest_match("cutof", keys) == "cutoff");             // a deletion
+  CHECK(closest_match("sigam", keys) == "sigma");              // a transposition: one edit
+  CHECK(closest_match("Tail_Corection", keys) == "tail_correction");  // case is ignored
+  CHECK(closest_match("varaint", keys) == "variant");
+  CHECK_FALSE(closest_match("cut", keys));                     // three characters: one edit allowed, cutoff is three away
+  CHECK_FALSE(closest_match("wobble", keys));
+  CHECK_FALSE(closest_match("x", {"k"}));                      // one character: no room for a misspelling
+  CHECK_FALSE(closest_match(std::string(1000, 'c'), keys));
+  CHECK(closest_match("lenard-jones", {"harmonic-trap", "lennard-jones", "kepler"}) == "lennard-jones");
+  CHECK(closest_match("neighbors", {"init", "neighbours", "force"}) == "neighbours");
+}
+
 TEST_CASE("runs are bit-reproducible; the seed changes them") {
   auto final_x = [](std::vector<std::string> ov) {
     Simulation<3> sim(test::scene_from(lj_scene, std::move(ov)));

@@ -4,6 +4,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -33,6 +34,9 @@ struct ParamSpec {
   std::vector<std::string> choices;                       // allowed strings (String type)
   bool optional = false;   // may be absent without a default (plugin decides what absence means)
   int length = 0;          // arrays: required length; -1 = the scene's dimension; 0 = any
+  // Non-empty: the key is no longer accepted; a scene that uses it gets an error with this text,
+  // which says what to write instead. Such a key is neither listed nor documented.
+  std::string removed;
 };
 
 // Fluent helpers so that a manifest reads like a table.
@@ -52,6 +56,12 @@ ParamSpec param_ints(std::string name, std::optional<std::vector<std::int64_t>> 
 ParamSpec optional_param(ParamSpec s);  // marks s optional (absent allowed, no default)
 ParamSpec positive(ParamSpec s);        // requires value > 0
 ParamSpec allow_infinite(ParamSpec s);  // accepts inf and -inf (e.g. "no limit"); within min and max
+// A key the schema no longer has: using it is an error naming the key and saying `instead`.
+ParamSpec removed_param(std::string name, std::string instead);
+
+// The entry of `accepted` closest to `typed` (ignoring case) if it is close enough to be a
+// misspelling of it, for "did you mean" hints; nullopt otherwise.
+std::optional<std::string> closest_match(std::string_view typed, const std::vector<std::string>& accepted);
 
 // The validated, defaulted parameters of one component, as the factory receives them.
 class Params {

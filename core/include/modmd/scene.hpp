@@ -90,13 +90,21 @@ std::string read_scene_file(const std::filesystem::path& file);
 // --scene`. SceneError if the file cannot be read or [plugins] is malformed.
 std::vector<std::filesystem::path> scene_plugin_path(const std::filesystem::path& file);
 
-// The core's own sections and their keys, for docs and `modmd describe`.
+// The core's own sections: their keys, for validation, docs and `modmd describe`, and the
+// function that reads a validated section into the scene (scene.cpp). A scene's core sections
+// are loaded in the table's order, before its components.
+struct SceneLoad;  // the state of one scene being loaded (scene.cpp)
 struct CoreSection {
   std::string name;
   std::string doc;
   std::vector<ParamSpec> keys;
+  void (*load)(SceneLoad&) = nullptr;
 };
 const std::vector<CoreSection>& core_sections();
+
+// The key every [[analyzer]] table has besides its plugin's: sample every N steps.
+inline constexpr std::int64_t default_analyzer_every = 100;
+const ParamSpec& analyzer_every();
 
 std::string format_value(const ParamValue& v);
 
