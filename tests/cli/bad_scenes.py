@@ -143,8 +143,8 @@ s = BASE + "\n[bogus]\nx = 1\n"
 case("unknown-section", s, [at(s, "[bogus]", 2) + r"unknown section \[bogus\]; sections are: .*\bintegrator\b.*\brun\b"])
 s = edit("cutoff = 2.5", "cutoff = 2.5\ncutof = 3.0")
 case("unknown-key-plugin", s, [at(s, "cutof = 3.0", "key") + r"force\[0\] \(lennard-jones\): unknown key 'cutof' "
-                               r"\(did you mean 'cutoff'\?\); accepted keys: epsilon, sigma, cutoff, shift, "
-                               r"variant, tail_correction, plugin$"])
+                               r"\(did you mean 'cutoff'\?\); accepted keys: epsilon, sigma, cutoff, variant, "
+                               r"tail_correction, plugin$"])
 s = edit("steps = 10", "steps = 10\nstep = 3")
 case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step' \(did you mean 'steps'\?\); accepted keys: steps, threads, balance, max_temperature, max_energy_drift$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
@@ -285,6 +285,19 @@ case("plugin-wrong-kind", s, [at(s, 'plugin = "thermo"', "value", which=0) + r"f
 case("plugin-lacks-dimension", BASE_2D, [at(BASE_2D, "only-3d", "value") + r"force\[0\] \(only-3d\): 'only-3d' does "
                                          r"not support dimension 2 \(\[system\] dimension\)"],
      plugin_dirs=["only-3d"])
+
+# ---- lennard-jones: the removed key shift; tail corrections only with the truncated potential --
+s = edit("cutoff = 2.5", "cutoff = 2.5\nshift = true")
+case("lj-removed-key-shift", s, [at(s, "shift = true", "key") + r"force\[0\] \(lennard-jones\): 'shift' is no longer "
+                                 r"accepted: write variant = \"shifted\" for shift = true; shift = false is variant = "
+                                 r"\"truncated\", the default$"], absent=[r"unknown key"])
+for variant in ("shifted", "force-shifted"):
+    s = edit("cutoff = 2.5", f'cutoff = 2.5\nvariant = "{variant}"\ntail_correction = true')
+    case(f"lj-tail-correction-{variant}", s, [at(s, "tail_correction", "value") + r"force\[0\] \(lennard-jones\): "
+                                              rf"'tail_correction': tail corrections need variant = \"truncated\", not "
+                                              rf"\"{variant}\": "])
+case("control-lj-tail-correction-truncated", edit("cutoff = 2.5", "cutoff = 2.5\ntail_correction = true"), [], code=0)
+case("control-lj-variant-shifted", edit("cutoff = 2.5", 'cutoff = 2.5\nvariant = "shifted"'), [], code=0)
 
 # ---- combinations (checked in Simulation::initialize) ----------------------------------------
 s = edit('[neighbours]\nplugin = "cell-list"\nskin = 0.3\n\n', "")

@@ -94,10 +94,10 @@ TEST_CASE("--set overrides: single entry, indexed entry, new section; defaults r
   Scene s = test::scene_from(lj_scene, {"integrator.dt=0.002", "force.1.k=2.5", "output.author=me"});
   CHECK(s.find(Kind::Integrator)->params.number("dt") == 0.002);
   CHECK(s.all(Kind::Force)[1]->params.number("k") == 2.5);
-  CHECK(s.all(Kind::Force)[0]->params.boolean("shift") == false);  // default filled in
+  CHECK(s.all(Kind::Force)[0]->params.string("variant") == "truncated");  // default filled in
   CHECK(s.settings.author == "me");
   CHECK(s.resolved_toml.find("k = 2.5") != std::string::npos);
-  CHECK(s.resolved_toml.find("shift = false") != std::string::npos);
+  CHECK(s.resolved_toml.find("variant = \"truncated\"") != std::string::npos);
   // ambiguous: two [[force]] entries
   try {
     test::scene_from(lj_scene, {"force.k=1"});

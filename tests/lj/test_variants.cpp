@@ -65,7 +65,7 @@ TEST_CASE("LJ variants: closed forms and continuity at r_c") {
   CHECK(pair("truncated", rc + 1e-9).u == 0.0);
 }
 
-TEST_CASE("LJ variants: contradictory keys are rejected") {
+TEST_CASE("LJ variants: the removed key shift and tail corrections with a modified potential are refused") {
   const std::string base = R"(
 [box]
 lengths = [20.0, 20.0, 20.0]
@@ -79,9 +79,13 @@ plugin = "lennard-jones"
 [run]
 steps = 0
 )";
-  CHECK_THROWS_AS(Simulation<3>(test::scene_from(base, {"force.variant=\"truncated\"", "force.shift=true"})),
-                  SceneError);
-  CHECK_THROWS_AS(Simulation<3>(test::scene_from(base, {"force.variant=\"force-shifted\"", "force.tail_correction=true"})),
-                  SceneError);
-  CHECK_NOTHROW(Simulation<3>(test::scene_from(base, {"force.shift=true"})));
+  CHECK_THROWS_WITH_AS(Simulation<3>(test::scene_from(base, {"force.shift=true"})),
+                       doctest::Contains("'shift' is no longer accepted: write variant = \"shifted\""), SceneError);
+  for (const char* variant : {"shifted", "force-shifted"})
+    CHECK_THROWS_WITH_AS(Simulation<3>(test::scene_from(
+                             base, {fmt::format("force.variant=\"{}\"", variant), "force.tail_correction=true"})),
+                         doctest::Contains("'tail_correction': tail corrections need variant = \"truncated\""),
+                         SceneError);
+  CHECK_NOTHROW(Simulation<3>(test::scene_from(base, {"force.variant=\"shifted\""})));
+  CHECK_NOTHROW(Simulation<3>(test::scene_from(base, {"force.tail_correction=true"})));
 }

@@ -98,8 +98,8 @@ with h5py.File("h5md_out.h5", "r") as f:
     text = f["parameters/scene"][()]
     text = text.decode() if isinstance(text, bytes) else text
     resolved = tomllib.loads(text)
-    check(resolved["force"][0]["shift"] is False and resolved["force"][0]["cutoff"] == 2.5,
-          "/parameters/scene holds defaults (shift, cutoff)")
+    check(resolved["force"][0]["variant"] == "truncated" and resolved["force"][0]["cutoff"] == 2.5,
+          "/parameters/scene holds defaults (variant, cutoff)")
     check(resolved["output"]["author"] == "Tester", "/parameters/scene holds the --set override")
 
 try:

@@ -28,14 +28,14 @@ plugin = "{}"
 [[force]]
 plugin = "lennard-jones"
 cutoff = 2.5
-shift = {}
+variant = "{}"
 [[analyzer]]
 plugin = "thermo"
 every = 1
 [run]
 steps = 0
 )",
-                                        D, density, finder, shift ? "true" : "false");
+                                        D, density, finder, shift ? "shifted" : "truncated");
   Simulation<D> sim(test::scene_from(scene));
   sim.initialize();
   const auto ref = test::lj_reference<D>(sim.particles(), sim.box(), 2.5, shift);
@@ -93,7 +93,7 @@ steps = 0
   const ForceResult ra = a.evaluate(true, true), rb = b.evaluate(true, true);
   const double rho = 0.8, n = 864, V = n / rho;
   const double sr3 = std::pow(1 / 2.5, 3), sr9 = sr3 * sr3 * sr3;
-  const double e_tail = 8.0 / 3.0 * M_PI * rho * (sr9 / 3 - sr3);          // digest section 6
+  const double e_tail = 8.0 / 3.0 * M_PI * rho * (sr9 / 3 - sr3);
   const double p_tail = 16.0 / 3.0 * M_PI * rho * rho * (2.0 / 3.0 * sr9 - sr3);
   CHECK((rb.energy - ra.energy) / n == doctest::Approx(e_tail).epsilon(1e-12));
   CHECK((rb.virial - ra.virial) / (3 * V) == doctest::Approx(p_tail).epsilon(1e-12));

@@ -1,4 +1,4 @@
-// NVE with the shifted LJ potential, N = 4000, rho = 0.8442, T = 1.0 (the core issue's test).
+// NVE with the shifted LJ potential, N = 4000, rho = 0.8442, T = 1.0.
 // Reference: a symplectic integrator conserves a shadow energy, so the total energy must show
 // no drift beyond its fluctuations, and the fluctuation amplitude scales as dt^2 (velocity
 // Verlet is second order): halving dt must shrink it about 4x.
@@ -35,7 +35,7 @@ skin = 0.3
 [[force]]
 plugin = "lennard-jones"
 cutoff = 2.5
-shift = true
+variant = "shifted"
 [integrator]
 plugin = "velocity-verlet"
 dt = {}

@@ -35,7 +35,7 @@ plugin = "cell-list"
 [[force]]
 plugin = "lennard-jones"
 cutoff = 2.5
-shift = true
+variant = "shifted"
 [integrator]
 plugin = "velocity-verlet"
 dt = 0.005

@@ -1,9 +1,10 @@
 // Lennard-Jones pair force, U(r) = 4 eps [(sigma/r)^12 - (sigma/r)^6] for r < r_c (docs/lj.md),
 // truncated, shifted by U(r_c), or force-shifted, U_fs(r) = U(r) - U(r_c) - (r - r_c) U'(r_c)
 // (Allen & Tildesley, 2nd ed., sec. 2.8 and 5.2.3; Toxvaerd & Dyre, J. Chem. Phys. 134, 081102
-// (2011)), with the homogeneous-fluid tail corrections as an option (not for force-shifted, whose
-// difference from the full potential is not confined to r > r_c).
+// (2011)), with the homogeneous-fluid tail corrections as an option for the truncated variant
+// (they assume the full potential beyond r_c and the unmodified one inside).
 #include <cmath>
+#include <string>
 #include <modmd/pair.hpp>
 
 namespace {
@@ -15,15 +16,20 @@ class LennardJones {
  public:
   explicit LennardJones(const Params& p)
       : eps_(p.number("epsilon")), sigma_(p.number("sigma")), rc_(p.number("cutoff")), tail_(p.boolean("tail_correction")) {
-    if (ForceShifted && tail_)
-      throw ParamError("tail_correction",
-                       "tail corrections apply to the truncated and shifted variants, not to force-shifted "
-                       "(its difference from the full potential is not confined to r > r_c)");
+    const std::string& variant = p.string("variant");
+    if (tail_ && variant != "truncated")
+      throw ParamError("tail_correction", "tail corrections need variant = \"truncated\", not \"" + variant +
+                                              "\": they add the full potential's part beyond r_c, which completes "
+                                              "only the unmodified potential inside r_c; the " + variant +
+                                              " potential differs from it there (by " +
+                                              (variant == "shifted" ? "-U(r_c)" : "-U(r_c) - (r - r_c) U'(r_c)") +
+                                              " per pair), which they do not correct; use variant = \"truncated\" "
+                                              "or tail_correction = false");
     const double sr6 = std::pow(sigma_ / rc_, 6);
     sig2_ = sigma_ * sigma_;
     e4_ = 4.0 * eps_;
     e24_ = 24.0 * eps_;
-    ushift_ = shifted(p) ? 4.0 * eps_ * sr6 * (sr6 - 1.0) : 0.0;
+    ushift_ = variant != "truncated" ? 4.0 * eps_ * sr6 * (sr6 - 1.0) : 0.0;
     fc_ = ForceShifted ? 24.0 * eps_ * sr6 * (2.0 * sr6 - 1.0) / rc_ : 0.0;  // |F(r_c)|
   }
   double cutoff() const { return rc_; }
@@ -57,17 +63,9 @@ class LennardJones {
       for (std::size_t i = 0; i < P.size(); ++i) per_particle[i] += e;
   }
 
-  // Which variant the keys ask for (shift = true is the same as variant = "shifted").
-  static bool force_shifted(const Params& p) { return p.has("variant") && p.string("variant") == "force-shifted"; }
+  static bool force_shifted(const Params& p) { return p.string("variant") == "force-shifted"; }
 
  private:
-  static bool shifted(const Params& p) {
-    const bool shift = p.boolean("shift");
-    if (!p.has("variant")) return shift;
-    const std::string v = p.string("variant");
-    if (shift && v == "truncated") throw ParamError("variant", "'truncated' contradicts shift = true; drop one of the two keys");
-    return v != "truncated";
-  }
   template <int D>
   double tail_energy(double rho) const {
     const double s = sigma_ / rc_;
@@ -100,10 +98,12 @@ MODMD_PLUGIN(modmd::PluginManifest{
     {modmd::positive(modmd::param_float("epsilon", 1.0, "energy", "depth of the potential well")),
      modmd::positive(modmd::param_float("sigma", 1.0, "length", "distance at which U = 0")),
      modmd::positive(modmd::param_float("cutoff", 2.5, "length", "interaction cutoff r_c")),
-     modmd::param_bool("shift", false, "subtract U(r_c) so that the energy is continuous at the cutoff"),
-     modmd::optional_param(modmd::param_string(
-         "variant", std::nullopt, "truncated, shifted (= shift true) or force-shifted (U and F continuous at r_c)",
-         {"truncated", "shifted", "force-shifted"})),
+     modmd::param_string("variant", "truncated",
+                         "truncated (U and F cut off at r_c), shifted (U(r_c) subtracted: U continuous at r_c) or "
+                         "force-shifted (U and F continuous at r_c)",
+                         {"truncated", "shifted", "force-shifted"}),
      modmd::param_bool("tail_correction", false,
-                       "add the homogeneous-fluid tail corrections to energy and pressure")},
+                       "add the homogeneous-fluid tail corrections to energy and pressure (variant truncated only)"),
+     modmd::removed_param("shift", "write variant = \"shifted\" for shift = true; shift = false is variant = "
+                                   "\"truncated\", the default")},
     &make<2>, &make<3>})
