@@ -441,7 +441,7 @@ std::optional<toml::table> override_value(const std::string& value, const std::s
   if (parsed.size() == 1) return parsed;
   std::vector<std::string> more;
   for (auto&& [k, v] : parsed)
-    if (k.str() != "v") more.push_back("'" + shown(k.str()) + "'");
+    if (k.str() != "v") more.push_back(fmt::format("'{}'", shown(k.str())));
   val.error(label, fmt::format("the value must be exactly one TOML value, but more TOML follows it (defining {}); "
                                "quote a string that holds line breaks",
                                fmt::join(more, ", ")));

@@ -97,7 +97,7 @@ TEST_CASE("--set overrides: single entry, indexed entry, new section; defaults r
   CHECK(s.all(Kind::Force)[0]->params.string("variant") == "truncated");  // default filled in
   CHECK(s.settings.author == "me");
   CHECK(s.resolved_toml.find("k = 2.5") != std::string::npos);
-  CHECK(s.resolved_toml.find("variant = \"truncated\"") != std::string::npos);
+  CHECK(s.resolved_toml.find("variant = 'truncated'") != std::string::npos);
   // ambiguous: two [[force]] entries
   try {
     test::scene_from(lj_scene, {"force.k=1"});

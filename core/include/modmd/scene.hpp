@@ -91,8 +91,8 @@ std::string read_scene_file(const std::filesystem::path& file);
 std::vector<std::filesystem::path> scene_plugin_path(const std::filesystem::path& file);
 
 // The core's own sections: their keys, for validation, docs and `modmd describe`, and the
-// function that reads a validated section into the scene (scene.cpp). A scene's core sections
-// are loaded in the table's order, before its components.
+// function that validates the section against them and reads it into the scene (scene.cpp). A
+// scene's core sections are loaded in the table's order, before its components.
 struct SceneLoad;  // the state of one scene being loaded (scene.cpp)
 struct CoreSection {
   std::string name;
