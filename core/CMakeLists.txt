@@ -1,5 +1,6 @@
 add_library(modmd_core SHARED src/params.cpp src/input_file.cpp src/registry.cpp src/scene.cpp src/h5md.cpp src/journal_vfd.cpp
-                              src/checkpoint.cpp src/run_files.cpp src/guard.cpp src/simulation.cpp)
+                              src/checkpoint.cpp src/run_files.cpp src/guard.cpp src/simulation.cpp
+                              src/h5md_reader.cpp)
 add_library(modmd::core ALIAS modmd_core)
 set_target_properties(modmd_core PROPERTIES OUTPUT_NAME modmd_core)
 target_include_directories(modmd_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

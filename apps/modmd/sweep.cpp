@@ -34,6 +34,7 @@
 
 #include <modmd/error.hpp>
 #include <modmd/h5md.hpp>
+#include <modmd/h5md_reader.hpp>
 #include <modmd/observables.hpp>
 #include <modmd/scene.hpp>
 
@@ -324,51 +325,12 @@ Sweep load_sweep(const SweepArgs& a) {
 
 // ---- reading a run's output -----------------------------------------------------------------
 
-bool output_complete(const std::string& file) {
-  if (!fs::exists(file)) return false;
-  std::error_code ec;  // a run killed while its flush was applied: not complete, and not to be read
-  const fs::path journal = H5mdWriter::journal_of(file);
-  if (fs::exists(journal, ec) && fs::file_size(journal, ec) > 0) return false;
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return false;
-  int complete = 0;
-  if (H5Aexists(f, "complete") > 0) {
-    hid_t at = H5Aopen(f, "complete", H5P_DEFAULT);
-    if (at >= 0) {
-      if (H5Aread(at, H5T_NATIVE_INT, &complete) < 0) complete = 0;
-      H5Aclose(at);
-    }
-  }
-  H5Fclose(f);
-  return complete == 1;
-}
-
-std::vector<double> read_series(hid_t f, const std::string& name) {
-  std::vector<double> v;
-  const std::string path = "/observables/" + name + "/value";
-  if (H5Lexists(f, ("/observables/" + name).c_str(), H5P_DEFAULT) <= 0) return v;
-  if (H5Lexists(f, path.c_str(), H5P_DEFAULT) <= 0) return v;
-  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (d < 0) return v;
-  hid_t sp = H5Dget_space(d);
-  if (H5Sget_simple_extent_ndims(sp) == 1) {
-    hsize_t n = 0;
-    H5Sget_simple_extent_dims(sp, &n, nullptr);
-    v.resize(n);
-    if (n && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) v.clear();
-  }
-  H5Sclose(sp);
-  H5Dclose(d);
-  return v;
-}
-
+// The observables a sweep reduces, from a run's output. An observable the run did not write is
+// NaN in the table; one that is not a time series of scalars is an error naming the dataset.
 void reduce(const Sweep& s, Run& r) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fopen(r.output.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw RunError(r.output + ": cannot open");
+  const H5mdFile f(r.output);
   for (const auto& name : s.mean_obs) {
-    const auto v = read_series(f, name);
+    const auto v = f.scalar_series(name).value_or(std::vector<double>{});
     const std::size_t n = v.size();
     const std::size_t first = n - std::min(n, std::size_t(std::ceil(s.window * double(n))));
     if (n == 0 || first >= n) {
@@ -380,10 +342,9 @@ void reduce(const Sweep& s, Run& r) {
     r.values[name + "_error"] = b.error;
   }
   for (const auto& name : s.last_obs) {
-    const auto v = read_series(f, name);
-    r.values[name] = v.empty() ? std::nan("") : v.back();
+    const auto v = f.scalar_series(name);
+    r.values[name] = v && !v->empty() ? v->back() : std::nan("");
   }
-  H5Fclose(f);
 }
 
 // ---- the table ------------------------------------------------------------------------------
@@ -674,7 +635,7 @@ int cmd_sweep() {
     std::vector<Run*> todo;
     std::size_t resumed = 0;
     for (auto* r : mine) {
-      if (output_complete(r->output) && same_run(s, *r)) {
+      if (h5md_complete(r->output) && same_run(s, *r)) {
         reduce(s, *r);
         r->done = r->resumed = true;
         r->seconds = load_seconds(*r);
@@ -715,7 +676,7 @@ int cmd_sweep() {
     auto finish = [&](Run* r, int status, double seconds) {
       r->seconds = seconds;
       r->status = status;
-      if (r->status == 0 && output_complete(r->output)) {
+      if (r->status == 0 && h5md_complete(r->output)) {
         save_seconds(*r);
         reduce(s, *r);
         r->done = true;

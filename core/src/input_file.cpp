@@ -40,6 +40,16 @@ class Fd {
 };
 }  // namespace
 
+std::string cannot_open_message(const std::filesystem::path& file, const std::string& why) {
+  std::string where;
+  if (file.is_relative()) {
+    std::error_code ec;
+    const std::filesystem::path cwd = std::filesystem::current_path(ec);
+    if (!ec) where = " (relative to the working directory " + cwd.string() + ")";
+  }
+  return "cannot open '" + file.string() + "'" + where + ": " + why;
+}
+
 std::string input_file_problem(const std::filesystem::path& file) {
   struct stat st {};
   if (::stat(file.c_str(), &st) != 0) return std::strerror(errno);

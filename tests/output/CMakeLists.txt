@@ -6,3 +6,7 @@ add_executable(test_journal test_journal.cpp)
 target_link_libraries(test_journal PRIVATE modmd_test_main ${HDF5_C_LIBRARIES})
 target_include_directories(test_journal PRIVATE ${HDF5_C_INCLUDE_DIRS})
 add_test(NAME output.journal COMMAND test_journal)
+
+add_executable(test_h5md_reader test_h5md_reader.cpp)
+target_link_libraries(test_h5md_reader PRIVATE modmd_test_main)
+add_test(NAME output.h5md-reader COMMAND test_h5md_reader)

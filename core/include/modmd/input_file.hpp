@@ -14,6 +14,10 @@ namespace modmd {
 // ("is a FIFO (named pipe), not a regular file").
 std::string input_file_problem(const std::filesystem::path& file);
 
+// "cannot open 'FILE' (relative to the working directory DIR): WHY", the working directory
+// named for a relative path: what a reader says when an input cannot be opened.
+std::string cannot_open_message(const std::filesystem::path& file, const std::string& why);
+
 // The whole content of a regular file of at most `max_bytes` bytes. Throws std::runtime_error
 // with the reason (input_file_problem, "is N bytes long; the limit is M bytes", a read error)
 // before reading anything it would refuse; the file is opened without blocking, so a path that

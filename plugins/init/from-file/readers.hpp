@@ -10,17 +10,12 @@
 #include <string_view>
 #include <vector>
 
+#include <modmd/h5md_reader.hpp>
+
 namespace modmd::from_file {
 
 // One frame as read from a file, for `dim` dimensions: per-particle arrays of dim components.
-struct FrameData {
-  std::size_t n = 0;
-  std::vector<double> x, v, radius;      // v, radius empty when the file has none
-  std::vector<std::int64_t> id;          // empty: no ids in the file
-  std::vector<std::int32_t> image;       // empty: no image counters in the file
-  std::optional<std::vector<double>> edges;  // box lengths; none: the file has no box
-  std::vector<bool> periodic;
-};
+using FrameData = ParticleFrame;
 
 // The constructor (open_*) peeks at the file (frames, columns, which datasets exist) so that
 // has_radius() is known before the particles are read; read() reads the chosen frame.
