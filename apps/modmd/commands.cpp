@@ -225,8 +225,7 @@ int cmd_validate(const RunArgs& a) {
     // What a run checks before its first step, without writing anything: the factories'
     // parameter checks, the initializers (or, for a large scene, their plans) and the
     // combination checks (box size, fields, neighbours).
-    const Validation v =
-        scene.settings.dimension == 2 ? Simulation<2>(scene).validate() : Simulation<3>(scene).validate();
+    const Validation v = with_dimension(scene, [&](auto d) { return Simulation<d()>(scene).validate(); });
     if (v.created)
       std::printf("%s: valid\n", a.scene.c_str());
     else
@@ -273,9 +272,7 @@ std::string describe_text(const PluginInfo& p) {
                                 describe_kind(m.kind), m.version, m.make2 ? "2" : "", m.make2 && m.make3 ? "," : "",
                                 m.make3 ? "3" : "", m.description, p.file.string());
   out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n", "key", "type", "default", "unit");
-  if (m.kind == Kind::Analyzer)
-    out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n      {}\n", "every", "integer", "100", "-",
-                       "sample every N steps (step 0 included)");
+  if (m.kind == Kind::Analyzer) out += params_text({analyzer_every_param()});
   return out + params_text(m.params);
 }
 }  // namespace

@@ -663,12 +663,12 @@ Scene load_scene_text(const std::string& text, const std::string& source_name,
     if (kind == Kind::Analyzer) {
       extra.insert("every");
       toml::node* ev = tbl.get("every");
-      ParamSpec every = param_int("every", 100, "sample every N steps (step 0 included)", 1);
+      ParamSpec every = analyzer_every_param();
       if (ev) {
         if (auto v = val.convert(*ev, every, dim, label)) spec.every = static_cast<std::uint64_t>(std::get<std::int64_t>(*v));
       } else {
-        spec.every = 100;
-        tbl.insert_or_assign("every", 100);
+        spec.every = default_analyzer_every;
+        tbl.insert_or_assign("every", default_analyzer_every);
       }
     }
     spec.plugin = info;

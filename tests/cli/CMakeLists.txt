@@ -22,3 +22,7 @@ add_test(NAME cli.step-times
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/step_times.py $<TARGET_FILE:modmd>
           --work ${CMAKE_CURRENT_BINARY_DIR}/work-step-times)
 set_tests_properties(cli.step-times PROPERTIES TIMEOUT 120)
+add_test(NAME cli.describe-every
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/describe_every.py $<TARGET_FILE:modmd>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/work-describe-every)
+set_tests_properties(cli.describe-every PROPERTIES TIMEOUT 60)

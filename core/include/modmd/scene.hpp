@@ -6,9 +6,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "modmd/component.hpp"
+#include "modmd/dimension.hpp"
 #include "modmd/params.hpp"
 #include "modmd/registry.hpp"
 
@@ -35,6 +37,12 @@ struct ComponentSpec {
   std::uint64_t every = 1;  // analyzers: sample every N steps (step 0 included)
   std::map<std::string, std::string> key_where;  // file:line:column of each key given
 };
+
+// `every`, the key of every [[analyzer]] entry beside its plugin's: sample every N steps.
+inline constexpr std::int64_t default_analyzer_every = 100;
+inline ParamSpec analyzer_every_param() {
+  return param_int("every", default_analyzer_every, "sample every N steps (step 0 included)", 1);
+}
 
 struct SceneSettings {
   int dimension = 3;
@@ -99,5 +107,12 @@ struct CoreSection {
 const std::vector<CoreSection>& core_sections();
 
 std::string format_value(const ParamValue& v);
+
+// with_dimension (modmd/dimension.hpp) for the scene's [system] dimension, e.g.
+// with_dimension(scene, [&](auto d) { return Simulation<d()>(scene).validate(); }).
+template <class F>
+decltype(auto) with_dimension(const Scene& scene, F&& f) {
+  return with_dimension(scene.settings.dimension, std::forward<F>(f));
+}
 
 }  // namespace modmd
