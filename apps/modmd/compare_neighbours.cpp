@@ -12,6 +12,8 @@
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
 #include <set>
+#include <sstream>
+#include <toml++/toml.h>
 
 #include "commands.hpp"
 
@@ -53,8 +55,30 @@ std::set<std::pair<std::int64_t, std::int64_t>> pairs_within(Simulation<D>& sim,
   return s;
 }
 
+// The resolved scene with `finder` as its [neighbours]: a cell list keeps the scene's cell-list
+// keys (skin, cell_size, ...) with the geometry and mode under test; brute force has no keys, so
+// none of the other finder's keys go with it. No output file; --steps steps.
+std::string scene_with_finder(const std::string& resolved, const std::string& finder, const std::string& geometry,
+                              const std::string& mode) {
+  toml::table t = toml::parse(resolved, nargs.scene);
+  toml::table nb;
+  if (finder == "cell-list") {
+    if (const toml::table* given = t["neighbours"].as_table(); given && (*given)["plugin"].value_or(std::string()) == finder)
+      nb = *given;
+    nb.insert_or_assign("geometry", geometry);
+    nb.insert_or_assign("mode", mode);
+  }
+  nb.insert_or_assign("plugin", finder);
+  t.insert_or_assign("neighbours", std::move(nb));
+  if (toml::table* out = t["output"].as_table()) out->insert_or_assign("file", "");
+  if (toml::table* run = t["run"].as_table()) run->insert_or_assign("steps", static_cast<std::int64_t>(nargs.steps));
+  std::ostringstream os;
+  os << t;
+  return os.str();
+}
+
 template <int D>
-std::vector<Row> compare(const std::vector<std::string>& base_overrides) {
+std::vector<Row> compare(const std::string& resolved) {
   std::vector<std::tuple<std::string, std::string, std::string>> combos;
   if (nargs.brute) combos.emplace_back("brute-force", "-", "-");
   const char* geoms = D == 2 ? "square,hexagonal,triangular" : "cubic,hex-prism,truncated-octahedral";
@@ -73,18 +97,10 @@ std::vector<Row> compare(const std::vector<std::string>& base_overrides) {
   bool have_reference = false;
   for (const auto& [finder, geometry, mode] : combos) {
     Row row{finder, geometry, mode};
-    std::vector<std::string> ov = base_overrides;
-    ov.push_back("neighbours.plugin=\"" + finder + "\"");
-    if (finder == "cell-list") {
-      ov.push_back("neighbours.geometry=\"" + geometry + "\"");
-      ov.push_back("neighbours.mode=\"" + mode + "\"");
-    }
-    ov.push_back(fmt::format("run.steps={}", nargs.steps));
-    ov.push_back("output.file=\"\"");
+    const std::string text = scene_with_finder(resolved, finder, geometry, mode);
     std::vector<double> build, force, step;
     for (int r = 0; r < nargs.repeat; ++r) {
-      Scene scene = load_scene_file(nargs.scene, ov);
-      scene.settings.output_file.clear();
+      const Scene scene = load_scene_text(text, nargs.scene, {}, "");
       Simulation<D> sim(scene);
       sim.initialize();
       sim.evaluate(false, false);  // first build: sets up the tiling (exact stencil derivation) untimed
@@ -140,8 +156,8 @@ CLI::App* add_compare_neighbours(CLI::App& compare) {
   c->add_option("--set", nargs.overrides, "override a scene key: section.key=value");
   c->add_option("--csv", nargs.csv, "write the table as CSV");
   c->add_option("--plot", nargs.plot, "write a PNG bar chart of step time and candidates");
-  c->add_option("--repeat", nargs.repeat, "runs per combination; times are medians (default 3)")->check(CLI::PositiveNumber);
-  c->add_option("--steps", nargs.steps, "steps per run (default 20)")->check(CLI::PositiveNumber);
+  c->add_option("--repeat", nargs.repeat, "runs per combination; times are medians")->capture_default_str()->check(CLI::PositiveNumber);
+  c->add_option("--steps", nargs.steps, "steps per run")->capture_default_str()->check(CLI::PositiveNumber);
   c->add_flag("!--no-brute-force", nargs.brute, "skip the O(N^2) reference (large N); pairs are then compared with the first cell list");
   return c;
 }
@@ -149,7 +165,7 @@ CLI::App* add_compare_neighbours(CLI::App& compare) {
 int cmd_compare_neighbours() {
   try {
     Scene probe = load_scene_file(nargs.scene, nargs.overrides);
-    const auto rows = probe.settings.dimension == 2 ? compare<2>(nargs.overrides) : compare<3>(nargs.overrides);
+    const auto rows = with_dimension(probe, [&](auto d) { return compare<d()>(probe.resolved_toml); });
     bool all_exact = true;
     for (const auto& r : rows) all_exact &= r.exact;
     if (!nargs.csv.empty()) {

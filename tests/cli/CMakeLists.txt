@@ -22,6 +22,10 @@ add_test(NAME cli.step-times
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/step_times.py $<TARGET_FILE:modmd>
           --work ${CMAKE_CURRENT_BINARY_DIR}/work-step-times)
 set_tests_properties(cli.step-times PROPERTIES TIMEOUT 120)
+add_test(NAME cli.compare-neighbours-keys
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_neighbours_keys.py $<TARGET_FILE:modmd>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/work-compare-neighbours-keys)
+set_tests_properties(cli.compare-neighbours-keys PROPERTIES TIMEOUT 120)
 add_test(NAME cli.describe-every
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/describe_every.py $<TARGET_FILE:modmd>
           --work ${CMAKE_CURRENT_BINARY_DIR}/work-describe-every)
