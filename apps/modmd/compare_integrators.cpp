@@ -1,4 +1,4 @@
-// modmd compare integrators SCENE: the work-precision benchmark (issue 3).
+// modmd compare integrators SCENE: the work-precision benchmark.
 //
 // Runs every integrator x dt from the scene's initial state to time T and measures, per run:
 // wall time of the step loop (median of --repeat runs), force evaluations, the position error at
@@ -10,10 +10,11 @@
 // whose own error is estimated by a second run at tolerance 1e-10.
 //
 // --stability grows dt geometrically from the first --dt value until a run of --stability-steps
-// steps blows up: a non-finite value, or a relative energy error above --threshold (default 1e6:
-// far above the bounded error of a stable symplectic method near its limit, reached within a few
-// hundred steps by the exponential growth past it). dt_max is the last dt that did not blow up;
-// on a harmonic trap the theoretical limit omega dt_max is printed beside it.
+// steps blows up: a non-finite value, or a relative energy error above --threshold (its default
+// is far above the bounded error of a stable symplectic method near its limit, and reached
+// within a few hundred steps by the exponential growth past it). dt_max is the last dt that did
+// not blow up; on a harmonic trap the linear stability limit omega dt_max of the integrator's
+// one-step map, measured from one-step runs, is printed beside it.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <unistd.h>
@@ -26,7 +27,6 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <numbers>
 #include <numeric>
 #include <optional>
 #include <sstream>
@@ -159,7 +159,7 @@ Outcome run_one(const Scene& sc) {
 }
 
 Outcome run_scene_any(const Scene& sc) {
-  return sc.settings.dimension == 2 ? run_one<2>(sc) : run_one<3>(sc);
+  return with_dimension(sc, [&](auto d) { return run_one<d()>(sc); });
 }
 
 // ---- the initial state and the exact references ------------------------------------------------
@@ -274,46 +274,83 @@ double rms_distance(const Initial& in, const std::vector<double>& a, const std::
   return std::sqrt(s / static_cast<double>(n));
 }
 
-// ---- theory for the harmonic oscillator ---------------------------------------------------------
-// Splitting coefficients (kick b, drift a; see plugins/integrator/common/splitting.hpp) of the
-// built-in symplectic methods, for their linear stability limit on x'' = -omega^2 x.
-struct Split {
-  std::vector<double> a, b;
+// ---- the linear stability limit on the harmonic oscillator, measured ----------------------------
+// On x'' = -omega^2 x one step of an integrator is a linear map of (x, v) whose matrix depends on
+// z = omega dt only; its columns are the states after one step from (1, 0) and from (0, 1). The
+// integrator is stable at z when no eigenvalue of the map has a modulus above 1. One run measures
+// a whole grid of z: particles of mass 1/z^2 in a harmonic trap of k = 1, stepped once with
+// dt = 1, in pairs started at (1, 0) and (0, 1).
+struct Limit {
+  bool unconditional = false;  // unstable at the smallest z of the grid: no stable step
+  std::optional<double> z;     // the smallest unstable z; none: stable over the whole grid
 };
-std::optional<Split> splitting_of(const std::string& name) {
-  const double c = std::cbrt(2.0), w1 = 1 / (2 - c), w0 = -c / (2 - c);
-  if (name == "velocity-verlet") return Split{{1}, {0.5, 0.5}};
-  if (name == "symplectic-euler") return Split{{1}, {1, 0}};
-  if (name == "leapfrog") return Split{{0.5, 0.5}, {0, 1, 0}};
-  if (name == "yoshida4") return Split{{w1, w0, w1}, {w1 / 2, (w1 + w0) / 2, (w0 + w1) / 2, w1 / 2}};
-  if (name == "forest-ruth") return Split{{w1 / 2, (1 - w1) / 2, (1 - w1) / 2, w1 / 2}, {0, w1, 1 - 2 * w1, w1, 0}};
-  if (name == "omelyan4") {
-    const double xi = 0.1786178958448091, la = -0.2123418310626054, chi = -0.06626458266981849;
-    return Split{{(1 - 2 * la) / 2, la, la, (1 - 2 * la) / 2}, {xi, chi, 1 - 2 * (chi + xi), chi, xi}};
-  }
-  return std::nullopt;
-}
-// The smallest omega dt at which the one-step map on the oscillator has an eigenvalue |l| > 1.
-std::optional<double> theoretical_limit(const std::string& name) {
-  if (name == "rk4") return 2.0 * std::numbers::sqrt2;  // |1 - z^2/2 + z^4/24 + i(z - z^3/6)| = 1
-  const auto s = splitting_of(name);
-  if (!s) return std::nullopt;
-  for (double z = 1e-3; z < 10; z += 1e-5) {
-    double m[2][2] = {{1, 0}, {0, 1}};  // (x, v)
-    auto kick = [&](double h) {  // v -= z^2 h x (omega = 1, dt = z)
-      for (int j = 0; j < 2; ++j) m[1][j] -= z * z * h * m[0][j];
-    };
-    auto drift = [&](double h) {
-      for (int j = 0; j < 2; ++j) m[0][j] += h * m[1][j];
-    };
-    for (std::size_t i = 0; i < s->a.size(); ++i) {
-      kick(s->b[i] / z);  // coefficients are in units of dt = z with omega = 1
-      drift(s->a[i] * z);
+
+constexpr double trap_center = 2.0;  // of a small box, so positions keep their precision near it
+
+std::string map_scene(const std::string& integrator, const std::vector<double>& z) {
+  toml::array x, v, m;
+  for (double zi : z)
+    for (int start = 0; start < 2; ++start) {
+      x.push_back(trap_center + (start == 0 ? 1.0 : 0.0));
+      x.push_back(trap_center);
+      v.push_back(start == 1 ? 1.0 : 0.0);
+      v.push_back(0.0);
+      m.push_back(1.0 / (zi * zi));
     }
-    kick(s->b.back() / z);
-    if (std::fabs(0.5 * (m[0][0] + m[1][1])) > 1.0) return z;
+  const toml::table t{
+      {"system", toml::table{{"dimension", 2}}},
+      {"box", toml::table{{"lengths", toml::array{2 * trap_center, 2 * trap_center}}, {"periodic", false}}},
+      {"init", toml::array{toml::table{{"plugin", "particles"}, {"positions", x}, {"velocities", v}, {"masses", m}}}},
+      {"force", toml::array{toml::table{{"plugin", "harmonic-trap"},
+                                        {"k", 1.0},
+                                        {"center", toml::array{trap_center, trap_center}}}}},
+      {"integrator", toml::table{{"plugin", integrator}, {"dt", 1.0}}},
+      {"output", toml::table{{"file", ""}}},
+      {"run", toml::table{{"steps", 1}, {"max_temperature", std::numeric_limits<double>::infinity()}}}};
+  std::ostringstream os;
+  os << t;
+  return os.str();
+}
+
+// Whether the integrator's one-step map is unstable, for every z.
+std::vector<bool> unstable(const std::string& integrator, const std::vector<double>& z) {
+  const Scene sc = load_scene_text(map_scene(integrator, z), "oscillator map", {}, "");
+  Simulation<2> sim(sc);
+  sim.initialize();
+  sim.run();
+  const auto& P = sim.particles();
+  std::vector<std::size_t> at(P.size());  // the particles in id order: the order they were listed
+  std::iota(at.begin(), at.end(), std::size_t{0});
+  std::sort(at.begin(), at.end(), [&](auto a, auto b) { return P.id[a] < P.id[b]; });
+  std::vector<bool> out(z.size());
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    const std::size_t a = at[2 * k], b = at[2 * k + 1];
+    const double xa = P.x[a][0] - trap_center, va = P.v[a][0], xb = P.x[b][0] - trap_center, vb = P.v[b][0];
+    const double half_trace = 0.5 * (xa + vb), det = xa * vb - xb * va, disc = half_trace * half_trace - det;
+    const double modulus = disc < 0 ? std::sqrt(det) : std::fabs(half_trace) + std::sqrt(disc);
+    out[k] = !(modulus <= 1.0 + 1e-9);  // rounding of a symplectic map's det = 1 stays far below
   }
-  return std::nullopt;
+  return out;
+}
+
+// The first unstable z on a grid from 1e-3 to 10, then refined twice in the cell where it lies.
+Limit stability_limit(const std::string& integrator) {
+  constexpr std::size_t points = 10000;
+  double lo = 0.0, hi = 10.0;
+  Limit limit;
+  for (int level = 0; level < 3; ++level) {
+    std::vector<double> z(points);
+    for (std::size_t i = 0; i < points; ++i) z[i] = lo + (hi - lo) * static_cast<double>(i + 1) / points;
+    const auto u = unstable(integrator, z);
+    const auto first = std::find(u.begin(), u.end(), true);
+    if (first == u.end()) return limit;
+    const auto k = static_cast<std::size_t>(first - u.begin());
+    if (level == 0 && k == 0) return Limit{true, z[0]};
+    limit.z = z[k];
+    hi = z[k];
+    lo = k ? z[k - 1] : lo;
+  }
+  return limit;
 }
 
 // ---- plotting -----------------------------------------------------------------------------------
@@ -440,7 +477,7 @@ int run_compare() {
       }
     } cleanup{equilibrated};
     const Scene probe = make_scene(base, "velocity-verlet", dts.front(), 0, 1);
-    const Initial init = probe.settings.dimension == 2 ? initial_state<2>(probe) : initial_state<3>(probe);
+    const Initial init = with_dimension(probe, [&](auto d) { return initial_state<d()>(probe); });
     const std::size_t D = static_cast<std::size_t>(init.dim);
 
     if (A.stability) {
@@ -471,8 +508,9 @@ int run_compare() {
         }
         std::string theory = "-";
         if (omega > 0) {
-          if (name == "euler") theory = "none";
-          else if (auto z = theoretical_limit(name)) theory = fmt::format("{:.4f}", *z);
+          const Limit lim = stability_limit(name);
+          if (lim.unconditional) theory = "none";
+          else if (lim.z) theory = fmt::format("{:.4f}", *lim.z);
         }
         std::printf("%-18s %12.6g %12s %14s %12.6g  %s\n", name.c_str(), last_ok,
                     omega > 0 ? fmt::format("{:.4f}", omega * last_ok).c_str() : "-", theory.c_str(), dt,
@@ -627,15 +665,16 @@ CLI::App* add_compare_command(CLI::App& app) {
       ->delimiter(',');
   c->add_option("--time", args.time, "run length T (default: the scene's steps x dt)");
   c->add_option("--reference", args.reference,
-                "auto (exact if known, else gsl-ode), exact, gsl-ode, or an integrator at the smallest dt");
-  c->add_option("--reference-tol", args.ref_tol, "gsl-ode tolerance of the reference (default 1e-12)");
-  c->add_option("--repeat", args.repeat, "runs per point; wall time is the median (default 3)");
+                "auto (exact if known, else gsl-ode), exact, gsl-ode, or an integrator at the smallest dt")
+      ->capture_default_str();
+  c->add_option("--reference-tol", args.ref_tol, "gsl-ode tolerance of the reference")->capture_default_str();
+  c->add_option("--repeat", args.repeat, "runs per point; wall time is the median")->capture_default_str();
   c->add_option("--csv", args.csv, "write the table as CSV");
   c->add_option("--plot", args.plot, "write the work-precision PNG (needs python3-matplotlib)");
   c->add_flag("--stability", args.stability, "find the largest stable dt of each integrator");
-  c->add_option("--growth", args.growth, "stability: dt growth factor (default 1.05)");
-  c->add_option("--threshold", args.threshold, "stability: relative energy error counted as blow-up (default 1e6)");
-  c->add_option("--stability-steps", args.stability_steps, "stability: steps per trial run (default 2000)");
+  c->add_option("--growth", args.growth, "stability: dt growth factor")->capture_default_str();
+  c->add_option("--threshold", args.threshold, "stability: relative energy error counted as blow-up")->capture_default_str();
+  c->add_option("--stability-steps", args.stability_steps, "stability: steps per trial run")->capture_default_str();
   c->add_option("--equilibrate", args.equilibrate,
                 "first run the scene as given for this many steps and start every run from its last state");
   c->add_option("--set", args.overrides, "override a scene key: section.key=value");
