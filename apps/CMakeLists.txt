@@ -1,12 +1,9 @@
 add_executable(modmd modmd/main.cpp modmd/commands.cpp modmd/python_tools.cpp modmd/compare_integrators.cpp modmd/compare_neighbours.cpp
-  modmd/isotherms.cpp)
+  modmd/isotherms.cpp modmd/minkowski.cpp)
 target_link_libraries(modmd PRIVATE modmd_core modmd_warnings fmt::fmt CLI11::CLI11 tomlplusplus::tomlplusplus)
 # modmd isotherms writes its table as HDF5 too
 target_link_libraries(modmd PRIVATE ${HDF5_C_LIBRARIES})
 target_include_directories(modmd PRIVATE ${HDF5_C_INCLUDE_DIRS})
-# modmd minkowski: the exact union-of-balls geometry shared with the minkowski plugin
-target_sources(modmd PRIVATE modmd/minkowski.cpp)
-target_link_libraries(modmd PRIVATE modmd_minkowski_geometry)
 # modmd sweep (forks runs of itself) and modmd fit (GSL nonlinear least squares)
 find_package(GSL REQUIRED)
 target_sources(modmd PRIVATE modmd/sweep.cpp modmd/fit.cpp)
