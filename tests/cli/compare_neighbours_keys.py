@@ -24,7 +24,7 @@ ap.add_argument("--work", required=True)
 a = ap.parse_args()
 os.makedirs(a.work, exist_ok=True)
 
-CELL_LIST = """\
+SCENE = """\
 [system]
 dimension = 3
 seed = 3
@@ -37,13 +37,7 @@ density = 0.8442
 plugin = "maxwell-boltzmann"
 temperature = 1.44
 [neighbours]
-plugin = "cell-list"
-skin = 0.4
-cell_size = 0.5
-sort_every = 10
-rebuild = "half-skin"
-geometry = "hex-prism"
-mode = "verlet"
+{neighbours}
 [[force]]
 plugin = "lennard-jones"
 cutoff = 2.5
@@ -58,14 +52,15 @@ file = "never-written.h5"
 [run]
 steps = 100
 """
-BRUTE = CELL_LIST.replace("""plugin = "cell-list"
+CELL_LIST = SCENE.format(neighbours="""plugin = "cell-list"
 skin = 0.4
 cell_size = 0.5
 sort_every = 10
 rebuild = "half-skin"
 geometry = "hex-prism"
 mode = "verlet"
-""", 'plugin = "brute-force"\n')
+""")
+BRUTE = SCENE.format(neighbours='plugin = "brute-force"')
 GEOMETRIES = ["cubic", "hex-prism", "truncated-octahedral"]
 failures = []
 
