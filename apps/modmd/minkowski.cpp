@@ -122,8 +122,9 @@ Configuration probe() {
     try {
       return {2, read_has_radius(2)};
     } catch (const SceneError& e2) {
-      fail(fmt::format("cannot read {} as a 3D configuration ({}) nor as a 2D one ({})", g_args.config,
-                       diagnostics_text(e3), diagnostics_text(e2)));
+      if (diagnostics_text(e2) == diagnostics_text(e3)) throw;  // not about the dimension
+      throw SceneError({{g_args.config, "read as 3D: " + diagnostics_text(e3)},
+                        {g_args.config, "read as 2D: " + diagnostics_text(e2)}});
     }
   }
 }

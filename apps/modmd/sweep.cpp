@@ -33,7 +33,6 @@
 #include <thread>
 
 #include <modmd/error.hpp>
-#include <modmd/h5md.hpp>
 #include <modmd/h5md_reader.hpp>
 #include <modmd/observables.hpp>
 #include <modmd/scene.hpp>
