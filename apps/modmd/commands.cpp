@@ -225,8 +225,7 @@ int cmd_validate(const RunArgs& a) {
     // What a run checks before its first step, without writing anything: the factories'
     // parameter checks, the initializers (or, for a large scene, their plans) and the
     // combination checks (box size, fields, neighbours).
-    const Validation v =
-        scene.settings.dimension == 2 ? Simulation<2>(scene).validate() : Simulation<3>(scene).validate();
+    const Validation v = with_dimension(scene, [&](auto d) { return Simulation<d()>(scene).validate(); });
     if (v.created)
       std::printf("%s: valid\n", a.scene.c_str());
     else

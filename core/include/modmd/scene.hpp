@@ -6,9 +6,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "modmd/component.hpp"
+#include "modmd/dimension.hpp"
 #include "modmd/params.hpp"
 #include "modmd/registry.hpp"
 
@@ -107,5 +109,12 @@ inline constexpr std::int64_t default_analyzer_every = 100;
 const ParamSpec& analyzer_every();
 
 std::string format_value(const ParamValue& v);
+
+// with_dimension (modmd/dimension.hpp) for the scene's [system] dimension, e.g.
+// with_dimension(scene, [&](auto d) { return Simulation<d()>(scene).validate(); }).
+template <class F>
+decltype(auto) with_dimension(const Scene& scene, F&& f) {
+  return with_dimension(scene.settings.dimension, std::forward<F>(f));
+}
 
 }  // namespace modmd
