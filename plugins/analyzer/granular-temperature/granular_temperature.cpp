@@ -1,4 +1,4 @@
-// Granular temperature (digest section 4, "Kinetic theory"; thesis ch. 3.1): the kinetic energy
+// Granular temperature (thesis ch. 3.1; docs/granular-observables.md): the kinetic energy
 // per particle of the velocity fluctuations about the mean flow.
 //   granular_temperature_global = (1/2) (<v^2> - |<v>|^2)            (the thesis' form, per particle)
 //   granular_temperature        = (1/(2N)) sum_i |v_i - u_b(i)|^2,   u_b the mean velocity of the

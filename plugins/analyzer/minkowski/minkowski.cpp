@@ -2,7 +2,7 @@
 // to floating point (union_geometry.hpp), for a list of radii in one pass; the normalised
 // functionals phi_nu, the effective functionals vbar_nu (inversion of the Boolean-model
 // formulas), their Gaussian (two-point) approximation from the configuration's g(r), and the
-// Boolean-model curves. Conventions: docs/minkowski.md and the digest, section 5.
+// Boolean-model curves. Conventions: docs/minkowski.md.
 #include <algorithm>
 #include <cmath>
 #include <limits>

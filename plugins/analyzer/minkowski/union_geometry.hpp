@@ -50,7 +50,7 @@ std::vector<Functionals2> union_of_discs_radii(const std::vector<std::array<doub
                                                const std::vector<double>& radius, const std::array<double, 2>& L,
                                                const std::array<bool, 2>& periodic, const std::vector<double>& radii);
 
-// Single-grain values (digest section 5 conventions) and the Boolean model.
+// Single-grain values (conventions of docs/minkowski.md) and the Boolean model.
 // mnu_ball(nu, R): V, A, H, chi of a ball; mnu_disc: area, perimeter, chi of a disc.
 double mnu_ball(int nu, double R);
 double mnu_disc(int nu, double R);
@@ -65,7 +65,7 @@ std::array<double, 3> effective2(double rho, double R, double v, double p, doubl
 // Lens kernels k_nu(x) of the Gaussian approximation, x = s / 2R in [0, 1].
 double lens_kernel3(int nu, double x);
 double lens_kernel2(int nu, double x);
-// Gaussian (two-point) approximation of Mbar_nu / M_nu(ball) (digest eq. 4.14) from a tabulated
+// Gaussian (two-point) approximation of Mbar_nu / M_nu(ball) (thesis eq. 4.14; docs/minkowski.md) from a tabulated
 // g(r): bins of width dr starting at 0, g[b] the value on [b dr, (b+1) dr); h = g - 1 is taken
 // as 0 beyond the table. 3D: 1 - 2 pi rho int_0^2R s^2 k_nu(s/2R) h(s) ds;
 // 2D: 1 - pi rho int_0^2R s k_nu(s/2R) h(s) ds.

@@ -1,6 +1,6 @@
 // Mean square and mean absolute displacement from unwrapped positions (x + image * L) relative to
 // the positions at the first sample at or after step `start`, and the self-diffusion coefficient
-// from both estimators of the digest (section 3), fitted at the end of the run:
+// from both estimators of the thesis (ch. 2.4; docs/granular-observables.md), fitted at the end of the run:
 //   <dx^2>   = 2 d D t                        ->  D = (1 / (2 d)) d<dx^2>/dt
 //   <|dx|>^2 = 4 c_d D t, c_d = (Gamma((d+1)/2) / Gamma(d/2))^2
 //                                             ->  D = (1 / (4 c_d)) d(<|dx|>^2)/dt

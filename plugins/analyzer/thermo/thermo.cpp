@@ -1,7 +1,7 @@
 // Thermodynamic observables per sample, energies per particle (LAMMPS-style normalisation):
 //   kinetic_energy = K / N, potential_energy = U / N, total_energy = (K + U) / N,
 //   temperature = 2K / N_f with N_f = D (N - 1) (momentum removed) or D N,
-//   pressure = (2K + W) / (D V), W = sum_{i<j} r_ij . F_ij  (digest section 3).
+//   pressure = (2K + W) / (D V), W = sum_{i<j} r_ij . F_ij  (thesis ch. 2.4; README.md).
 #include <modmd/plugin.hpp>
 
 namespace {

@@ -1,4 +1,4 @@
-// Sinusoidal shear field of the wet granular model (digest section 4, thesis ch. 3.2.3):
+// Sinusoidal shear field of the wet granular model (thesis ch. 3.2.3; docs/granular-observables.md):
 //   F_axis(x) = f0 sin(2 pi x_gradient / L_gradient + phase)   on every particle,
 // the other components zero. It has no potential: the energy contribution is 0 (also with
 // per-particle energy), and no virial. Unwrapped positions are fine: sin has period L_gradient.

@@ -1,5 +1,5 @@
 // Radii (and masses) for particles that already exist (after lattice, random or from-file):
-// polydispersity for the wet granular model (digest section 4). The radius distributions are
+// polydispersity for the wet granular model (docs/granular-observables.md). The radius distributions are
 // shared with the packers (../common/radii.hpp); this initializer draws from its own stream.
 #include <modmd/plugin.hpp>
 

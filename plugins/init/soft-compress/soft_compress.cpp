@@ -1,4 +1,4 @@
-// The thesis' packing variant (digest section 4, "Initial configuration"): random points in a
+// The thesis' packing variant (thesis ch. 3.2.2; README.md, docs/packing.md): random points in a
 // periodic box sized for the target packing fraction with the final radii, soft-core (harmonic)
 // repulsion with velocity-proportional friction, and the radii scaled up by a fixed step whenever
 // the kinetic energy per particle falls below a threshold. Ends when the radii are final and the

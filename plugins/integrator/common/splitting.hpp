@@ -1,5 +1,5 @@
 #pragma once
-// Symplectic splitting integrators in kick-drift form (digest section 1; Hairer, Lubich & Wanner,
+// Symplectic splitting integrators in kick-drift form (Hairer, Lubich & Wanner,
 // Geometric Numerical Integration, 2nd ed., ch. II.5 and V.3):
 //
 //   v += b[0] dt f/m;  x += a[0] dt v;  (evaluate)  v += b[1] dt f/m;  x += a[1] dt v;  ...

@@ -1,5 +1,5 @@
 // Classical fourth-order Runge-Kutta on the first-order system y = (x, v), y' = (v, f(x)/m)
-// (digest section 1; Press et al., Numerical Recipes, sec. 17.1):
+// (README.md; Press et al., Numerical Recipes, sec. 17.1):
 //   k1 = (v0, a(x0))                          forces on entry (the previous final evaluation)
 //   k2 = (v0 + dt/2 a1, a(x0 + dt/2 v0))      trial evaluation
 //   k3 = (v0 + dt/2 a2, a(x0 + dt/2 v1))      trial evaluation

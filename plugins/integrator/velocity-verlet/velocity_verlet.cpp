@@ -1,4 +1,4 @@
-// Velocity Verlet (digest section 1): x += v dt + f dt^2 / 2m; v += (f(t) + f(t+dt)) dt / 2m.
+// Velocity Verlet (Swope et al. 1982; README.md): x += v dt + f dt^2 / 2m; v += (f(t) + f(t+dt)) dt / 2m.
 // Second order, symplectic, time reversible, one force evaluation per step. The loops split
 // over the run's threads (element-wise: the result does not depend on the count).
 #include <modmd/parallel.hpp>

@@ -1,4 +1,4 @@
-// Linked cells building a half Verlet list with a skin (digest section 2). Cells of side
+// Linked cells building a half Verlet list with a skin (docs/cell-geometries.md). Cells of side
 // >= (r_c + skin) / 3, so every partner within the list radius lies within three cells; each
 // unordered pair of cells is visited once (from the lower cell index), each pair of particles
 // within one cell once (i < j). The list is rebuilt when a pair closer than the cutoff is
@@ -925,7 +925,7 @@ class CellList final : public NeighbourFinder<D> {
   }
   // The last build's tiling and cell starts from its box and positions (x0), so that a sort
   // after a restart is the uninterrupted run's (bit-identical continuation). Checkpoints
-  // without "periodic" (before session 6): no sort until the next build.
+  // without "periodic" (written by older builds): no sort until the next build.
   void restore_cells(const StateArchive& a) {
     start_.clear();
     const std::size_t n = members_.size();

@@ -1,4 +1,4 @@
-// Drift removal (digest section 4, thesis ch. 3.2.4): every `every` steps the mass-weighted mean
+// Drift removal (thesis ch. 3.2.4; docs/granular-observables.md): every `every` steps the mass-weighted mean
 // velocity V = sum_i m_i v_i / sum_i m_i (total momentum / total mass) is subtracted from every
 // particle, on all axes or on the listed `axes` only. Relative velocities are unchanged; the
 // kinetic energy drops by M |V|^2 / 2, which is accumulated as `drift_energy_removed` (per

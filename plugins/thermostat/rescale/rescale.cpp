@@ -1,4 +1,4 @@
-// The thesis' velocity rescaling (digest section 6): measure the temperature averaged over a
+// The thesis' velocity rescaling (thesis ch. 5; README.md): measure the temperature averaged over a
 // window of `window` steps; if it differs from the target by more than `tolerance` (relative),
 // scale all velocities by sqrt(T_set / T_measured) and measure again; once a window's mean is
 // within the tolerance, stop: the rest of the run is plain NVE. It is an equilibration device,
