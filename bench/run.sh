@@ -114,13 +114,13 @@ if [ $inlj = 1 ]; then  # (--no-inlj: without the in.lj and on-demand rows)
   # more often; odd repeats run the 2-thread one first); the 2-thread efficiency is printed from
   # the medians and as the median of the per-repeat ratios (the host's slow phases change within
   # seconds: neither estimator is safe alone).
-  # Since session 13 each repeat also runs the 1-thread case pinned to each of the two
-  # processors (before and after the pair, so that they bracket it): the host's two cores are
-  # often unequal (15 - 30 %, which one is slower changes within minutes), and an unpinned
-  # 1-thread run lands on either. The efficiency against the mean of the two pinned times (the
+  # Each repeat also runs the 1-thread case pinned to each of the two processors (before and
+  # after the pair, so that they bracket it): the cores of a shared virtual machine are often
+  # unequal, which one is slower changing within minutes, and an unpinned 1-thread run lands on
+  # either. The efficiency against the mean of the two pinned times (the
   # time of one average core) is printed beside the one against the unpinned run.
   # (REPEATS + 4 repeats: one takes ~30 s, and the host's noise is of the order of the effect)
-  # Since session 14 each repeat also runs 2 threads with `[run] balance = "measured"` (the rows'
+  # Each repeat also runs 2 threads with `[run] balance = "measured"` (the rows'
   # split follows the threads' speeds; reproducible only up to the summation order), next to the
   # default 2-thread run, and its efficiency is printed against the same 1-thread runs.
   m1=(); k1=(); l1=(); m2=(); k2=(); l2=(); eff=(); p0=(); p1=(); effp=(); m2m=(); effm=(); effpm=()

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/granular: the cost of a step with capillary bridges (issue 5), in the same run against
+# bench/granular: the cost of a step with capillary bridges, in the same run against
 #  - Lennard-Jones at the same N on the same configuration with the same list radius (sigma =
 #    2 / 2^(1/6), cutoff 2.2 = the rupture distance, skin 0.3): the same pairs in the list;
 #  - LAMMPS pair_style gran/hooke/history on the same configuration (positions, radii and

@@ -1,4 +1,4 @@
-# Granular plugins of issue 5 (other than the capillary bridges): sine-shear and drift-removal
+# Granular plugins (other than the capillary bridges): sine-shear and drift-removal
 # (test_drive), radii and the packers' distribution keys (test_radii), granular-temperature, msd
 # and coordination (test_observables). Each ctest entry runs some test cases (doctest filters);
 # the references are stated at the top of each source and in every test case.

@@ -1,4 +1,4 @@
-// Driving and drift: the sine-shear force and the drift-removal thermostat (issue 5).
+// Driving and drift: the sine-shear force and the drift-removal thermostat (docs/granular-observables.md).
 //  - sine-shear: the formula F_axis = f0 sin(2 pi x_g / L_g + phase) evaluated here, and its sign
 //    at x = L/4 (+f0) and 3L/4 (-f0), also for unwrapped positions (x + L, x - L);
 //  - drift-removal: total momentum 0 afterwards, relative velocities unchanged, the removed

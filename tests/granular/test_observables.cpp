@@ -1,4 +1,4 @@
-// Granular observables (issue 5): granular-temperature, msd, coordination.
+// Granular observables (docs/granular-observables.md): granular-temperature, msd, coordination.
 //  - granular-temperature: a constructed velocity field (uniform flow + Gaussian noise + sine
 //    profile) with its analytic expectation, within 5 standard errors;
 //  - msd: free ballistic particles (x = v t exactly: msd = <v^2> t^2, <|dx|> = <|v|> t, and the

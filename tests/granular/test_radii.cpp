@@ -1,4 +1,4 @@
-// Radii for polydispersity: the radii initializer and the packers' distribution keys (issue 5).
+// Radii for polydispersity: the radii initializer and the packers' distribution keys.
 // References: mean and variance of the requested law (uniform [1-w, 1+w]: variance w^2/3; normal;
 // normal truncated at 0: Johnson, Kotz & Balakrishnan, Continuous Univariate Distributions 1,
 // ch. 13: mean mu + sigma lambda, variance sigma^2 (1 + alpha lambda - lambda^2), alpha = -mu/sigma,

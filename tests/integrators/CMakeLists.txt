@@ -1,4 +1,4 @@
-# Integrators (issue 3): plugin contracts and long oscillator runs in C++, the compare command's
+# Integrators: plugin contracts and long oscillator runs in C++, the compare command's
 # orders, stability limits and LJ reference through the CLI.
 set(integ_plugins modmd-plugin-euler modmd-plugin-rk4 modmd-plugin-symplectic-euler modmd-plugin-leapfrog
   modmd-plugin-yoshida4 modmd-plugin-forest-ruth modmd-plugin-omelyan4 modmd-plugin-gsl-ode

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Whole-program checks of `modmd compare integrators` (issue 3, "What it must show").
+"""Whole-program checks of `modmd compare integrators` (docs/integrators.md).
 
   check_compare.py MODMD EXAMPLES_DIR WORKDIR orders|stability|lj [lj options]
 

@@ -1,4 +1,4 @@
-// Equation of state of the LJ fluid against Johnson, Zollweg & Gubbins 1993 (jzg_eos.hpp), issue 6.
+// Equation of state of the LJ fluid against Johnson, Zollweg & Gubbins 1993 (jzg_eos.hpp; docs/lj.md).
 // Simulation: the truncated potential with r_c = 3.0 plus the homogeneous tail corrections (which
 // together stand for the full potential), NVT with the langevin thermostat, N = 500 (long) or
 // N = 256 (smoke), dt = 0.002 (at dt = 0.005 the kinetic temperature of a stochastic thermostat

@@ -1,6 +1,6 @@
 // Boolean model: Poisson points (intensity rho, Poisson number of points in a periodic box) with
 // balls (discs) of radius R. The densities of the union are compared with the analytic formulas
-// of the digest (section 5; h with the pi^2/32 coefficient, see docs/minkowski.md) within 3
+// of docs/minkowski.md (h with the pi^2/32 coefficient) within 3
 // standard errors of the mean over independent realisations, from small R until the volume
 // fraction exceeds 0.99 (the last radius of the grid has v = 0.992); the effective functionals of
 // Poisson points must be 0 within 3 standard errors at every radius of the grid: averaged, then

@@ -1,5 +1,5 @@
 // Exact cases of the union-of-balls geometry (plugins/analyzer/minkowski/union_geometry.*)
-// against closed forms (single ball, lens formulas of the digest, ball in its own periodic cube)
+// against closed forms (single ball, lens formulas (docs/minkowski.md), ball in its own periodic cube)
 // and against the independent boundary integration of reference.hpp.
 #include <doctest/doctest.h>
 
@@ -30,7 +30,7 @@ Functionals2 one2(const std::vector<std::array<double, 2>>& x, double R, std::ar
                   std::array<bool, 2> per = free2) {
   return union_of_discs(x, L, per, {R})[0];
 }
-// lens of two balls at distance d (digest section 5 kernels times the single-ball values)
+// lens of two balls at distance d (the kernels of docs/minkowski.md times the single-ball values)
 Functionals3 lens(double R, double d) {
   const double x = d / (2 * R);
   return {4 * pi * R * R * R / 3 * (1 - 1.5 * x + 0.5 * x * x * x), 4 * pi * R * R * (1 - x),

@@ -93,7 +93,7 @@ steps = 0
   const ForceResult ra = a.evaluate(true, true), rb = b.evaluate(true, true);
   const double rho = 0.8, n = 864, V = n / rho;
   const double sr3 = std::pow(1 / 2.5, 3), sr9 = sr3 * sr3 * sr3;
-  const double e_tail = 8.0 / 3.0 * M_PI * rho * (sr9 / 3 - sr3);          // digest section 6
+  const double e_tail = 8.0 / 3.0 * M_PI * rho * (sr9 / 3 - sr3);          // plugins/force/lennard-jones/README.md
   const double p_tail = 16.0 / 3.0 * M_PI * rho * rho * (2.0 / 3.0 * sr9 - sr3);
   CHECK((rb.energy - ra.energy) / n == doctest::Approx(e_tail).epsilon(1e-12));
   CHECK((rb.virial - ra.virial) / (3 * V) == doctest::Approx(p_tail).epsilon(1e-12));

@@ -1,4 +1,4 @@
-// Canonical sampling by the thermostat plugins on the LJ fluid at rho = 0.5, T = 1.5 (issue 6).
+// Canonical sampling by the thermostat plugins on the LJ fluid at rho = 0.5, T = 1.5 (docs/thermostats.md).
 // Reference (independent of the code): in the canonical ensemble the kinetic energy K of N_f
 // quadratic degrees of freedom is Gamma distributed, so <K> = N_f T / 2 and
 // var(K) = (2 / N_f) <K>^2 (Allen & Tildesley, 2nd ed., sec. 2.5). The test reports

@@ -1,4 +1,4 @@
-// capillary-bridge kernels (issue 9): the AVX-512 kernel and the portable one, 1 and 2 threads,
+// capillary-bridge kernels: the AVX-512 kernel and the portable one, 1 and 2 threads,
 // on a thermal, sheared system of N = 5832 grains with unequal radii, for both force models and
 // both integrator kinds (velocity Verlet: the fused accept-and-compute pass only; omelyan4: also
 // trial stages). Checked:

@@ -1,4 +1,4 @@
-// Contact forces with pair history beside the neighbour list (issue 5, beyond the thesis):
+// Contact forces with pair history beside the neighbour list (beyond the thesis):
 //  - hertz: F(delta) = (4/3) E* sqrt(R_eff) delta^(3/2) against the formula; an elastic head-on
 //    collision has restitution 1 and lasts Hertz' t_c = 2 I (15/16)^(2/5) (m_eff^2 / (R_eff E*^2
 //    v))^(1/5), I = int_0^1 dx / sqrt(1 - x^(5/2)) = sqrt(pi) Gamma(7/5) / Gamma(9/10) (2 I (15/16)^(2/5)

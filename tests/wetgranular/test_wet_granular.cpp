@@ -1,11 +1,11 @@
 // Wet granular media (issue: capillary bridges). References:
 //  - the analytic bridge potential U_b(xi) = S f0 [(xi^-12 - 1)/12 + (xi - 1)^2/(2c) + (xi - 1)],
-//    c = (xi0 - 1) xi0^13 (the integral of the digest's eq. 3.6; constant model: U_b(xi0) +
+//    c = (xi0 - 1) xi0^13 (the integral of the thesis' eq. 3.6, docs/wet-granular.md; constant model: U_b(xi0) +
 //    S f0 (xi - xi0) beyond xi0): a head-on pair above the escape speed loses exactly U_b(R_c)
 //    of kinetic energy; below it stays bound with K + U_b conserved;
 //  - conservation of K + U_b + E_dissipated (energy bookkeeping of the hysteresis);
 //  - an uninterrupted run (checkpoint-and-continue must be bit-identical to it);
-//  - the thesis' phase picture (digest 4, table 3.1: F_c ~ 0.31 at rho = 0.62, harmonic):
+//  - the thesis' phase picture (thesis table 3.1: F_c ~ 0.31 at rho = 0.62, harmonic):
 //    f0 = 0.1 is solid (no transverse diffusion), f0 = 0.5 fluid.
 #include <doctest/doctest.h>
 #include <fmt/format.h>
