@@ -72,9 +72,9 @@ class CellList final : public NeighbourFinder<D> {
     list_.radius = cutoff + skin_;
     return list_.radius;
   }
-  // "auto": the compact form from compact_from particles on. Measured (docs/performance.md): it
-  // costs in.lj (32,000 atoms) 8 % and 2.56e5 atoms 2 %, and saves 80 bytes per atom, which
-  // matters only for large systems.
+  // "auto": the compact form from compact_from particles on. Measured (docs/performance.md): on
+  // in.lj (32,000 atoms) it is as fast as the plain form within the noise; it saves 80 bytes per
+  // atom, which matters only for large systems.
   static constexpr std::size_t compact_from = 100000;
   static constexpr std::size_t keep_through_sort = std::size_t{32} << 20;  // bytes, see sort_order
   bool want_compact(std::size_t n) const {
