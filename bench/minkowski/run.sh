@@ -2,7 +2,7 @@
 # Benchmark of the exact Minkowski functionals (one thread): Poisson points in a periodic box,
 # 100 radii up to 99.9% coverage, N = 10^3 .. 10^5. Prints CPU and wall seconds, the ratio to
 # the N log N growth from the smallest N and the fitted exponent of t ~ N^a (N log N over this range
-# gives a ~ 1.1). The issue's target: N = 4000 in 3D with 100 radii in at most 2 s.
+# gives a ~ 1.1). The target: N = 4000 in 3D with 100 radii in at most 2 s.
 # usage: bench/minkowski/run.sh [BUILD_DIR]   (default build-mink, then build)
 set -e
 here=$(cd "$(dirname "$0")" && pwd)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/packing: the Lubachevsky-Stillinger packer on the benchmark.
+# bench/packing: the Lubachevsky-Stillinger packer on the packing benchmark (docs/packing.md).
 #   bench/packing/run.sh [BUILD_DIR] [REPEATS]
 # 3D monodisperse N = 4000 from random points to reduced pressure 1e12 (ls3d.toml: plain LS,
 # growth rate 0.03 to the end, check_static = true), REPEATS runs with seeds 1..REPEATS; prints

@@ -146,7 +146,7 @@ TEST_CASE("ls: 3D N = 500 jams (reduced pressure >= 1e12) near random close pack
   CHECK(packing_fraction<3>(l.p(), l.box()) == doctest::Approx(r.at("packing_fraction")).epsilon(1e-9));
 }
 
-// The issue's benchmark configuration (bench/packing/ls3d.toml, timed by bench/packing/run.sh):
+// The benchmark configuration (bench/packing/ls3d.toml, timed by bench/packing/run.sh):
 // plain LS at growth rate 0.03 to the end, jammed: it keeps its pressure at fixed radii.
 const char* kBench = "growth_rate = 0.03\ncheck_static = true\n";
 

@@ -1,4 +1,4 @@
-// NVE with the shifted LJ potential, N = 4000, rho = 0.8442, T = 1.0 (the core issue's test).
+// NVE with the shifted LJ potential, N = 4000, rho = 0.8442, T = 1.0 (docs/performance.md, energy conservation).
 // Reference: a symplectic integrator conserves a shadow energy, so the total energy must show
 // no drift beyond its fluctuations, and the fluctuation amplitude scales as dt^2 (velocity
 // Verlet is second order): halving dt must shrink it about 4x.

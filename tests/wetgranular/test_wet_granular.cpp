@@ -1,4 +1,4 @@
-// Wet granular media (issue: capillary bridges). References:
+// Wet granular media: capillary bridges (docs/wet-granular.md). References:
 //  - the analytic bridge potential U_b(xi) = S f0 [(xi^-12 - 1)/12 + (xi - 1)^2/(2c) + (xi - 1)],
 //    c = (xi0 - 1) xi0^13 (the integral of the thesis' eq. 3.6, docs/wet-granular.md; constant model: U_b(xi0) +
 //    S f0 (xi - xi0) beyond xi0): a head-on pair above the escape speed loses exactly U_b(R_c)
