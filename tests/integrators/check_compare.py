@@ -6,7 +6,7 @@
 orders:    observed orders (slopes of log error vs log dt) on the oscillator and on Kepler, against
            the exact solutions: Euler and symplectic Euler 1 +- 0.1, velocity Verlet and leapfrog
            2 +- 0.1, RK4 and the 4th-order compositions 4 +- 0.3; the CSV has exactly the columns
-           of the issue; the plot is a PNG.
+           docs/integrators.md lists; the plot is a PNG.
 stability: dt_max from --stability on the oscillator within one growth step of the theoretical
            limits (omega dt < 2 for VV, leapfrog, symplectic Euler; 2.828 for RK4; the computed
            limits of the compositions); Euler has no limit, its dt_max is where
