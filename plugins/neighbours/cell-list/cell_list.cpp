@@ -876,7 +876,7 @@ class CellList final : public NeighbourFinder<D> {
     // the form anew
     const bool compact = c.size() == 8 && c[6] != 0;
     list_.compact = compact;
-    if (compact && !a.has("code_form")) {  // differences from the previous partner (before 2026-12)
+    if (compact && !a.has("code_form")) {  // differences from the previous partner (the older form)
       plain_from_differences(a.u64("code"), static_cast<std::size_t>(c[7]));
     } else if (compact) {
       if (a.count("code_form") != 2)
