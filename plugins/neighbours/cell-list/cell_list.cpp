@@ -1,4 +1,4 @@
-// Linked cells building a half Verlet list with a skin (digest section 2). Cells of side
+// Linked cells building a half Verlet list with a skin (docs/cell-geometries.md). Cells of side
 // >= (r_c + skin) / 3, so every partner within the list radius lies within three cells; each
 // unordered pair of cells is visited once (from the lower cell index), each pair of particles
 // within one cell once (i < j). The list is rebuilt when a pair closer than the cutoff is
@@ -72,9 +72,9 @@ class CellList final : public NeighbourFinder<D> {
     list_.radius = cutoff + skin_;
     return list_.radius;
   }
-  // "auto": the compact form from compact_from particles on. Measured (docs/performance.md): it
-  // costs in.lj (32,000 atoms) 8 % and 2.56e5 atoms 2 %, and saves 80 bytes per atom, which
-  // matters only for large systems.
+  // "auto": the compact form from compact_from particles on. Measured (docs/performance.md): on
+  // in.lj (32,000 atoms) it is as fast as the plain form within the noise; it saves 80 bytes per
+  // atom, which matters only for large systems.
   static constexpr std::size_t compact_from = 100000;
   static constexpr std::size_t keep_through_sort = std::size_t{32} << 20;  // bytes, see sort_order
   bool want_compact(std::size_t n) const {
@@ -876,7 +876,7 @@ class CellList final : public NeighbourFinder<D> {
     // the form anew
     const bool compact = c.size() == 8 && c[6] != 0;
     list_.compact = compact;
-    if (compact && !a.has("code_form")) {  // differences from the previous partner (before 2026-12)
+    if (compact && !a.has("code_form")) {  // differences from the previous partner (the older form)
       plain_from_differences(a.u64("code"), static_cast<std::size_t>(c[7]));
     } else if (compact) {
       if (a.count("code_form") != 2)
@@ -925,7 +925,7 @@ class CellList final : public NeighbourFinder<D> {
   }
   // The last build's tiling and cell starts from its box and positions (x0), so that a sort
   // after a restart is the uninterrupted run's (bit-identical continuation). Checkpoints
-  // without "periodic" (before session 6): no sort until the next build.
+  // without "periodic" (written by older builds): no sort until the next build.
   void restore_cells(const StateArchive& a) {
     start_.clear();
     const std::size_t n = members_.size();
