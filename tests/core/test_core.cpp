@@ -94,10 +94,10 @@ TEST_CASE("--set overrides: single entry, indexed entry, new section; defaults r
   Scene s = test::scene_from(lj_scene, {"integrator.dt=0.002", "force.1.k=2.5", "output.author=me"});
   CHECK(s.find(Kind::Integrator)->params.number("dt") == 0.002);
   CHECK(s.all(Kind::Force)[1]->params.number("k") == 2.5);
-  CHECK(s.all(Kind::Force)[0]->params.boolean("shift") == false);  // default filled in
+  CHECK(s.all(Kind::Force)[0]->params.string("variant") == "truncated");  // default filled in
   CHECK(s.settings.author == "me");
   CHECK(s.resolved_toml.find("k = 2.5") != std::string::npos);
-  CHECK(s.resolved_toml.find("shift = false") != std::string::npos);
+  CHECK(s.resolved_toml.find("variant = 'truncated'") != std::string::npos);
   // ambiguous: two [[force]] entries
   try {
     test::scene_from(lj_scene, {"force.k=1"});
@@ -137,6 +137,20 @@ steps = 10
     CHECK(all.find("accepted keys: epsilon, sigma, cutoff") != std::string::npos);
     CHECK(all.find("<test scene>:12:6") != std::string::npos);  // dt out of range
   }
+}
+
+TEST_CASE("closest_match: a misspelling finds its name, a far-off or too short one nothing") {
+  const std::vector<std::string> keys{"epsilon", "sigma", "cutoff", "variant", "tail_correction"};
+  CHECK(closest_match("cutof", keys) == "cutoff");             // a deletion
+  CHECK(closest_match("sigam", keys) == "sigma");              // a transposition: one edit
+  CHECK(closest_match("Tail_Corection", keys) == "tail_correction");  // case is ignored
+  CHECK(closest_match("varaint", keys) == "variant");
+  CHECK_FALSE(closest_match("cut", keys));                     // three characters: one edit allowed, cutoff is three away
+  CHECK_FALSE(closest_match("wobble", keys));
+  CHECK_FALSE(closest_match("x", {"k"}));                      // one character: no room for a misspelling
+  CHECK_FALSE(closest_match(std::string(1000, 'c'), keys));
+  CHECK(closest_match("lenard-jones", {"harmonic-trap", "lennard-jones", "kepler"}) == "lennard-jones");
+  CHECK(closest_match("neighbors", {"init", "neighbours", "force"}) == "neighbours");
 }
 
 TEST_CASE("runs are bit-reproducible; the seed changes them") {
