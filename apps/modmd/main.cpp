@@ -11,6 +11,7 @@
 #include <cstdlib>
 
 #include "commands.hpp"
+#include "modmd/wait_policy.hpp"
 
 namespace modmd::app {  // isotherms.cpp
 CLI::App* add_isotherms_command(CLI::App& app);
@@ -48,6 +49,7 @@ extern "C" void exit_before_the_end() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  modmd::choose_wait_policy(argv);
 #if defined(M_MMAP_THRESHOLD)
   // Blocks from 1 MB on always straight from the system (mmap) and back to it when freed.
   // glibc's default threshold is dynamic: after the first large block is freed it rises to

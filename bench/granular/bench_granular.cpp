@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <modmd/wait_policy.hpp>
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
 #include <numbers>
@@ -27,6 +28,7 @@ static double cpu_seconds() {  // CPU time of the process: robust against a load
 }
 
 int main(int argc, char** argv) {
+  modmd::choose_wait_policy(argv);
   if (argc < 2) {
     std::fprintf(stderr, "usage: bench_granular SCENE [--set k=v ...] [--warmup N] [--lammps-data FILE]\n");
     return 2;

@@ -1,7 +1,12 @@
-// The run's OpenMP thread count (modmd/parallel.hpp).
+// The run's OpenMP thread count (modmd/parallel.hpp) and wait policy (modmd/wait_policy.hpp).
+#include <sched.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <cstdlib>
 
 #include "modmd/parallel.hpp"
+#include "modmd/wait_policy.hpp"
 
 namespace modmd {
 
@@ -18,6 +23,32 @@ int resolve_threads(int requested) {
 #else
   return 1;
 #endif
+}
+
+bool wait_passively(double load_average, int cores) { return cores > 0 && load_average >= 0.5 * cores; }
+
+namespace {
+// The load average of the last minute (/proc/loadavg), or -1 if it cannot be read.
+double load_average() {
+  double load = -1;
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1;
+    std::fclose(f);
+  }
+  return load;
+}
+int usable_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  return sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 0;
+}
+}  // namespace
+
+void choose_wait_policy(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
+  if (!wait_passively(load_average(), usable_cores())) return;
+  if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure: go on with the runtime's default
 }
 
 }  // namespace modmd

@@ -30,3 +30,7 @@ add_test(NAME cli.describe-every
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/describe_every.py $<TARGET_FILE:modmd>
           --work ${CMAKE_CURRENT_BINARY_DIR}/work-describe-every)
 set_tests_properties(cli.describe-every PROPERTIES TIMEOUT 60)
+add_test(NAME cli.wait-policy
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/wait_policy.py $<TARGET_FILE:modmd>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/work-wait-policy)
+set_tests_properties(cli.wait-policy PROPERTIES TIMEOUT 120)

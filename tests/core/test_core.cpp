@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <modmd/parallel.hpp>
+#include <modmd/wait_policy.hpp>
 
 #include "scene_helpers.hpp"
 
@@ -292,4 +293,16 @@ TEST_CASE("RowSplit: fixed = split_rows; measured follows the threads' speeds") 
     always.split_even(1000, 2, got);
     CHECK(got[1] == 667);
   }
+}
+
+TEST_CASE("wait policy: threads sleep when the load average reaches half the usable cores") {
+  // the rule of modmd/wait_policy.hpp, at its boundary
+  CHECK_FALSE(modmd::wait_passively(0.0, 2));
+  CHECK_FALSE(modmd::wait_passively(0.99, 2));
+  CHECK(modmd::wait_passively(1.0, 2));
+  CHECK(modmd::wait_passively(3.2, 2));
+  CHECK_FALSE(modmd::wait_passively(7.9, 16));
+  CHECK(modmd::wait_passively(8.0, 16));
+  CHECK_FALSE(modmd::wait_passively(-1.0, 2));  // no load average: the runtime's default
+  CHECK_FALSE(modmd::wait_passively(5.0, 0));   // no core count: the runtime's default
 }
