@@ -2,7 +2,7 @@
 // discard the equilibration, and collect <p> +- err and <u> +- err (block averages,
 // Flyvbjerg-Petersen) into one table: CSV and HDF5, and a plot p(rho) for each T with the
 // critical isotherm p - p_c = A |rho - rho_c|^delta sgn(rho - rho_c) overlaid (delta = 4.8,
-// rho_c = 0.3, p_c = 0.11 as in the thesis, digest section 6; A fitted to the isotherm closest to
+// rho_c = 0.3, p_c = 0.11 as in the thesis, ch. 5 (docs/lj.md); A fitted to the isotherm closest to
 // that form). The state point is set through scene keys (--density-key, --temperature-key).
 #include <fmt/format.h>
 #include <hdf5.h>

@@ -88,17 +88,12 @@ MODMD_INSTANTIATE(3)
 #undef MODMD_INSTANTIATE
 
 RunSummary run_scene(const Scene& scene, const RunOptions& opts, const std::filesystem::path& restart) {
-  auto go = [&](auto& sim) {
+  return with_dimension(scene, [&](auto d) {
+    Simulation<d()> sim(scene);
     if (restart.empty()) sim.initialize();
     else sim.restore(restart);
     return sim.run(opts);
-  };
-  if (scene.settings.dimension == 2) {
-    Simulation<2> sim(scene);
-    return go(sim);
-  }
-  Simulation<3> sim(scene);
-  return go(sim);
+  });
 }
 
 }  // namespace modmd
