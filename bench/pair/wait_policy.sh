@@ -2,10 +2,11 @@
 # bench/pair/wait_policy.sh: OpenMP's wait policy on a machine that other work shares.
 #   bench/pair/wait_policy.sh [BUILD_DIR] [REPEATS]
 # capillary-bridge on the bench/granular packing (32000 grains), whole run (total_s of
-# bench_granular), on 1 and 2 threads, with modmd's default (OMP_WAIT_POLICY=passive, chosen by
-# the program: modmd/wait_policy.hpp) and with OMP_WAIT_POLICY=active (threads spin while they
-# wait), first on an otherwise idle machine, then beside as many busy processes as there are
-# cores. Medians of REPEATS (default 3); ratios against the 1-thread run in the same condition.
+# bench_granular), on 1 and 2 threads, with the program's own choice (modmd/wait_policy.hpp:
+# passive on a busy machine, else the runtime's default) and with OMP_WAIT_POLICY=active
+# (threads spin while they wait), first on an otherwise idle machine, then beside as many busy
+# processes as there are cores (started a minute before, so that the load average shows them).
+# Medians of REPEATS (default 3); ratios against the 1-thread run in the same condition.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -30,11 +31,12 @@ measure() {  # LABEL: the four rows of one condition
   done
   local m1 mp ma
   m1=$(printf '%s\n' $a1 | median); mp=$(printf '%s\n' $p2 | median); ma=$(printf '%s\n' $a2 | median)
-  printf '%-28s 1 thread %7.3f s   2 threads passive %7.3f s (%.2fx)   2 threads active %7.3f s (%.2fx)\n' \
+  printf '%-28s 1 thread %7.3f s   2 threads, own choice %7.3f s (%.2fx)   2 threads, active %7.3f s (%.2fx)\n' \
     "$1" "$m1" "$mp" "$(echo "$mp / $m1" | bc -l)" "$ma" "$(echo "$ma / $m1" | bc -l)"
 }
 measure "idle machine"
 busy=()
 for _ in $(seq "$(nproc)"); do (while :; do :; done) & busy+=($!); done
 trap 'kill "${busy[@]}" 2>/dev/null || true' EXIT
+sleep 60  # the load average (a one-minute mean) catches up with the busy processes
 measure "beside $(nproc) busy processes"
