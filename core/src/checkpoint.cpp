@@ -179,21 +179,21 @@ std::vector<std::string> get_text(const Ctx& c, hid_t g, const std::string& name
 }
 
 // ---- checksums ----
-class Digest {
+class DatasetHash {
  public:
   template <class T>
     requires std::is_arithmetic_v<T>
-  Digest& add(T v) {
+  DatasetHash& add(T v) {
     c_.add(reinterpret_cast<const unsigned char*>(&v), sizeof v);
     return *this;
   }
   template <class T>
-  Digest& add(const std::vector<T>& v) {
+  DatasetHash& add(const std::vector<T>& v) {
     add(v.size());
     if (!v.empty()) c_.add(reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T));
     return *this;
   }
-  Digest& add(const std::string& s) {
+  DatasetHash& add(const std::string& s) {
     add(s.size());
     c_.add(reinterpret_cast<const unsigned char*>(s.data()), s.size());
     return *this;
@@ -204,29 +204,29 @@ class Digest {
   Checksum c_;
 };
 
-std::uint64_t root_digest(const CheckpointData& d) {
-  Digest g;
+std::uint64_t root_hash(const CheckpointData& d) {
+  DatasetHash g;
   g.add(d.run_id).add(d.dimension).add(d.step).add(d.time).add(d.exact).add(d.scene);
   for (const auto& [label, comp] : d.components) g.add(label);
   return g.value();
 }
-std::uint64_t particles_digest(const CheckpointData& d) {
-  Digest g;
+std::uint64_t particles_hash(const CheckpointData& d) {
+  DatasetHash g;
   g.add(d.n).add(d.next_id).add(d.generation).add(d.x).add(d.v).add(d.f).add(d.inv_mass).add(d.id).add(d.image);
   for (const auto& [name, fld] : d.fields) g.add(name).add(fld.first).add(fld.second);
   return g.value();
 }
-std::uint64_t box_digest(const CheckpointData& d) { return Digest().add(d.box_lengths).add(d.box_periodic).value(); }
-std::uint64_t pipeline_digest(const CheckpointData& d) {
-  Digest g;
+std::uint64_t box_hash(const CheckpointData& d) { return DatasetHash().add(d.box_lengths).add(d.box_periodic).value(); }
+std::uint64_t pipeline_hash(const CheckpointData& d) {
+  DatasetHash g;
   g.add(d.evaluations).add(d.builds).add(d.final_step).add(d.potential_energy).add(d.virial).add(d.guard_energy);
   for (const auto& [name, s] : d.series) g.add(name).add(s.first).add(s.second);
   g.add(d.output_file);
   for (const auto& [name, rows] : d.output_lengths) g.add(name).add(rows);
   return g.value();
 }
-std::uint64_t component_digest(const std::string& label, const CheckpointData::Component& comp) {
-  Digest g;
+std::uint64_t component_hash(const std::string& label, const CheckpointData::Component& comp) {
+  DatasetHash g;
   g.add(label).add(comp.plugin);
   for (std::uint64_t w : comp.rng) g.add(w);
   for (const auto& [key, val] : comp.state.items()) {
@@ -245,12 +245,12 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   attr<std::int64_t>(c, f, "exact", d.exact ? 1 : 0);
   attr_text(c, f, "run_id", d.run_id);
   attr_text(c, f, "scene_hash", scene_hash(d.scene));
-  attr<std::uint64_t>(c, f, "checksum", root_digest(d));
+  attr<std::uint64_t>(c, f, "checksum", root_hash(d));
   put_text(c, f, "scene", {d.scene});
   const std::size_t D = static_cast<std::size_t>(d.dimension);
 
   hid_t p = make_group(c, f, "particles");
-  attr<std::uint64_t>(c, p, "checksum", particles_digest(d));
+  attr<std::uint64_t>(c, p, "checksum", particles_hash(d));
   attr<std::uint64_t>(c, p, "n", d.n);
   attr<std::int64_t>(c, p, "next_id", d.next_id);
   attr<std::uint64_t>(c, p, "generation", d.generation);
@@ -271,13 +271,13 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   H5Gclose(p);
 
   hid_t b = make_group(c, f, "box");
-  attr<std::uint64_t>(c, b, "checksum", box_digest(d));
+  attr<std::uint64_t>(c, b, "checksum", box_hash(d));
   put(c, b, "lengths", d.box_lengths);
   put(c, b, "periodic", d.box_periodic);
   H5Gclose(b);
 
   hid_t pl = make_group(c, f, "pipeline");
-  attr<std::uint64_t>(c, pl, "checksum", pipeline_digest(d));
+  attr<std::uint64_t>(c, pl, "checksum", pipeline_hash(d));
   put(c, pl, "counters", std::vector<std::uint64_t>{d.evaluations, d.builds, d.final_step});
   put(c, pl, "potential", std::vector<double>{d.potential_energy, d.virial});
   put(c, pl, "guard", std::vector<double>{d.guard_energy});
@@ -305,7 +305,7 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   hid_t cs = make_group(c, f, "components");
   for (const auto& [label, comp] : d.components) {
     hid_t g = make_group(c, cs, label);
-    attr<std::uint64_t>(c, g, "checksum", component_digest(label, comp));
+    attr<std::uint64_t>(c, g, "checksum", component_hash(label, comp));
     attr_text(c, g, "plugin", comp.plugin);
     put(c, g, "rng", std::vector<std::uint64_t>(comp.rng.begin(), comp.rng.end()));
     hid_t st = make_group(c, g, "state");
@@ -368,11 +368,11 @@ void verify(const Ctx& c, hid_t f, const CheckpointData& d) {
     } closer{g};
     expect(g, path, value);
   };
-  expect(f, "/ (the run id, step, time, scene and the list of components)", root_digest(d));
-  in_group("/particles", particles_digest(d));
-  in_group("/box", box_digest(d));
-  in_group("/pipeline", pipeline_digest(d));
-  for (const auto& [label, comp] : d.components) in_group("/components/" + label, component_digest(label, comp));
+  expect(f, "/ (the run id, step, time, scene and the list of components)", root_hash(d));
+  in_group("/particles", particles_hash(d));
+  in_group("/box", box_hash(d));
+  in_group("/pipeline", pipeline_hash(d));
+  for (const auto& [label, comp] : d.components) in_group("/components/" + label, component_hash(label, comp));
 }
 
 }  // namespace
