@@ -8,7 +8,9 @@
 #     where it runs). Step-loop wall time; Morse / LJ, LJ / LAMMPS, 2-thread efficiency t1 / 2 t2.
 #   granular (bench/granular, 32000 grains at packing fraction 0.62, T = 0.5, steps 1001..3000):
 #     capillary-bridge, hertz and willett-bridge on 1 and 2 threads: forces time per step
-#     (RunSummary's force seconds), the ratios to capillary-bridge, 2-thread efficiency.
+#     (RunSummary's force seconds), the ratios to capillary-bridge, 2-thread efficiency;
+#     capillary-bridge also with the list walked by rows (MODMD_PAIR_TRAVERSAL=rows) instead of
+#     the layer's choice for these short rows (by entries).
 #   --baseline: the same rows for lennard-jones and capillary-bridge with another build (e.g. the
 #     commit before a change), run right after each run of this build, and their ratio.
 set -euo pipefail
@@ -101,6 +103,7 @@ forces() {  # BIN SCENE THREADS: forces seconds per 1000 steps over the whole ru
 for r in $(seq "$reps"); do
   for n in 1 2; do
     for f in bridge hertz willett; do add "$f$n" "$(forces "$runner" "$root/bench/granular/$f.toml" $n)"; done
+    [ $n = 1 ] && add "bridge-rows1" "$(MODMD_PAIR_TRAVERSAL=rows forces "$runner" "$root/bench/granular/bridge.toml" 1)"
     [ -n "$base" ] && add "base-bridge$n" "$(forces "$base/bin/bench_granular" "$root/bench/granular/bridge.toml" $n)"
   done
 done
@@ -108,6 +111,8 @@ printf '\ngranular, 32000 grains, packing fraction 0.62: forces seconds per 1000
 for f in bridge hertz willett; do
   for n in 1 2; do row "$f, $n thread(s)" "$f$n"; done
 done
+row "capillary-bridge by rows, 1 thread" bridge-rows1
+printf 'capillary-bridge by entries / by rows: %.3f\n' "$(div "$(m bridge1)" "$(m bridge-rows1)")"
 [ -n "$base" ] && row "capillary-bridge, baseline, 1 thread" base-bridge1 && row "capillary-bridge, baseline, 2 threads" base-bridge2
 printf 'hertz / capillary-bridge %.3f   willett-bridge / capillary-bridge %.3f   (1 thread; target <= 1.2)\n' \
   "$(div "$(m hertz1)" "$(m bridge1)")" "$(div "$(m willett1)" "$(m bridge1)")"

@@ -212,6 +212,10 @@ ForceResult evaluate(F& force, System<D>& s, const PairList& L, bool energy, boo
   return r;
 }
 
+// Every way the loop can walk a list: the plain form by rows and by entries, the compact form.
+constexpr std::array<std::pair<bool, pair::Traversal>, 3> traversals{
+    {{false, pair::Traversal::rows}, {false, pair::Traversal::entries}, {true, pair::Traversal::rows}}};
+
 double max_rel(const std::vector<std::array<long double, 3>>& ref, const auto& got, int D) {
   long double m = 0, e = 0;
   for (std::size_t i = 0; i < ref.size(); ++i)
@@ -251,15 +255,19 @@ TEST_CASE_TEMPLATE("species coefficients, extras and per-particle energy against
       count[i] += 1, count[j] += 1;
       sr2[i] += r2, sr2[j] -= r2;
     }
-  for (bool compact : {false, true})
+  for (auto [compact, traversal] : traversals)
     for (int threads : {1, 2, 3}) {
       CAPTURE(compact);
+      const int traversal_index = static_cast<int>(traversal);
+      CAPTURE(traversal_index);
       CAPTURE(threads);
       const PairList L = make_list<D>(s, 2.8, compact, 3);
       auto force = make_force<D, Mixture>(s, threads);
+      force->set_traversal(traversal);
       auto& extra = s.P.field("test_extra");
       std::fill(extra.begin(), extra.end(), 0.0);
       const ForceResult r = evaluate<D>(*force, s, L, true, true);
+      CHECK(force->by_entries() == (traversal == pair::Traversal::entries));
       CHECK(max_rel(f, s.P.f, D) < 1e-12);
       CHECK(r.energy == doctest::Approx(static_cast<double>(energy)).epsilon(1e-12));
       CHECK(r.virial == doctest::Approx(static_cast<double>(virial)).epsilon(1e-12));
@@ -314,17 +322,51 @@ TEST_CASE_TEMPLATE("a non-central force (fv): forces and the virial d . F agains
       }
       energy += 0.5L * e.k * e.rc * w * w;
     }
-  for (bool compact : {false, true})
+  for (auto [compact, traversal] : traversals)
     for (int threads : {1, 2}) {
       CAPTURE(compact);
+      const int traversal_index = static_cast<int>(traversal);
+      CAPTURE(traversal_index);
       CAPTURE(threads);
       const PairList L = make_list<D>(s, 1.7, compact, 5);
       auto force = make_force<D, Drag>(s, threads);
+      force->set_traversal(traversal);
       const ForceResult r = evaluate<D>(*force, s, L, true, false);
+      CHECK(force->by_entries() == (traversal == pair::Traversal::entries));
       CHECK(max_rel(f, s.P.f, D) < 1e-12);
       CHECK(r.energy == doctest::Approx(static_cast<double>(energy)).epsilon(1e-12));
       CHECK(r.virial == doctest::Approx(static_cast<double>(virial)).epsilon(1e-11));
     }
+}
+
+TEST_CASE("the layer walks a plain list of short rows by entries and one of long rows by rows") {
+  // Short rows: about one partner per particle (a chunk of a row would have one lane in use at
+  // any width); long rows: ~90, several chunks at any width. The two traversals of one list give
+  // the same forces up to the order of the sums.
+  constexpr int D = 3;
+  auto s = random_system<D>(729, 9.0, 11);
+  for (double radius : {1.0, 3.5}) {
+    CAPTURE(radius);
+    const PairList L = make_list<D>(s, radius, false, 5);
+    const double mean = static_cast<double>(L.pairs()) / static_cast<double>(L.rows());
+    CAPTURE(mean);
+    REQUIRE((radius < 2 ? mean < 2 : mean > 40));
+    auto force = make_force<D, Drag>(s, 1);
+    evaluate<D>(*force, s, L, false, false);
+    CHECK(force->by_entries() == (radius < 2));
+    const auto got = s.P.f;
+    force->set_traversal(radius < 2 ? pair::Traversal::rows : pair::Traversal::entries);
+    evaluate<D>(*force, s, L, false, false);
+    CHECK(force->by_entries() == (radius >= 2));
+    double err = 0, largest = 0;
+    for (std::size_t i = 0; i < s.P.size(); ++i)
+      for (int a = 0; a < D; ++a) {
+        err = std::max(err, std::fabs(got[i][a] - s.P.f[i][a]));
+        largest = std::max(largest, std::fabs(got[i][a]));
+      }
+    CHECK(largest > 0);
+    CHECK(err <= 1e-13 * largest);
+  }
 }
 
 namespace {
@@ -349,13 +391,16 @@ std::map<std::pair<std::int64_t, std::int64_t>, double> bonds_of(const F& force,
 
 TEST_CASE("bonded evaluator with history values: accepted passes, re-sort and rebuild by id, checkpoint, lost bonds") {
   constexpr int D = 3;
-  for (bool compact : {false, true})
+  for (auto [compact, traversal] : traversals)
     for (int threads : {1, 2}) {
       CAPTURE(compact);
+      const int traversal_index = static_cast<int>(traversal);
+      CAPTURE(traversal_index);
       CAPTURE(threads);
       auto s = random_system<D>(3000, 14.0, 13);
       PairList L = make_list<D>(s, 1.8, compact, 9);
       auto force = make_force<D, Counter>(s, threads);
+      force->set_traversal(traversal);
       // expected bonds: pairs closer than rb at the first accepted pass
       std::map<std::pair<std::int64_t, std::int64_t>, double> want;
       for (std::size_t i = 0; i < s.P.size(); ++i)

@@ -10,6 +10,7 @@
 #include <modmd/state.hpp>
 
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <memory>
 #include <set>
@@ -602,8 +603,17 @@ steps = 0
 
 // The compact list form (PairList: 16-bit differences, escapes for the rest) against the plain
 // form of the same build. Reference: the plain list, entry by entry; the encoding must be
-// lossless and keep the order, so the forces are bit-identical.
+// lossless and keep the order, so the forces are bit-identical. The pair layer walks the compact
+// form by rows, so the plain form is walked by rows too (it would go by entries for short rows,
+// which sums in another order).
 namespace {
+struct PlainByRows {
+  PlainByRows() { setenv("MODMD_PAIR_TRAVERSAL", "rows", 1); }
+  ~PlainByRows() { unsetenv("MODMD_PAIR_TRAVERSAL"); }
+  PlainByRows(const PlainByRows&) = delete;
+  PlainByRows& operator=(const PlainByRows&) = delete;
+};
+
 std::string compact_scene(int count, double L, const char* compact, const char* extra = "") {
   return fmt::format(R"(
 [system]
@@ -629,6 +639,7 @@ steps = 0
 }  // namespace
 
 TEST_CASE("compact list form: the plain form's pairs in its order, escapes included; forces bit-identical") {
+  const PlainByRows by_rows;
   // 40000 particles in random order: differences between successive partners often exceed
   // 16 bits, so the escape words are exercised as well as the plain words.
   Simulation<3> a(test::scene_from(compact_scene(40000, 40.0, "\"always\"")));
@@ -671,6 +682,7 @@ TEST_CASE("compact list form: the plain form's pairs in its order, escapes inclu
 }
 
 TEST_CASE("compact list form: the same trajectory as the plain form, 1 and 2 threads") {
+  const PlainByRows by_rows;
   // Reference: the plain list. Same pairs in the same order: bit-identical positions.
   auto run = [](const char* compact, int threads) {
     const std::string scene = lj_melt_scene(10, compact, 200, threads);
@@ -688,6 +700,7 @@ TEST_CASE("compact list form: the same trajectory as the plain form, 1 and 2 thr
 }
 
 TEST_CASE("compact list form with bonded forces: the plain form's bridges and trajectory, 1 and 2 threads") {
+  const PlainByRows by_rows;
   // Reference: the plain list. The pair layer keeps the bridges by pair ordinal in either form
   // (and carries them by id through rebuilds and re-sorts), so the same pairs in the same order
   // give bit-identical positions, bridge counts and dissipated energies.

@@ -1,7 +1,7 @@
 #pragma once
 // The pair layer: a pair force is an *evaluator* (the physics of one pair and its parameters),
 // and the layer owns everything else: the walk over the neighbour list in whatever form the
-// finder built it, the minimum image, the cutoff mask, SIMD lanes and their remainder, threads
+// finder built it (by rows, or by list entries where rows are short: kernel.hpp), the minimum image, the cutoff mask, SIMD lanes and their remainder, threads
 // (row splits, per-thread buffers, sums in thread order: bit-reproducible for a fixed thread
 // count), energy, virial and per-particle energies only on the evaluations that ask for them,
 // per-species coefficients, per-particle extra outputs (e.g. torques) and the pair history of
@@ -48,7 +48,10 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstdlib>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -85,6 +88,21 @@ void with_bools(F&& f, bool b, Rest... rest) {
 }
 }  // namespace detail
 
+// How the loop walks a plain list (kernel.hpp): by rows, by entries, or chosen by the mean row
+// length (automatic, the default). The compact form always goes by rows.
+enum class Traversal { automatic, rows, entries };
+
+// The environment's choice: MODMD_PAIR_TRAVERSAL = automatic (or unset), rows or entries
+// (for comparisons; docs/performance.md).
+inline Traversal traversal_from_environment() {
+  const char* v = std::getenv("MODMD_PAIR_TRAVERSAL");
+  const std::string_view s = v ? v : "";
+  if (s.empty() || s == "automatic") return Traversal::automatic;
+  if (s == "rows") return Traversal::rows;
+  if (s == "entries") return Traversal::entries;
+  throw std::runtime_error("MODMD_PAIR_TRAVERSAL='" + std::string(s) + "': expected automatic, rows or entries");
+}
+
 template <int D, class E>
 class PairForce final : public Force<D> {
   static constexpr unsigned in = inputs_of<E>();
@@ -94,8 +112,11 @@ class PairForce final : public Force<D> {
   [[maybe_unused]] static constexpr auto scalar_ = &evaluate_scalar<D, E>;
 
  public:
-  explicit PairForce(const Params& p) : e_(p) {}
+  explicit PairForce(const Params& p) : e_(p), traversal_(traversal_from_environment()) {}
   const E& evaluator() const { return e_; }
+  // For tests and benchmarks: the traversal to use, and whether the last evaluation went by entries.
+  void set_traversal(Traversal t) { traversal_ = t; }
+  bool by_entries() const { return by_entries_; }
 
   Requirements requirements() const override {
     Requirements r;
@@ -198,8 +219,13 @@ class PairForce final : public Force<D> {
     const double R = fixed_radius();
     if (R > 0 || P.size() == 0) return R;
     const double* r = P.field(fields::radius).data();
-    bool same = true;
-    for (std::size_t i = 0; i < P.size(); ++i) same &= r[i] == r[0];
+    const std::size_t n = P.size();
+    const real r0(r[0]);
+    mask differ(false);
+    std::size_t i = 0;
+    for (; i + width <= n; i += width) differ = differ | (real::load_unaligned(r + i) != r0);
+    bool same = !any(differ);
+    for (; i < n; ++i) same &= r[i] == r[0];
     return same ? r[0] : 0.0;
   }
 
@@ -230,11 +256,25 @@ class PairForce final : public Force<D> {
     else return false;
   }
 
+  // One evaluation in mode M: the loop's inputs, the threads' rows, the sums and the hooks after.
   template <class M>
   void run(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out, double uniform) {
+    Particles<D>& P = ctx.particles;
+    const int T = P.size() >= 2048 ? std::max(1, threads_.count) : 1;
+    const Loop<D, E> k = loop_inputs<M>(ctx, uniform, T);
+    split_.split(k.offset, P.size(), T, bounds_);
+    run_threads<M>(k, T, destinations<M>(P, req), P);
+    split_.update(k.offset, bounds_);
+    if constexpr (M::energy) add_energy(ctx, req, out, T);
+    if constexpr (bonded && M::fused) book_changes(ctx);
+    if constexpr (requires { e_.accepted(std::declval<const Accepted<D>&>()); })
+      if constexpr (M::fused) e_.accepted(Accepted<D>{P, M::extras && !has_extra_field() ? extras_.data() : nullptr, dt_});
+  }
+  // What the loop reads: the particles, the list (and how to walk it), the bonds, the box.
+  template <class M>
+  Loop<D, E> loop_inputs(const ForceContext<D>& ctx, double uniform, int T) {
     const PairList& L = *ctx.pairs;
     Particles<D>& P = ctx.particles;
-    const std::size_t n = P.size();
     Loop<D, E> k;
     k.e = &e_;
     k.x = &P.x.data()->front();
@@ -253,6 +293,8 @@ class PairForce final : public Force<D> {
     k.image = L.image.data();
     k.j = L.j.data();
     k.code = L.code.data();
+    k.row_of = entry_rows(L, P);
+    by_entries_ = k.row_of != nullptr;
     if constexpr (bonded) {
       k.on = bonds_.flags();
       for (int h = 0; h < H; ++h) k.history[h] = bonds_.values(h);
@@ -264,9 +306,6 @@ class PairForce final : public Force<D> {
       k.Lp[a] = ctx.box.periodic(a) ? ctx.box.length(a) : 0.0;
       k.invL[a] = ctx.box.periodic(a) ? 1.0 / ctx.box.length(a) : 0.0;
     }
-    const int T = n >= 2048 ? std::max(1, threads_.count) : 1;
-    split_.split(k.offset, n, T, bounds_);
-    forces_.prepare(n, T);
     // per-particle channels: the pair energy, then the extras
     std::size_t S = 0;
     if constexpr (M::per_particle) k.c_energy = S++;
@@ -275,11 +314,19 @@ class PairForce final : public Force<D> {
       S += X;
     }
     k.stride = S;
-    if (S > 0) channels_.prepare(n, S, T);
     if constexpr (M::compact) size_row_buffers(L, T);
+    return k;
+  }
+  // Thread t's rows [bounds_[t], bounds_[t + 1]) into its own buffers, then every thread reduces
+  // a fixed range of particles over all buffers (in thread order: bit-reproducible for fixed T).
+  template <class M>
+  void run_threads(const Loop<D, E>& k, int T, const std::vector<typename ThreadChannels::Dest>& dest,
+                   Particles<D>& P) {
+    const std::size_t n = P.size(), S = k.stride;
+    forces_.prepare(n, T);
+    if (S > 0) channels_.prepare(n, S, T);
     changes_.resize(static_cast<std::size_t>(T));
     sums_.assign(2 * static_cast<std::size_t>(T), 0.0);
-    const auto dest = destinations<M>(P, req);
     Vec<D>* f = P.f.data();
 #pragma omp parallel num_threads(T) if (T > 1)
     {
@@ -306,22 +353,20 @@ class PairForce final : public Force<D> {
     }
     if (T > 1) forces_.cleared();
     else if (S > 0) channels_.reduce(dest, 0, n);
-    split_.update(k.offset, bounds_);
-    if constexpr (M::energy) {
-      double energy = 0, virial = 0;
-      for (int t = 0; t < T; ++t) {  // in thread order: reproducible for a fixed count
-        energy += sums_[2 * static_cast<std::size_t>(t)];
-        virial += sums_[2 * static_cast<std::size_t>(t) + 1];
-      }
-      ForceResult r{energy, virial};
-      if constexpr (requires { e_.corrections(P, ctx.box, r, nullptr); })
-        e_.corrections(P, ctx.box, r, req.per_particle_energy ? P.field(fields::energy).data() : nullptr);
-      out.energy += r.energy;
-      out.virial += r.virial;
+  }
+  // The threads' energy and virial in thread order (reproducible for a fixed count), with the
+  // evaluator's corrections.
+  void add_energy(const ForceContext<D>& ctx, const ForceRequest& req, ForceResult& out, int T) {
+    double energy = 0, virial = 0;
+    for (int t = 0; t < T; ++t) {
+      energy += sums_[2 * static_cast<std::size_t>(t)];
+      virial += sums_[2 * static_cast<std::size_t>(t) + 1];
     }
-    if constexpr (bonded && M::fused) book_changes(ctx);
-    if constexpr (requires { e_.accepted(std::declval<const Accepted<D>&>()); })
-      if constexpr (M::fused) e_.accepted(Accepted<D>{P, M::extras && !has_extra_field() ? extras_.data() : nullptr, dt_});
+    ForceResult r{energy, virial};
+    if constexpr (requires { e_.corrections(ctx.particles, ctx.box, r, nullptr); })
+      e_.corrections(ctx.particles, ctx.box, r, req.per_particle_energy ? ctx.particles.field(fields::energy).data() : nullptr);
+    out.energy += r.energy;
+    out.virial += r.virial;
   }
   static constexpr bool has_extra_field() {
     if constexpr (requires { E::extra_field; }) return true;
@@ -356,6 +401,23 @@ class PairForce final : public Force<D> {
     }
     return dest;
   }
+
+  // The traversal by entries (kernel.hpp) for a plain list of short rows: each entry's row,
+  // made once per list; null for the traversal by rows.
+  const std::uint32_t* entry_rows(const PairList& L, const Particles<D>& P) {
+    if (L.compact || traversal_ == Traversal::rows) return nullptr;
+    if (traversal_ == Traversal::automatic && L.pairs() >= short_rows * width * L.rows()) return nullptr;
+    if (row_of_builds_ != L.builds || row_of_generation_ != P.generation() || row_of_.size() != L.pairs()) {
+      row_of_.resize(L.pairs());
+      for (std::size_t i = 0; i < L.rows(); ++i)
+        std::fill(row_of_.begin() + L.offset[i], row_of_.begin() + L.offset[i + 1], static_cast<std::uint32_t>(i));
+      row_of_builds_ = L.builds;
+      row_of_generation_ = P.generation();
+    }
+    return row_of_.data();
+  }
+  // Rows shorter than this many chunks on average go by entries.
+  static constexpr std::size_t short_rows = 2;
 
   void size_row_buffers(const PairList& L, int T) {
     if (L.builds != scanned_ || rowbuf_.size() != static_cast<std::size_t>(T)) {
@@ -436,6 +498,10 @@ class PairForce final : public Force<D> {
   Bonds<D, H> bonds_;
   const PairList* list_ = nullptr;
   std::vector<std::uint32_t> species_;
+  Traversal traversal_;
+  bool by_entries_ = false;
+  std::vector<std::uint32_t> row_of_;  // each entry's row (traversal by entries)
+  std::uint64_t row_of_builds_ = ~std::uint64_t{0}, row_of_generation_ = ~std::uint64_t{0};
   std::uint64_t species_generation_ = ~std::uint64_t{0};
   std::vector<double> table_;
   std::uint32_t species_count_ = 0;

@@ -77,14 +77,21 @@ inline void split_rows(const std::uint32_t* offset, std::size_t n, int parts, st
   bounds.assign(static_cast<std::size_t>(parts) + 1, n);
   bounds[0] = 0;
   const double total = n ? static_cast<double>(offset[n] - offset[0]) + static_cast<double>(n) : 0.0;
+  // rows weigh their entries plus one (the row's own work); the weight before row i grows with i
+  const auto before = [&](std::size_t i) { return static_cast<double>(offset[i] - offset[0]) + static_cast<double>(i); };
   std::size_t i = 0;
   double at = 0;
   for (int t = 1; t < parts; ++t) {
-    // rows weigh their entries plus one (the row's own work)
     if (share) at += share[t - 1];
     const double target = share ? total * at : total * t / parts;
-    while (i < n && static_cast<double>(offset[i] - offset[0]) + static_cast<double>(i) < target) ++i;
-    bounds[static_cast<std::size_t>(t)] = i;
+    // the first row from i on whose weight before it reaches the target (a binary search)
+    std::size_t lo = i, hi = n;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (before(mid) < target) lo = mid + 1;
+      else hi = mid;
+    }
+    bounds[static_cast<std::size_t>(t)] = i = lo;
   }
 }
 

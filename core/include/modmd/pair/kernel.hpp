@@ -1,8 +1,12 @@
 #pragma once
-// The pair loop of the pair layer: rows [lo, hi) of a half neighbour list, `width` partners at a
+// The pair loop of the pair layer: rows [lo, hi) of a half neighbour list, `width` pairs at a
 // time, for one evaluator. Everything that varies between evaluations (what is asked for, the
 // list's form, uniform radii, the accepted state) is a template parameter, so the loop itself has
-// no branch on the configuration; lanes outside the cutoff or past a row's end are masked.
+// no branch on the configuration; lanes outside the cutoff or past the end are masked.
+// Two traversals: by rows (a chunk holds partners of one particle i, whose values are broadcast
+// and whose force is summed in the lanes: long rows, e.g. liquids) and by entries (a chunk holds
+// 8 consecutive list entries, whatever their rows, with i loaded per lane like j: short rows,
+// e.g. grains in contact, where a row would leave most lanes of its chunk empty).
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -49,6 +53,7 @@ struct Loop {
   // list
   const std::uint32_t *offset = nullptr, *image = nullptr, *j = nullptr;
   const std::uint16_t* code = nullptr;
+  const std::uint32_t* row_of = nullptr;  // plain form: each entry's row (the traversal by entries), or null
   std::uint32_t* rowbuf = nullptr;  // compact form: two decoded rows of rowcap entries each
   std::size_t rowcap = 0;
   // bonds
@@ -169,6 +174,13 @@ class RowLoop {
   }
 
   void run(std::size_t lo, std::size_t hi) {
+    if constexpr (!M::compact)
+      if (k_.row_of) return run_by_entries(k_.offset[lo], k_.offset[hi]);
+    run_by_rows(lo, hi);
+  }
+
+ private:
+  void run_by_rows(std::size_t lo, std::size_t hi) {
     if constexpr (M::compact)
       if (lo < hi) decode(lo);
     for (std::size_t i = lo; i < hi; ++i) {
@@ -181,13 +193,19 @@ class RowLoop {
       for (; q < r.total; q += width) chunk(r, q);
       end_row(r);
     }
+    add_sums();
+  }
+  // List entries [q0, q1) of the plain form, `width` at a time.
+  void run_by_entries(std::uint32_t q0, std::uint32_t q1) {
+    for (std::uint32_t q = q0; q < q1; q += width) entries(q, q1);
+    add_sums();
+  }
+  void add_sums() {
     if constexpr (M::energy) {
       k_.energy += sum(en_);
       k_.virial += sum(vir_);
     }
   }
-
- private:
   MODMD_PAIR_INLINE void decode(std::size_t r) {
     detail::decode_row(k_.code, k_.offset, k_.image, r, k_.rowbuf + (r & 1) * k_.rowcap, split_of_[r & 1], total_of_[r & 1]);
   }
@@ -234,11 +252,32 @@ class RowLoop {
     const mask valid = first(n);
     P p;
     fill(p, r, jl, q, valid);
-    if constexpr (bonded_of<E>()) bonds(p, r, jl, r.ord0 + q, n, valid);
+    if constexpr (bonded_of<E>()) bonds(p, row_partners(r.i), jl, r.ord0 + q, n, valid);
     const mask m = interacting(p, valid);
     if (none(m)) return;
     e_(p);
     add(r, p, m, jl);
+  }
+  // Entries q ... q + width - 1 (lanes past q1: particle il[0] with itself, masked).
+  MODMD_PAIR_INLINE void entries(std::uint32_t q, std::uint32_t q1) {
+    const unsigned n = std::min<std::uint32_t>(width, q1 - q);
+    const std::uint32_t *il = k_.row_of + q, *jl = k_.j + q;
+    if (n < unsigned(width)) {
+      for (unsigned l = 0; l < unsigned(width); ++l) {
+        itail_[l] = il[l < n ? l : 0];
+        tail_[l] = l < n ? jl[l] : il[0];
+      }
+      il = itail_;
+      jl = tail_;
+    }
+    const mask valid = first(n);
+    P p;
+    fill_entries(p, il, jl, valid);
+    if constexpr (bonded_of<E>()) bonds(p, [il] { return partners_of(il); }, jl, q, n, valid);
+    const mask m = interacting(p, valid);
+    if (none(m)) return;
+    e_(p);
+    add_entries(p, m, il, jl);
   }
   // Two full chunks, q and q + width, in one step: the evaluator's work of one overlaps the
   // other's (two independent chains of dependent operations, where one chunk's chain alone
@@ -250,8 +289,8 @@ class RowLoop {
     fill(a, r, ja, q, valid);
     fill(b, r, jb, q + width, valid);
     if constexpr (bonded_of<E>()) {
-      bonds(a, r, ja, r.ord0 + q, width, valid);
-      bonds(b, r, jb, r.ord0 + q + width, width, valid);
+      bonds(a, row_partners(r.i), ja, r.ord0 + q, width, valid);
+      bonds(b, row_partners(r.i), jb, r.ord0 + q + width, width, valid);
     }
     const mask ma = interacting(a, valid), mb = interacting(b, valid);
     const bool in_a = any(ma), in_b = any(mb);
@@ -272,42 +311,63 @@ class RowLoop {
     if constexpr (requires { e_.interacts(p); }) return valid & e_.interacts(p);
     else return valid & (p.r2 < rc2_);
   }
-  // The displacement (minimum image where the chunk reaches across a periodic face) and what
-  // the evaluator reads.
+  // A chunk of row r: the displacement (minimum image where the chunk reaches across a periodic
+  // face) and what the evaluator reads, with i's values broadcast.
   MODMD_PAIR_INLINE void fill(P& p, const Row& r, const std::uint32_t* jl, std::uint32_t q, const mask& valid) const {
+    displacement(p, r.xi, jl, q + width > r.split, valid);  // (for a plain partner the image shift is zero)
+    if constexpr ((in & velocity) != 0) velocity_difference(p, r.vi, jl);
+    if constexpr ((in & radius) != 0) p.radius_i = r.Ri;
+    if constexpr ((in & mass) != 0) p.inv_mass_i = r.mi;
+    partner_data(p, jl, [&](int) { return k_.species[r.i]; });
+  }
+  // A chunk of entries: i's values loaded per lane like the partners'; the minimum image on
+  // every lane (the shift is zero where it is not needed).
+  MODMD_PAIR_INLINE void fill_entries(P& p, const std::uint32_t* il, const std::uint32_t* jl, const mask& valid) const {
+    std::array<real, D> xi;
+    load_vectors<D>(k_.x, il, xi);
+    displacement(p, xi, jl, true, valid);
+    if constexpr ((in & velocity) != 0) {
+      std::array<real, D> vi;
+      load_vectors<D>(k_.v, il, vi);
+      velocity_difference(p, vi, jl);
+    }
+    if constexpr ((in & radius) != 0) p.radius_i = M::uniform ? real(k_.uniform_radius) : gather(k_.radius, il);
+    if constexpr ((in & mass) != 0) p.inv_mass_i = gather(k_.inv_mass, il);
+    partner_data(p, jl, [&](int l) { return k_.species[il[l]]; });
+  }
+  MODMD_PAIR_INLINE void displacement(P& p, const std::array<real, D>& xi, const std::uint32_t* jl, bool image,
+                                      const mask& valid) const {
     std::array<real, D> xj;
     load_vectors<D>(k_.x, jl, xj);
-    for (int a = 0; a < D; ++a) p.d[a] = r.xi[a] - xj[a];
-    if (q + width > r.split)  // (for a plain partner the image shift is zero)
+    for (int a = 0; a < D; ++a) p.d[a] = xi[a] - xj[a];
+    if (image)
       for (int a = 0; a < D; ++a)
         p.d[a] = p.d[a] - Lp_[a] * (xsimd::trunc(p.d[a] * invL_[a] + real(8.5)) - real(8.0));
     real r2 = p.d[0] * p.d[0];
     for (int a = 1; a < D; ++a) r2 = r2 + p.d[a] * p.d[a];
     p.r2 = select(valid, r2, safe2_);
-    if constexpr ((in & velocity) != 0) {
-      std::array<real, D> vj;
-      load_vectors<D>(k_.v, jl, vj);
-      for (int a = 0; a < D; ++a) p.dv[a] = r.vi[a] - vj[a];
-    }
-    if constexpr ((in & radius) != 0) {
-      p.radius_i = r.Ri;
-      p.radius_j = M::uniform ? r.Ri : gather(k_.radius, jl);
-    }
-    if constexpr ((in & mass) != 0) {
-      p.inv_mass_i = r.mi;
-      p.inv_mass_j = gather(k_.inv_mass, jl);
-    }
+  }
+  MODMD_PAIR_INLINE void velocity_difference(P& p, const std::array<real, D>& vi, const std::uint32_t* jl) const {
+    std::array<real, D> vj;
+    load_vectors<D>(k_.v, jl, vj);
+    for (int a = 0; a < D; ++a) p.dv[a] = vi[a] - vj[a];
+  }
+  // The partners' radii and masses, and the species pair's coefficients (species_i(lane): i's species).
+  template <class SpeciesI>
+  MODMD_PAIR_INLINE void partner_data(P& p, const std::uint32_t* jl, SpeciesI species_i) const {
+    if constexpr ((in & radius) != 0) p.radius_j = M::uniform ? p.radius_i : gather(k_.radius, jl);
+    if constexpr ((in & mass) != 0) p.inv_mass_j = gather(k_.inv_mass, jl);
     if constexpr (K > 0) {
       alignas(64) std::uint32_t idx[width];
-      const std::uint32_t si = k_.species[r.i] * k_.species_count;
-      for (int l = 0; l < width; ++l) idx[l] = (si + k_.species[jl[l]]) * static_cast<std::uint32_t>(K);
+      for (int l = 0; l < width; ++l)
+        idx[l] = (species_i(l) * k_.species_count + k_.species[jl[l]]) * static_cast<std::uint32_t>(K);
       for (int c = 0; c < K; ++c) p.c[c] = gather(k_.table + c, idx);
     }
   }
   // The chunk's bonds (pair ordinals ord ...); at an accepted state the evaluator's bond() gives
-  // the new ones, and the lanes that changed are recorded for the events.
-  MODMD_PAIR_INLINE void bonds(P& p, const Row& r, const std::uint32_t* jl, std::uint32_t ord, unsigned n,
-                               const mask& valid) {
+  // the new ones, and the lanes that changed are recorded for the events (is(): the lanes' i).
+  template <class Is>
+  MODMD_PAIR_INLINE void bonds(P& p, Is is, const std::uint32_t* jl, std::uint32_t ord, unsigned n, const mask& valid) {
     const mask old = from_bits(bits_of_bytes(k_.on + ord)) & valid;
     p.bonded = old;
     for (int h = 0; h < H; ++h) p.history[h] = real::load_unaligned(k_.history[h] + ord);
@@ -315,7 +375,7 @@ class RowLoop {
       const mask now = e_.bond(p) & valid;
       const unsigned formed = bits(now);
       if (const unsigned changed = formed ^ bits(old))  // (xsimd 8.1's ^ of AVX-512 masks is an or)
-        record_changes(k_, r.i, partners_of(jl), ord, n, changed, formed);
+        record_changes(k_, is(), partners_of(jl), ord, n, changed, formed);
       p.bonded = now;
       for (int h = 0; h < H; ++h) detail::store_first(k_.history[h] + ord, select(now, p.history[h], real(0.0)), n);
     }
@@ -323,35 +383,53 @@ class RowLoop {
   // The interacting lanes' forces (on i into the row's sum, on the partners at once: Newton's
   // third law), energy, virial and per-particle channels.
   MODMD_PAIR_INLINE void add(Row& r, const P& p, const mask& m, const std::uint32_t* jl) {
-    const real zero(0.0);
     const unsigned set = bits(m);
-    const real fr = select(m, p.force, zero);
+    const std::array<real, D> g = pair_force(p, m);
+    for (int a = 0; a < D; ++a) r.fi[a] = r.fi[a] + g[a];
+    add_partners(p, m, g, jl, set);
+    if constexpr (M::per_particle) r.ui = r.ui + half_energy(p, m);
+    if constexpr (M::extras)
+      for (int c = 0; c < X; ++c) r.xacc[c] = r.xacc[c] + select(m, p.extra_i[c], real(0.0));
+  }
+  // The same for a chunk of entries, i's shares into its own memory lane by lane.
+  MODMD_PAIR_INLINE void add_entries(const P& p, const mask& m, const std::uint32_t* il, const std::uint32_t* jl) {
+    const unsigned set = bits(m);
+    const std::array<real, D> g = pair_force(p, m);
+    add_vectors<D, false>(k_.f, il, set, g);
+    add_partners(p, m, g, jl, set);
+    if constexpr (M::per_particle) add_scalars(k_.channels, k_.stride, k_.c_energy, il, set, half_energy(p, m));
+    if constexpr (M::extras)
+      for (int c = 0; c < X; ++c)
+        add_scalars(k_.channels, k_.stride, k_.c_extra + static_cast<std::size_t>(c), il, set, p.extra_i[c]);
+  }
+  // The force on i of the interacting lanes (zero in the others).
+  MODMD_PAIR_INLINE std::array<real, D> pair_force(const P& p, const mask& m) const {
+    const real fr = select(m, p.force, real(0.0));
     std::array<real, D> g;
     for (int a = 0; a < D; ++a) g[a] = fr * p.d[a];
     if constexpr (noncentral_of<E>())
-      for (int a = 0; a < D; ++a) g[a] = g[a] + select(m, p.fv[a], zero);
-    for (int a = 0; a < D; ++a) r.fi[a] = r.fi[a] + g[a];
+      for (int a = 0; a < D; ++a) g[a] = g[a] + select(m, p.fv[a], real(0.0));
+    return g;
+  }
+  MODMD_PAIR_INLINE real half_energy(const P& p, const mask& m) const { return select(m, real(0.5) * p.energy, real(0.0)); }
+  // The partners' shares (force, per-particle channels) and the sums of energy and virial.
+  MODMD_PAIR_INLINE void add_partners(const P& p, const mask& m, const std::array<real, D>& g, const std::uint32_t* jl,
+                                      unsigned set) {
     add_vectors<D, true>(k_.f, jl, set, g);
     if constexpr (M::energy) {
-      en_ = en_ + select(m, p.energy, zero);
+      en_ = en_ + select(m, p.energy, real(0.0));
       if constexpr (noncentral_of<E>()) {
         real w = g[0] * p.d[0];
         for (int a = 1; a < D; ++a) w = w + g[a] * p.d[a];
         vir_ = vir_ + w;
       } else {
-        vir_ = vir_ + fr * p.r2;
+        vir_ = vir_ + select(m, p.force, real(0.0)) * p.r2;
       }
     }
-    if constexpr (M::per_particle) {
-      const real u = select(m, real(0.5) * p.energy, zero);
-      r.ui = r.ui + u;
-      add_scalars(k_.channels, k_.stride, k_.c_energy, jl, set, u);
-    }
+    if constexpr (M::per_particle) add_scalars(k_.channels, k_.stride, k_.c_energy, jl, set, half_energy(p, m));
     if constexpr (M::extras)
-      for (int c = 0; c < X; ++c) {
-        r.xacc[c] = r.xacc[c] + select(m, p.extra_i[c], zero);
+      for (int c = 0; c < X; ++c)
         add_scalars(k_.channels, k_.stride, k_.c_extra + static_cast<std::size_t>(c), jl, set, p.extra_j[c]);
-      }
   }
 
   // Bonds that formed or broke in a chunk (rare): flags and events, out of the loop's code.
@@ -362,13 +440,20 @@ class RowLoop {
     std::copy_n(jl, width, js.begin());
     return js;
   }
-  [[gnu::noinline, gnu::cold]] static void record_changes(Loop<D, E>& k, std::size_t i, Partners jl,
-                                                          std::uint32_t ord, unsigned n, unsigned changed,
-                                                          unsigned formed) {
+  // Row i's particle in every lane, made only where a bond changed.
+  static MODMD_PAIR_INLINE auto row_partners(std::size_t i) {
+    return [i] {
+      Partners is;
+      is.fill(static_cast<std::uint32_t>(i));
+      return is;
+    };
+  }
+  [[gnu::noinline, gnu::cold]] static void record_changes(Loop<D, E>& k, Partners il, Partners jl, std::uint32_t ord,
+                                                          unsigned n, unsigned changed, unsigned formed) {
     for (unsigned l = 0; l < n; ++l)
       if ((changed >> l) & 1u) {
         k.on[ord + l] = static_cast<std::uint8_t>((formed >> l) & 1u);
-        k.changes->push_back({static_cast<std::uint32_t>(i), jl[l], ord + l, ((formed >> l) & 1u) != 0});
+        k.changes->push_back({il[l], jl[l], ord + l, ((formed >> l) & 1u) != 0});
       }
   }
 
@@ -378,7 +463,7 @@ class RowLoop {
   std::array<real, D> Lp_, invL_;
   real en_ = real(0.0), vir_ = real(0.0);
   std::uint32_t split_of_[2] = {0, 0}, total_of_[2] = {0, 0};  // compact form: the two decoded rows
-  alignas(64) std::uint32_t tail_[width];                        // plain form: a row's last chunk, padded
+  alignas(64) std::uint32_t tail_[width], itail_[width];         // plain form: the last chunk, padded
 };
 #undef MODMD_PAIR_INLINE
 
