@@ -37,17 +37,20 @@ class ThreadForces {
   }
   // f[lo, hi) += the buffers, in thread order, and those entries of the buffers set to zero.
   void reduce_and_clear(Vec<D>* f, std::size_t lo, std::size_t hi) {
-    for (auto& b : buf_)
-      for (std::size_t i = lo; i < hi; ++i)
-        for (int k = 0; k < D; ++k) {
-          f[i][k] += b[i][k];
-          b[i][k] = 0.0;
-        }
+    if (lo < hi)
+      for (auto& b : buf_) add_and_clear(f[lo].data(), b[lo].data(), D * (hi - lo));
   }
   // After reduce_and_clear() has covered every particle: the buffers are zero.
   void cleared() { std::fill(zero_.begin(), zero_.end(), char{1}); }
 
  private:
+  // f[0, m) += b[0, m), b[0, m) = 0: the arrays do not overlap, so the loop is vectorised.
+  static void add_and_clear(double* __restrict f, double* __restrict b, std::size_t m) {
+    for (std::size_t i = 0; i < m; ++i) {
+      f[i] += b[i];
+      b[i] = 0.0;
+    }
+  }
   std::vector<std::vector<Vec<D>>> buf_;
   std::vector<char> zero_;
 };
