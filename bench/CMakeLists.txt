@@ -1,2 +1,3 @@
 
 add_subdirectory(granular)
+add_subdirectory(minkowski)

@@ -5,13 +5,6 @@
 #     configures build-fuzz for them; scripts/sanitize.sh replays the corpus under ASan+UBSan).
 option(MODMD_FUZZ "Build the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF)
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
-set(from_file_dir ${PROJECT_SOURCE_DIR}/plugins/init/from-file)
-
-# The from-file readers, outside the plugin (the plugin compiles the same readers.cpp; like the
-# plugin, they use the core's input-file checks and message helpers).
-add_library(modmd_fuzz_readers STATIC ${from_file_dir}/readers.cpp)
-target_include_directories(modmd_fuzz_readers PUBLIC ${from_file_dir} ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(modmd_fuzz_readers PUBLIC modmd_core fmt::fmt ${HDF5_C_LIBRARIES})
 
 # Every plugin target of the tree (the scene harness loads the real built plugins).
 function(modmd_collect_plugins dir out)
@@ -37,7 +30,7 @@ function(modmd_fuzz_harness name)
   if(name STREQUAL "scene")
     list(APPEND libs modmd_core fmt::fmt ${CMAKE_DL_LIBS})
   else()
-    list(APPEND libs modmd_fuzz_readers)
+    list(APPEND libs modmd_from_file_readers)  # plugins/init/from-file
   endif()
   add_executable(fuzz_replay_${name} ${fuzz_dir}/replay.cpp ${sources})
   target_link_libraries(fuzz_replay_${name} PRIVATE ${libs})

@@ -59,8 +59,9 @@ for dim, lattice, cells, geoms in [(2, "hexagonal", "[30, 18]", ["square", "hexa
     check(combos == want, f"{dim}D: one row per finder, geometry and mode")
     pairs = {r["pairs_per_particle"] for r in rows}
     check(len(pairs) == 1 and float(pairs.pop()) > 0, f"{dim}D: every finder found the same pairs")
-    # (the expectation assumes uniform random points; tests/physics/test_cell_geometries.cpp checks
-    # it to 3 % there. On a lattice only the ordering is certain.)
+    # (the expectation assumes uniform random points;
+    # plugins/neighbours/cell-list/tests/test_cell_geometries.cpp checks it to 3 % there. On a
+    # lattice only the ordering is certain.)
     for r in rows:
         m, p_ = float(r["candidates_per_particle"]), float(r["pairs_per_particle"])
         check(m >= p_ and float(r["expected_candidates_per_particle"]) > 0,

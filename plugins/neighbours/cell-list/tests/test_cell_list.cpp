@@ -889,7 +889,7 @@ steps = 0
 // Huge and dilute boxes that `validate` accepts: a 1e4 box with a few particles would ask for
 // 1.2e12 cells of r/3, a 1e40 box, fcc at density 1e-100 and a 1e300 box for cells whose lengths
 // squared overflow (CGAL, the Voronoi vertices). Run as physics.cell-list.huge-boxes, under an
-// address-space limit and a timeout (tests/physics/CMakeLists.txt).
+// address-space limit and a timeout (the CMakeLists.txt beside this file).
 namespace {
 using PairIds = std::set<std::pair<std::int64_t, std::int64_t>>;
 
