@@ -236,7 +236,7 @@ std::uint64_t component_hash(const std::string& label, const CheckpointData::Com
   return g.value();
 }
 
-void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
+void write_root(const Ctx& c, hid_t f, const CheckpointData& d) {
   attr_text(c, f, "format", "modmd-checkpoint");
   attr<std::int64_t>(c, f, "version", 2);
   attr<std::int64_t>(c, f, "dimension", d.dimension);
@@ -247,8 +247,10 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   attr_text(c, f, "scene_hash", scene_hash(d.scene));
   attr<std::uint64_t>(c, f, "checksum", root_hash(d));
   put_text(c, f, "scene", {d.scene});
-  const std::size_t D = static_cast<std::size_t>(d.dimension);
+}
 
+void write_particles(const Ctx& c, hid_t f, const CheckpointData& d) {
+  const std::size_t D = static_cast<std::size_t>(d.dimension);
   hid_t p = make_group(c, f, "particles");
   attr<std::uint64_t>(c, p, "checksum", particles_hash(d));
   attr<std::uint64_t>(c, p, "n", d.n);
@@ -269,18 +271,17 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   }
   H5Gclose(fl);
   H5Gclose(p);
+}
 
+void write_box(const Ctx& c, hid_t f, const CheckpointData& d) {
   hid_t b = make_group(c, f, "box");
   attr<std::uint64_t>(c, b, "checksum", box_hash(d));
   put(c, b, "lengths", d.box_lengths);
   put(c, b, "periodic", d.box_periodic);
   H5Gclose(b);
+}
 
-  hid_t pl = make_group(c, f, "pipeline");
-  attr<std::uint64_t>(c, pl, "checksum", pipeline_hash(d));
-  put(c, pl, "counters", std::vector<std::uint64_t>{d.evaluations, d.builds, d.final_step});
-  put(c, pl, "potential", std::vector<double>{d.potential_energy, d.virial});
-  put(c, pl, "guard", std::vector<double>{d.guard_energy});
+void write_series(const Ctx& c, hid_t pl, const CheckpointData& d) {
   hid_t se = make_group(c, pl, "series");
   for (const auto& [name, s] : d.series) {
     put(c, se, name, s.first);
@@ -289,6 +290,9 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
     H5Dclose(ds);
   }
   H5Gclose(se);
+}
+
+void write_output_lengths(const Ctx& c, hid_t pl, const CheckpointData& d) {
   hid_t o = make_group(c, pl, "output");
   attr_text(c, o, "file", d.output_file);
   std::vector<std::string> names;
@@ -300,8 +304,20 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
   put_text(c, o, "names", names);
   put(c, o, "rows", rows);
   H5Gclose(o);
-  H5Gclose(pl);
+}
 
+void write_pipeline(const Ctx& c, hid_t f, const CheckpointData& d) {
+  hid_t pl = make_group(c, f, "pipeline");
+  attr<std::uint64_t>(c, pl, "checksum", pipeline_hash(d));
+  put(c, pl, "counters", std::vector<std::uint64_t>{d.evaluations, d.builds, d.final_step});
+  put(c, pl, "potential", std::vector<double>{d.potential_energy, d.virial});
+  put(c, pl, "guard", std::vector<double>{d.guard_energy});
+  write_series(c, pl, d);
+  write_output_lengths(c, pl, d);
+  H5Gclose(pl);
+}
+
+void write_components(const Ctx& c, hid_t f, const CheckpointData& d) {
   hid_t cs = make_group(c, f, "components");
   for (const auto& [label, comp] : d.components) {
     hid_t g = make_group(c, cs, label);
@@ -315,6 +331,14 @@ void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
     H5Gclose(g);
   }
   H5Gclose(cs);
+}
+
+void write_contents(const Ctx& c, hid_t f, const CheckpointData& d) {
+  write_root(c, f, d);
+  write_particles(c, f, d);
+  write_box(c, f, d);
+  write_pipeline(c, f, d);
+  write_components(c, f, d);
 }
 
 // Through the journaled driver (plain POSIX writes for a new file) so that a failed write names
@@ -375,6 +399,151 @@ void verify(const Ctx& c, hid_t f, const CheckpointData& d) {
   for (const auto& [label, comp] : d.components) in_group("/components/" + label, component_hash(label, comp));
 }
 
+// The names of a group's links in name order.
+std::vector<std::string> link_names(hid_t g) {
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  std::vector<std::string> names;
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[512];
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+    names.emplace_back(name);
+  }
+  return names;
+}
+
+// The root's attributes and the scene; RunError for a version this build does not read.
+void read_root(const Ctx& c, hid_t f, CheckpointData& d) {
+  const auto version = get_attr<std::int64_t>(c, f, "version");
+  if (version != 1 && version != 2)
+    c.fail(fmt::format("was written by an incompatible modmd (checkpoint version {}; this one reads 1 and 2)", version));
+  d.legacy = version == 1;
+  if (!d.legacy) d.run_id = get_attr_text(c, f, "run_id");
+  d.dimension = static_cast<int>(get_attr<std::int64_t>(c, f, "dimension"));
+  d.step = get_attr<std::uint64_t>(c, f, "step");
+  d.time = get_attr<double>(c, f, "time");
+  d.exact = get_attr<std::int64_t>(c, f, "exact") != 0;
+  d.scene = get_text(c, f, "scene").at(0);
+}
+
+void read_fields(const Ctx& c, hid_t p, CheckpointData& d) {
+  hid_t fl = c.ok(H5Gopen2(p, "fields", H5P_DEFAULT), "opening /particles/fields");
+  for (const std::string& name : link_names(fl)) {
+    hid_t ds = H5Dopen2(fl, name.c_str(), H5P_DEFAULT);
+    const auto comps = get_attr<std::int64_t>(c, ds, "components");
+    H5Dclose(ds);
+    d.fields[name] = {static_cast<int>(comps), get<double>(c, fl, name)};
+  }
+  H5Gclose(fl);
+}
+
+void read_particles(const Ctx& c, hid_t f, CheckpointData& d) {
+  const std::size_t D = static_cast<std::size_t>(d.dimension);
+  hid_t p = c.ok(H5Gopen2(f, "particles", H5P_DEFAULT), "opening /particles");
+  d.n = get_attr<std::uint64_t>(c, p, "n");
+  d.next_id = get_attr<std::int64_t>(c, p, "next_id");
+  d.generation = get_attr<std::uint64_t>(c, p, "generation");
+  d.x = get<double>(c, p, "x");
+  d.v = get<double>(c, p, "v");
+  d.f = get<double>(c, p, "f");
+  d.inv_mass = get<double>(c, p, "inv_mass");
+  d.id = get<std::int64_t>(c, p, "id");
+  if (exists(p, "image")) d.image = get<std::int32_t>(c, p, "image");
+  if (d.x.size() != d.n * D || d.v.size() != d.n * D || d.f.size() != d.n * D || d.inv_mass.size() != d.n ||
+      d.id.size() != d.n || (!d.image.empty() && d.image.size() != d.n * D))
+    c.fail("particle arrays have inconsistent lengths");
+  read_fields(c, p, d);
+  H5Gclose(p);
+}
+
+void read_box(const Ctx& c, hid_t f, CheckpointData& d) {
+  const std::size_t D = static_cast<std::size_t>(d.dimension);
+  hid_t b = c.ok(H5Gopen2(f, "box", H5P_DEFAULT), "opening /box");
+  d.box_lengths = get<double>(c, b, "lengths");
+  d.box_periodic = get<std::int64_t>(c, b, "periodic");
+  H5Gclose(b);
+  if (d.box_lengths.size() != D || d.box_periodic.size() != D) c.fail("box arrays do not match the dimension");
+}
+
+void read_series(const Ctx& c, hid_t pl, CheckpointData& d) {
+  hid_t se = c.ok(H5Gopen2(pl, "series", H5P_DEFAULT), "opening /pipeline/series");
+  for (const std::string& name : link_names(se)) {
+    hid_t ds = H5Dopen2(se, name.c_str(), H5P_DEFAULT);
+    const std::string unit = get_attr_text(c, ds, "unit");
+    H5Dclose(ds);
+    d.series[name] = {get<double>(c, se, name), unit};
+  }
+  H5Gclose(se);
+}
+
+void read_output_lengths(const Ctx& c, hid_t pl, CheckpointData& d) {
+  hid_t o = c.ok(H5Gopen2(pl, "output", H5P_DEFAULT), "opening /pipeline/output");
+  d.output_file = get_attr_text(c, o, "file");
+  const auto names = get_text(c, o, "names");
+  const auto rows = get<std::uint64_t>(c, o, "rows");
+  if (names.size() != rows.size()) c.fail("malformed /pipeline/output");
+  for (std::size_t k = 0; k < names.size(); ++k) d.output_lengths[names[k]] = rows[k];
+  H5Gclose(o);
+}
+
+// Counters and energies (the guard's energy from version 2 on), series, output lengths.
+void read_pipeline(const Ctx& c, hid_t f, CheckpointData& d) {
+  hid_t pl = c.ok(H5Gopen2(f, "pipeline", H5P_DEFAULT), "opening /pipeline");
+  const auto cnt = get<std::uint64_t>(c, pl, "counters");
+  const auto pot = get<double>(c, pl, "potential");
+  if (cnt.size() != 3 || pot.size() != 2) c.fail("malformed /pipeline counters");
+  d.evaluations = cnt[0];
+  d.builds = cnt[1];
+  d.final_step = cnt[2];
+  d.potential_energy = pot[0];
+  d.virial = pot[1];
+  if (!d.legacy) {
+    const auto guard = get<double>(c, pl, "guard");
+    if (guard.size() != 1) c.fail("malformed /pipeline/guard");
+    d.guard_energy = guard[0];
+  }
+  read_series(c, pl, d);
+  read_output_lengths(c, pl, d);
+  H5Gclose(pl);
+}
+
+// A component's state: each dataset as double, int64 or uint64 by its stored type.
+StateArchive read_state(const Ctx& c, hid_t g) {
+  StateArchive state;
+  hid_t st = H5Gopen2(g, "state", H5P_DEFAULT);
+  for (const std::string& key : link_names(st)) {
+    hid_t ds = H5Dopen2(st, key.c_str(), H5P_DEFAULT);
+    hid_t t = H5Dget_type(ds);
+    const bool is_float = H5Tget_class(t) == H5T_FLOAT;
+    const bool is_signed = H5Tget_sign(t) == H5T_SGN_2;
+    H5Tclose(t);
+    H5Dclose(ds);
+    if (is_float) state.put(key, get<double>(c, st, key));
+    else if (is_signed) state.put(key, get<std::int64_t>(c, st, key));
+    else state.put(key, get<std::uint64_t>(c, st, key));
+  }
+  H5Gclose(st);
+  return state;
+}
+
+CheckpointData::Component read_component(const Ctx& c, hid_t cs, const std::string& label) {
+  hid_t g = H5Gopen2(cs, label.c_str(), H5P_DEFAULT);
+  CheckpointData::Component comp;
+  comp.plugin = get_attr_text(c, g, "plugin");
+  const auto r = get<std::uint64_t>(c, g, "rng");
+  if (r.size() != 4) c.fail("malformed random stream of " + label);
+  for (int w = 0; w < 4; ++w) comp.rng[w] = r[w];
+  comp.state = read_state(c, g);
+  H5Gclose(g);
+  return comp;
+}
+
+void read_components(const Ctx& c, hid_t f, CheckpointData& d) {
+  hid_t cs = c.ok(H5Gopen2(f, "components", H5P_DEFAULT), "opening /components");
+  for (const std::string& label : link_names(cs)) d.components[label] = read_component(c, cs, label);
+  H5Gclose(cs);
+}
+
 }  // namespace
 
 fs::path previous_checkpoint(const fs::path& file) {
@@ -412,120 +581,13 @@ void write_checkpoint(const fs::path& file, const CheckpointData& d) {
 CheckpointData read_checkpoint(const fs::path& file) {
   const Ctx c{file};
   const CheckpointFile cf(c);
-  const hid_t f = cf.id;
-  const auto version = get_attr<std::int64_t>(c, f, "version");
-  if (version != 1 && version != 2)
-    c.fail(fmt::format("was written by an incompatible modmd (checkpoint version {}; this one reads 1 and 2)", version));
   CheckpointData d;
-  d.legacy = version == 1;
-  if (!d.legacy) d.run_id = get_attr_text(c, f, "run_id");
-  d.dimension = static_cast<int>(get_attr<std::int64_t>(c, f, "dimension"));
-  d.step = get_attr<std::uint64_t>(c, f, "step");
-  d.time = get_attr<double>(c, f, "time");
-  d.exact = get_attr<std::int64_t>(c, f, "exact") != 0;
-  d.scene = get_text(c, f, "scene").at(0);
-  const std::size_t D = static_cast<std::size_t>(d.dimension);
-
-  hid_t p = c.ok(H5Gopen2(f, "particles", H5P_DEFAULT), "opening /particles");
-  d.n = get_attr<std::uint64_t>(c, p, "n");
-  d.next_id = get_attr<std::int64_t>(c, p, "next_id");
-  d.generation = get_attr<std::uint64_t>(c, p, "generation");
-  d.x = get<double>(c, p, "x");
-  d.v = get<double>(c, p, "v");
-  d.f = get<double>(c, p, "f");
-  d.inv_mass = get<double>(c, p, "inv_mass");
-  d.id = get<std::int64_t>(c, p, "id");
-  if (exists(p, "image")) d.image = get<std::int32_t>(c, p, "image");
-  if (d.x.size() != d.n * D || d.v.size() != d.n * D || d.f.size() != d.n * D || d.inv_mass.size() != d.n ||
-      d.id.size() != d.n || (!d.image.empty() && d.image.size() != d.n * D))
-    c.fail("particle arrays have inconsistent lengths");
-  hid_t fl = c.ok(H5Gopen2(p, "fields", H5P_DEFAULT), "opening /particles/fields");
-  H5G_info_t info;
-  H5Gget_info(fl, &info);
-  for (hsize_t k = 0; k < info.nlinks; ++k) {
-    char name[512];
-    H5Lget_name_by_idx(fl, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
-    hid_t ds = H5Dopen2(fl, name, H5P_DEFAULT);
-    const auto comps = get_attr<std::int64_t>(c, ds, "components");
-    H5Dclose(ds);
-    d.fields[name] = {static_cast<int>(comps), get<double>(c, fl, name)};
-  }
-  H5Gclose(fl);
-  H5Gclose(p);
-
-  hid_t b = c.ok(H5Gopen2(f, "box", H5P_DEFAULT), "opening /box");
-  d.box_lengths = get<double>(c, b, "lengths");
-  d.box_periodic = get<std::int64_t>(c, b, "periodic");
-  H5Gclose(b);
-  if (d.box_lengths.size() != D || d.box_periodic.size() != D) c.fail("box arrays do not match the dimension");
-
-  hid_t pl = c.ok(H5Gopen2(f, "pipeline", H5P_DEFAULT), "opening /pipeline");
-  const auto cnt = get<std::uint64_t>(c, pl, "counters");
-  const auto pot = get<double>(c, pl, "potential");
-  if (cnt.size() != 3 || pot.size() != 2) c.fail("malformed /pipeline counters");
-  d.evaluations = cnt[0];
-  d.builds = cnt[1];
-  d.final_step = cnt[2];
-  d.potential_energy = pot[0];
-  d.virial = pot[1];
-  if (!d.legacy) {
-    const auto guard = get<double>(c, pl, "guard");
-    if (guard.size() != 1) c.fail("malformed /pipeline/guard");
-    d.guard_energy = guard[0];
-  }
-  hid_t se = c.ok(H5Gopen2(pl, "series", H5P_DEFAULT), "opening /pipeline/series");
-  H5Gget_info(se, &info);
-  for (hsize_t k = 0; k < info.nlinks; ++k) {
-    char name[512];
-    H5Lget_name_by_idx(se, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
-    hid_t ds = H5Dopen2(se, name, H5P_DEFAULT);
-    const std::string unit = get_attr_text(c, ds, "unit");
-    H5Dclose(ds);
-    d.series[name] = {get<double>(c, se, name), unit};
-  }
-  H5Gclose(se);
-  hid_t o = c.ok(H5Gopen2(pl, "output", H5P_DEFAULT), "opening /pipeline/output");
-  d.output_file = get_attr_text(c, o, "file");
-  const auto names = get_text(c, o, "names");
-  const auto rows = get<std::uint64_t>(c, o, "rows");
-  if (names.size() != rows.size()) c.fail("malformed /pipeline/output");
-  for (std::size_t k = 0; k < names.size(); ++k) d.output_lengths[names[k]] = rows[k];
-  H5Gclose(o);
-  H5Gclose(pl);
-
-  hid_t cs = c.ok(H5Gopen2(f, "components", H5P_DEFAULT), "opening /components");
-  H5Gget_info(cs, &info);
-  for (hsize_t k = 0; k < info.nlinks; ++k) {
-    char label[512];
-    H5Lget_name_by_idx(cs, ".", H5_INDEX_NAME, H5_ITER_INC, k, label, sizeof label, H5P_DEFAULT);
-    hid_t g = H5Gopen2(cs, label, H5P_DEFAULT);
-    CheckpointData::Component comp;
-    comp.plugin = get_attr_text(c, g, "plugin");
-    const auto r = get<std::uint64_t>(c, g, "rng");
-    if (r.size() != 4) c.fail(std::string("malformed random stream of ") + label);
-    for (int w = 0; w < 4; ++w) comp.rng[w] = r[w];
-    hid_t st = H5Gopen2(g, "state", H5P_DEFAULT);
-    H5G_info_t si;
-    H5Gget_info(st, &si);
-    for (hsize_t m = 0; m < si.nlinks; ++m) {
-      char key[512];
-      H5Lget_name_by_idx(st, ".", H5_INDEX_NAME, H5_ITER_INC, m, key, sizeof key, H5P_DEFAULT);
-      hid_t ds = H5Dopen2(st, key, H5P_DEFAULT);
-      hid_t t = H5Dget_type(ds);
-      const bool is_float = H5Tget_class(t) == H5T_FLOAT;
-      const bool is_signed = H5Tget_sign(t) == H5T_SGN_2;
-      H5Tclose(t);
-      H5Dclose(ds);
-      if (is_float) comp.state.put(key, get<double>(c, st, key));
-      else if (is_signed) comp.state.put(key, get<std::int64_t>(c, st, key));
-      else comp.state.put(key, get<std::uint64_t>(c, st, key));
-    }
-    H5Gclose(st);
-    H5Gclose(g);
-    d.components[label] = std::move(comp);
-  }
-  H5Gclose(cs);
-  if (!d.legacy) verify(c, f, d);
+  read_root(c, cf.id, d);
+  read_particles(c, cf.id, d);
+  read_box(c, cf.id, d);
+  read_pipeline(c, cf.id, d);
+  read_components(c, cf.id, d);
+  if (!d.legacy) verify(c, cf.id, d);
   return d;
 }
 
