@@ -359,25 +359,9 @@ herr_t truncate_file(H5FD_t* h, hid_t, hbool_t) {
   return 0;
 }
 
-// The commit: held bytes into the journal, the journal into the file.
-herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
-  File& f = *as_file(h);
-  if (!f.writable) return 0;
-  if (f.failed) return -1;  // the file stays the last good flush's
-  if (f.held.empty() && f.hole >= f.committed && f.eof >= f.committed) {  // only new bytes past the committed part
-    if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
-    f.committed = f.hole = f.eof;
-    return 0;
-  }
-  std::vector<std::uint64_t> words;  // (the journal's header words: the pieces point into them)
-  std::vector<iovec> journal;
-  try {
-    journal = encode(f.held, f.eof, words);
-  } catch (const std::bad_alloc&) {
-    return record_failure(f.name, ENOMEM);
-  }
-  // the new bytes the journal's metadata refers to reach the disk before the journal
-  if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
+// The journal written and synced (opened at the first flush that needs one); on a failed write
+// it is cut to nothing, so the file still is the last flush's.
+herr_t write_journal(File& f, const std::vector<iovec>& journal) {
   if (f.jfd < 0) {
     f.jfd = ::open(f.jname.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (f.jfd < 0) return record_failure(f.name, errno);
@@ -398,12 +382,18 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
     (void)::ftruncate(f.jfd, 0);  // an incomplete journal: the file still is the last flush's
     return record_failure(f.name, error);
   }
-  // From here a kill leaves a complete journal that recover() applies again (idempotent); a
-  // failed write leaves it for recover() as well, and nothing more is committed.
+  return 0;
+}
+
+// The held bytes into the file after a complete journal. From here a kill leaves a complete
+// journal that recover() applies again (idempotent); a failed write leaves it for recover() as
+// well, and nothing more is committed.
+herr_t apply_journal(File& f) {
   const auto fail = [&f] {
     f.failed = true;
     return record_failure(f.name, errno);
   };
+  const KillHook& hook = kill_hook();
   if (hook.at == KillAt::applying && hook.seen == hook.flush) {  // the worst partial update: torn
     for (const auto& [at, bytes] : f.held) {
       const Bytes junk(bytes.size(), 0xA5);
@@ -417,6 +407,30 @@ herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
   if (f.durable && ::fdatasync(f.fd) != 0) return fail();
   maybe_kill(KillAt::applied);
   if (::ftruncate(f.jfd, 0) != 0) return fail();
+  return 0;
+}
+
+// The commit: held bytes into the journal, the journal into the file.
+herr_t flush_file(H5FD_t* h, hid_t, hbool_t) {
+  File& f = *as_file(h);
+  if (!f.writable) return 0;
+  if (f.failed) return -1;  // the file stays the last good flush's
+  if (f.held.empty() && f.hole >= f.committed && f.eof >= f.committed) {  // only new bytes past the committed part
+    if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
+    f.committed = f.hole = f.eof;
+    return 0;
+  }
+  std::vector<std::uint64_t> words;  // (the journal's header words: the pieces point into them)
+  std::vector<iovec> journal;
+  try {
+    journal = encode(f.held, f.eof, words);
+  } catch (const std::bad_alloc&) {
+    return record_failure(f.name, ENOMEM);
+  }
+  // the new bytes the journal's metadata refers to reach the disk before the journal
+  if (f.durable && ::fdatasync(f.fd) != 0) return record_failure(f.name, errno);
+  if (const herr_t r = write_journal(f, journal); r != 0) return r;
+  if (const herr_t r = apply_journal(f); r != 0) return r;
   f.held.clear();
   f.committed = f.hole = f.eof;
   return 0;
