@@ -76,9 +76,10 @@ for name, text in [("s3", SCENE3), ("s2", SCENE2)]:
 # ---- plot ----
 for name in ("s3", "s2"):
     r = run("plot", name + ".h5", "-o", name + "-plot.png")
-    check(r.returncode == 0 and png_size(name + "-plot.png") == (1000, 5 * 250), f"{name}: plot of 5 observables is 1000 x 1250")
+    check(r.returncode == 0 and png_size(name + "-plot.png") == (800, 600),
+          f"{name}: plot of 5 observables (the energies on one panel, temperature, pressure) is 2 x 2 panels, 800 x 600")
     r = run("plot", name + ".h5", "--obs", "temperature", "pressure", "--width", "600", "-o", name + "-tp.png")
-    check(r.returncode == 0 and png_size(name + "-tp.png") == (600, 500), f"{name}: plot of 2 observables is 600 x 500")
+    check(r.returncode == 0 and png_size(name + "-tp.png") == (600, 300), f"{name}: plot of 2 observables is 600 x 300")
 r = run("plot", "s3.h5", "s3.h5", "--obs", "total_energy", "-o", "overlay.png")
 check(r.returncode == 0 and os.path.exists("overlay.png"), "plot overlays two files")
 r = run("plot", "s3.h5", "--obs", "bridge_energy", "-o", "x.png", expect=2)
