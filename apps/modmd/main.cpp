@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, CLI::App*>> tools;
   for (const auto& [verb, what] : {std::pair{"plot", "plot observables of H5MD outputs (PNG)"},
                                    std::pair{"render", "picture or movie of configurations (PNG, GIF, MP4)"},
-                                   std::pair{"export", "write extended XYZ or a LAMMPS dump from an H5MD output"}}) {
+                                   std::pair{"export", "write extended XYZ, a LAMMPS dump, GSD or VTP (ParaView) from an H5MD output"}}) {
     auto* t = app.add_subcommand(verb, what);
     t->prefix_command();
     t->set_help_flag();

@@ -114,6 +114,25 @@ void attr_string(hid_t obj, const char* name, const std::string& value) {
   H5Sclose(s);
   H5Tclose(t);
 }
+// The type of variable-length UTF-8 strings (close it with H5Tclose).
+hid_t text_type() {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  return t;
+}
+// A `unit` attribute: a variable-length string, which h5py (and so MDAnalysis' H5MD reader)
+// reads as text rather than bytes.
+void attr_unit(hid_t obj, const std::string& unit) {
+  hid_t t = text_type();
+  hid_t s = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, "unit", t, s, H5P_DEFAULT, H5P_DEFAULT);
+  const char* text = unit.c_str();
+  H5Awrite(a, t, &text);
+  H5Aclose(a);
+  H5Sclose(s);
+  H5Tclose(t);
+}
 // The string attribute attr_string() wrote (fixed length), at `object` below `file`.
 std::string read_attr_string(hid_t file, const char* object, const char* name) {
   const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
@@ -129,9 +148,7 @@ std::string read_attr_string(hid_t file, const char* object, const char* name) {
 // A scalar variable-length string dataset (/parameters/scene).
 std::string read_text_dataset(hid_t file, const char* name) {
   const hid_t d = H5Dopen2(file, name, H5P_DEFAULT);
-  const hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, H5T_VARIABLE);
-  H5Tset_cset(t, H5T_CSET_UTF8);
+  const hid_t t = text_type();
   char* p = nullptr;
   std::string out;
   if (d >= 0 && H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p) >= 0 && p) out = p;
@@ -230,20 +247,23 @@ struct H5mdWriter::Series {
   }
 };
 
-H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
-                       const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
-                       const std::vector<double>& box_edges, const std::string& run_id)
-    : path_(file), dim_(dimension) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the path
+namespace {
+
+// ---- a new file -----------------------------------------------------------------------------
+
+hid_t create_file(const std::filesystem::path& file) {
   hid_t fapl = quiet_cache_fapl();
-  file_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  const hid_t f = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   H5Pclose(fapl);
-  if (file_ < 0)
+  if (f < 0)
     throw RunError(fmt::format("{}: cannot create the output file{}", file.string(),
                                reason(file).empty() ? " (permissions? directory exists?)" : reason(file)));
-  attr_int(file_, "complete", {0}, true);
+  return f;
+}
 
-  hid_t h5md = checked(group(file_, "h5md"), path_, "creating /h5md");
+// /h5md: the H5MD version, the creator (modmd and its version) and the author.
+void write_h5md_group(hid_t file, const std::filesystem::path& path, const std::string& author) {
+  hid_t h5md = checked(group(file, "h5md"), path, "creating /h5md");
   attr_int(h5md, "version", {1, 1}, false);
   hid_t creator = group(h5md, "creator");
   attr_string(creator, "name", "modmd");
@@ -253,131 +273,213 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const s
   attr_string(auth, "name", author);
   H5Gclose(auth);
   H5Gclose(h5md);
-
-  hid_t box = checked(group(file_, "particles/all/box"), path_, "creating the box group");
-  attr_int(box, "dimension", {dimension}, true);
-  {
-    hsize_t n = static_cast<hsize_t>(dimension);
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, 9);
-    std::vector<char> buf(9 * n, '\0');
-    for (hsize_t k = 0; k < n; ++k) std::snprintf(&buf[9 * k], 9, "%s", periodic[k] ? "periodic" : "none");
-    hid_t s = H5Screate_simple(1, &n, nullptr);
-    hid_t a = H5Acreate2(box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, t, buf.data());
-    H5Aclose(a);
-    H5Sclose(s);
-    H5Tclose(t);
-  }
-  if (!time_dependent_box) {
-    hsize_t n[2] = {static_cast<hsize_t>(dimension), static_cast<hsize_t>(dimension)};
-    const auto m = edge_matrix(box_edges);
-    hid_t s = H5Screate_simple(2, n, nullptr);
-    hid_t d = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data());
-    H5Dclose(d);
-    H5Sclose(s);
-  }
-  H5Gclose(box);
-
-  hid_t par = checked(group(file_, "parameters"), path_, "creating /parameters");
-  {
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    H5Tset_cset(t, H5T_CSET_UTF8);
-    hid_t s = H5Screate(H5S_SCALAR);
-    hid_t d = H5Dcreate2(par, "scene", t, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    const char* txt = scene_toml.c_str();
-    check(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &txt), path_, "writing /parameters/scene");
-    H5Dclose(d);
-    H5Sclose(s);
-    H5Tclose(t);
-  }
-  if (!run_id.empty()) attr_string(par, "run_id", run_id);
-  H5Gclose(par);
-  flush();
 }
 
-H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension,
-                       const std::map<std::string, std::uint64_t>& rows)
-    : path_(file), dim_(dimension) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+// The box's `boundary` attribute: "periodic" or "none" per axis (fixed-length strings).
+void attr_boundary(hid_t box, const std::vector<bool>& periodic) {
+  const hsize_t n = periodic.size();
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, 9);
+  std::vector<char> buf(9 * n, '\0');
+  for (hsize_t k = 0; k < n; ++k) std::snprintf(&buf[9 * k], 9, "%s", periodic[k] ? "periodic" : "none");
+  hid_t s = H5Screate_simple(1, &n, nullptr);
+  hid_t a = H5Acreate2(box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, t, buf.data());
+  H5Aclose(a);
+  H5Sclose(s);
+  H5Tclose(t);
+}
+
+// The fixed box of an output without a trajectory: /particles/all/box/edges, a D x D dataset.
+void write_fixed_edges(hid_t box, const std::vector<double>& edges, const std::string& unit) {
+  const hsize_t d = edges.size();
+  const hsize_t n[2] = {d, d};
+  const auto m = edge_matrix(edges);
+  hid_t s = H5Screate_simple(2, n, nullptr);
+  hid_t ds = H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data());
+  if (!unit.empty()) attr_unit(ds, unit);
+  H5Dclose(ds);
+  H5Sclose(s);
+}
+
+void attr_double(hid_t obj, const char* name, double v) {
+  hid_t s = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  H5Sclose(s);
+}
+
+// /parameters: the resolved scene as text, the run id, and the physical units of the trajectory
+// (name and the scales of sigma, epsilon and the mass) when it has any.
+void write_parameters(hid_t file, const std::filesystem::path& path, const std::string& scene_toml,
+                      const std::string& run_id, const std::optional<PhysicalUnits>& units) {
+  hid_t par = checked(group(file, "parameters"), path, "creating /parameters");
+  hid_t t = text_type();
+  hid_t s = H5Screate(H5S_SCALAR);
+  hid_t d = H5Dcreate2(par, "scene", t, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const char* txt = scene_toml.c_str();
+  const herr_t written = H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, &txt);
+  H5Dclose(d);
+  H5Sclose(s);
+  H5Tclose(t);
+  check(written, path, "writing /parameters/scene");
+  if (!run_id.empty()) attr_string(par, "run_id", run_id);
+  if (units) {
+    attr_string(par, "units", units->name);
+    attr_double(par, "sigma_nm", units->sigma_nm);
+    attr_double(par, "epsilon_kJ_per_mol", units->epsilon_kj_mol);
+    attr_double(par, "mass_u", units->mass_u);
+    attr_double(par, "tau_ps", units->tau_ps());
+  }
+  H5Gclose(par);
+}
+
+// ---- continuing a file ----------------------------------------------------------------------
+
+hid_t open_to_continue(const std::filesystem::path& file) {
   if (!std::filesystem::exists(file))
     throw RunError(fmt::format("{}: the output file to continue does not exist", file.string()));
   rewrite_copy(file);
   hid_t fapl = quiet_cache_fapl();
-  file_ = H5Fopen(file.c_str(), H5F_ACC_RDWR, fapl);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, fapl);
   H5Pclose(fapl);
-  if (file_ < 0)
+  if (f < 0)
     throw RunError(fmt::format("{}: cannot open the output file to continue it (damaged, e.g. by a full disk, or not "
                                "writable); go on into a new file with --restart CHECKPOINT -o NEW.h5",
                                file.string()));
-  {
-    const int zero = 0;
-    hid_t a = H5Aopen(file_, "complete", H5P_DEFAULT);
-    if (a < 0) throw RunError(fmt::format("{}: not a modmd output file (no 'complete' attribute)", file.string()));
-    check(H5Awrite(a, H5T_NATIVE_INT, &zero), path_, "marking the file incomplete");
-    H5Aclose(a);
+  return f;
+}
+
+void mark_incomplete(hid_t file, const std::filesystem::path& path) {
+  const int zero = 0;
+  hid_t a = H5Aopen(file, "complete", H5P_DEFAULT);
+  if (a < 0) throw RunError(fmt::format("{}: not a modmd output file (no 'complete' attribute)", path.string()));
+  const herr_t r = H5Awrite(a, H5T_NATIVE_INT, &zero);
+  H5Aclose(a);
+  check(r, path, "marking the file incomplete");
+}
+
+std::vector<std::string> link_names(hid_t g) {
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  std::vector<std::string> names;
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[512];
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+    names.emplace_back(name);
   }
-  // Remove what the checkpoint does not know: series created after it, and the summaries
-  // (mean, error) of a finished run, which the continued run writes again.
-  auto remove_extra = [&](const std::string& parent) {
-    if (H5Lexists(file_, parent.c_str(), H5P_DEFAULT) <= 0) return;
-    hid_t g = H5Gopen2(file_, parent.c_str(), H5P_DEFAULT);
-    H5G_info_t info;
-    H5Gget_info(g, &info);
-    std::vector<std::string> names;
-    for (hsize_t k = 0; k < info.nlinks; ++k) {
-      char name[512];
-      H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
-      names.emplace_back(name);
-    }
-    for (const auto& nm : names) {
-      const std::string full = parent + "/" + nm;
-      H5O_info_t oi;
-      H5Oget_info_by_name(g, nm.c_str(), &oi, H5P_DEFAULT);
-      if (oi.type != H5O_TYPE_GROUP) continue;
-      hid_t sub = H5Gopen2(g, nm.c_str(), H5P_DEFAULT);
-      const bool is_series = H5Lexists(sub, "step", H5P_DEFAULT) > 0 && H5Lexists(sub, "value", H5P_DEFAULT) > 0;
-      for (const char* k : {"mean", "error"})
-        if (H5Lexists(sub, k, H5P_DEFAULT) > 0) H5Ldelete(sub, k, H5P_DEFAULT);
-      const bool empty_now = [&] {
-        H5G_info_t si;
-        H5Gget_info(sub, &si);
-        return si.nlinks == 0;
-      }();
-      H5Gclose(sub);
-      if ((is_series && !rows.count(full)) || empty_now) H5Ldelete(g, nm.c_str(), H5P_DEFAULT);
-    }
-    H5Gclose(g);
-  };
-  remove_extra("observables");
-  remove_extra("particles/all");
-  remove_extra("particles/all/box");
-  for (const auto& [path, n] : rows) {
-    if (H5Lexists(file_, path.c_str(), H5P_DEFAULT) <= 0)
-      throw RunError(fmt::format("{}: has no time series '{}', which the checkpoint recorded: it is not the output "
-                                 "that belongs to the checkpoint",
-                                 file.string(), path));
-    auto s = std::make_unique<Series>();
-    s->g = checked(H5Gopen2(file_, path.c_str(), H5P_DEFAULT), path_, "opening a time series");
-    s->step = checked(H5Dopen2(s->g, "step", H5P_DEFAULT), path_, "opening a series' step");
-    s->time = checked(H5Dopen2(s->g, "time", H5P_DEFAULT), path_, "opening a series' time");
-    s->value = checked(H5Dopen2(s->g, "value", H5P_DEFAULT), path_, "opening a series' value");
-    s->type = H5Dget_type(s->value);
-    s->own_type = true;
-    hid_t sp = H5Dget_space(s->value);
-    std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)));
-    H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
-    H5Sclose(sp);
-    if (dims[0] < n)
-      throw RunError(fmt::format("{}: time series '{}' has {} rows, the checkpoint needs {}", file.string(), path,
-                                 dims[0], n));
-    s->rec.assign(dims.begin() + 1, dims.end());
-    s->cut(n);
-    series_.emplace(path, std::move(s));
+  return names;
+}
+
+// Whether group `name` of `g` is to go: a time series the checkpoint does not know, or a group
+// left empty once the summaries (mean, error) of a finished run are removed from it.
+bool drop_after_summaries(hid_t g, const std::string& name, bool known_series) {
+  hid_t sub = H5Gopen2(g, name.c_str(), H5P_DEFAULT);
+  const bool is_series = H5Lexists(sub, "step", H5P_DEFAULT) > 0 && H5Lexists(sub, "value", H5P_DEFAULT) > 0;
+  for (const char* k : {"mean", "error"})
+    if (H5Lexists(sub, k, H5P_DEFAULT) > 0) H5Ldelete(sub, k, H5P_DEFAULT);
+  H5G_info_t si;
+  H5Gget_info(sub, &si);
+  H5Gclose(sub);
+  return (is_series && !known_series) || si.nlinks == 0;
+}
+
+// Removes what the checkpoint does not know below `parent`: series created after it, and the
+// summaries of a finished run, which the continued run writes again.
+void remove_extra(hid_t file, const std::string& parent, const std::map<std::string, std::uint64_t>& rows) {
+  if (H5Lexists(file, parent.c_str(), H5P_DEFAULT) <= 0) return;
+  hid_t g = H5Gopen2(file, parent.c_str(), H5P_DEFAULT);
+  for (const auto& name : link_names(g)) {
+    H5O_info_t oi;
+    H5Oget_info_by_name(g, name.c_str(), &oi, H5P_DEFAULT);
+    if (oi.type != H5O_TYPE_GROUP) continue;
+    if (drop_after_summaries(g, name, rows.count(parent + "/" + name) > 0)) H5Ldelete(g, name.c_str(), H5P_DEFAULT);
   }
+  H5Gclose(g);
+}
+
+// The length-like values of a frame in the output's units: a scaled copy in `buf`, or `x` itself
+// in reduced units.
+const double* scaled(const double* x, std::size_t count, double scale, std::vector<double>& buf) {
+  if (!x || scale == 1.0) return x;
+  buf.assign(x, x + count);
+  for (double& v : buf) v *= scale;
+  return buf.data();
+}
+
+}  // namespace
+
+H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
+                       const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
+                       const std::vector<double>& box_edges, const std::string& run_id,
+                       const std::optional<PhysicalUnits>& units)
+    : path_(file), dim_(dimension), units_(units) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions with the path
+  file_ = create_file(file);
+  attr_int(file_, "complete", {0}, true);
+  write_h5md_group(file_, path_, author);
+  hid_t box = checked(group(file_, "particles/all/box"), path_, "creating the box group");
+  attr_int(box, "dimension", {dimension}, true);
+  attr_boundary(box, periodic);
+  if (!time_dependent_box) {
+    std::vector<double> edges = box_edges;
+    for (double& e : edges) e *= length_scale();
+    write_fixed_edges(box, edges, unit_text(Quantity::length));
+  }
+  H5Gclose(box);
+  write_parameters(file_, path_, scene_toml, run_id, units_);
   flush();
+}
+
+H5mdWriter::H5mdWriter(const std::filesystem::path& file, int dimension,
+                       const std::map<std::string, std::uint64_t>& rows, const std::optional<PhysicalUnits>& units)
+    : path_(file), dim_(dimension), units_(units) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  file_ = open_to_continue(file);
+  mark_incomplete(file_, path_);
+  for (const char* parent : {"observables", "particles/all", "particles/all/box"}) remove_extra(file_, parent, rows);
+  for (const auto& [path, n] : rows) series_.emplace(path, reopen_series(path, n));
+  flush();
+}
+
+// Series `path` of the file being continued, cut back to its first `n` rows.
+std::unique_ptr<H5mdWriter::Series> H5mdWriter::reopen_series(const std::string& path, std::uint64_t n) {
+  if (H5Lexists(file_, path.c_str(), H5P_DEFAULT) <= 0)
+    throw RunError(fmt::format("{}: has no time series '{}', which the checkpoint recorded: it is not the output "
+                               "that belongs to the checkpoint",
+                               path_.string(), path));
+  auto s = std::make_unique<Series>();
+  s->g = checked(H5Gopen2(file_, path.c_str(), H5P_DEFAULT), path_, "opening a time series");
+  s->step = checked(H5Dopen2(s->g, "step", H5P_DEFAULT), path_, "opening a series' step");
+  s->time = checked(H5Dopen2(s->g, "time", H5P_DEFAULT), path_, "opening a series' time");
+  s->value = checked(H5Dopen2(s->g, "value", H5P_DEFAULT), path_, "opening a series' value");
+  s->type = H5Dget_type(s->value);
+  s->own_type = true;
+  hid_t sp = H5Dget_space(s->value);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)));
+  H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
+  H5Sclose(sp);
+  if (dims[0] < n)
+    throw RunError(fmt::format("{}: time series '{}' has {} rows, the checkpoint needs {}", path_.string(), path,
+                               dims[0], n));
+  s->rec.assign(dims.begin() + 1, dims.end());
+  s->cut(n);
+  return s;
+}
+
+double H5mdWriter::length_scale() const { return units_ ? units_->sigma_nm : 1.0; }
+
+// The H5MD unit attribute (MDAnalysis' spelling) of a trajectory quantity: "" in reduced units.
+std::string H5mdWriter::unit_text(Quantity q) const {
+  if (!units_) return "";
+  switch (q) {
+    case Quantity::length: return "nm";
+    case Quantity::time: return "ps";
+    case Quantity::velocity: return "nm ps-1";
+  }
+  return "";
 }
 
 std::map<std::string, std::uint64_t> H5mdWriter::rows() const {
@@ -392,7 +494,7 @@ H5mdWriter::~H5mdWriter() {
 }
 
 H5mdWriter::Series& H5mdWriter::series(const std::string& path, int, const std::vector<std::uint64_t>& shape,
-                                       std::int64_t type, const std::string& unit) {
+                                       std::int64_t type, const std::string& unit, const std::string& time_unit) {
   auto it = series_.find(path);
   if (it != series_.end()) return *it->second;
   auto s = std::make_unique<Series>();
@@ -402,22 +504,38 @@ H5mdWriter::Series& H5mdWriter::series(const std::string& path, int, const std::
   s->step = extendable(s->g, "step", H5T_NATIVE_INT64, {});
   s->time = extendable(s->g, "time", H5T_NATIVE_DOUBLE, {});
   s->value = checked(extendable(s->g, "value", type, s->rec), path_, "creating a dataset");
-  if (!unit.empty()) attr_string(s->value, "unit", unit);
+  if (!unit.empty()) attr_unit(s->value, unit);
+  if (!time_unit.empty()) attr_unit(s->time, time_unit);
   return *series_.emplace(path, std::move(s)).first->second;
 }
 
+// A frame of /particles/all: positions, radii and box in nm, times in ps and velocities in nm/ps
+// when the output has physical units (scaled copies: frames are rare), else as simulated.
 void H5mdWriter::write_frame(const Frame& f) {
   const std::uint64_t n = f.n, d = static_cast<std::uint64_t>(dim_);
-  series("particles/all/position", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.position, path_);
-  if (f.velocity) series("particles/all/velocity", 2, {n, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.velocity, path_);
-  if (f.image) series("particles/all/image", 2, {n, d}, H5T_NATIVE_INT32, "").add(f.step, f.time, f.image, path_);
-  if (f.id) series("particles/all/id", 1, {n}, H5T_NATIVE_INT64, "").add(f.step, f.time, f.id, path_);
-  if (f.radius) series("particles/all/radius", 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, f.radius, path_);
+  const double t = f.time * (units_ ? units_->tau_ps() : 1.0);
+  const std::string L = unit_text(Quantity::length), T = unit_text(Quantity::time);
+  std::vector<double> buf;
+  auto particle_series = [&](const char* name, const std::vector<std::uint64_t>& shape, std::int64_t type,
+                             const std::string& unit) -> Series& {
+    return series(std::string("particles/all/") + name, static_cast<int>(shape.size()), shape, type, unit, T);
+  };
+  particle_series("position", {n, d}, H5T_NATIVE_DOUBLE, L)
+      .add(f.step, t, scaled(f.position, n * d, length_scale(), buf), path_);
+  if (f.velocity)
+    particle_series("velocity", {n, d}, H5T_NATIVE_DOUBLE, unit_text(Quantity::velocity))
+        .add(f.step, t, scaled(f.velocity, n * d, units_ ? units_->velocity_nm_ps() : 1.0, buf), path_);
+  if (f.image) particle_series("image", {n, d}, H5T_NATIVE_INT32, "").add(f.step, t, f.image, path_);
+  if (f.id) particle_series("id", {n}, H5T_NATIVE_INT64, "").add(f.step, t, f.id, path_);
+  if (f.radius)
+    particle_series("radius", {n}, H5T_NATIVE_DOUBLE, L)
+        .add(f.step, t, scaled(f.radius, n, length_scale(), buf), path_);
   for (const auto& [name, data] : f.fields)
-    series("particles/all/" + name, 1, {n}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, data, path_);
+    particle_series(name.c_str(), {n}, H5T_NATIVE_DOUBLE, "").add(f.step, t, data, path_);
   if (f.box_edges) {
-    const auto m = edge_matrix(std::vector<double>(f.box_edges, f.box_edges + d));
-    series("particles/all/box/edges", 2, {d, d}, H5T_NATIVE_DOUBLE, "").add(f.step, f.time, m.data(), path_);
+    const double* e = scaled(f.box_edges, d, length_scale(), buf);
+    const auto m = edge_matrix(std::vector<double>(e, e + d));
+    particle_series("box/edges", {d, d}, H5T_NATIVE_DOUBLE, L).add(f.step, t, m.data(), path_);
   }
 }
 
@@ -442,7 +560,7 @@ void H5mdWriter::summary(const std::string& name, double mean, double error, std
     hid_t d = checked(H5Dcreate2(g, key, H5T_NATIVE_DOUBLE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path_,
                       "creating a summary dataset");
     check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v), path_, "writing a summary");
-    if (!unit.empty()) attr_string(d, "unit", unit);
+    if (!unit.empty()) attr_unit(d, unit);
     if (key[0] == 'e') attr_int(d, "block", {static_cast<int>(block)}, true);
     H5Dclose(d);
     H5Sclose(s);

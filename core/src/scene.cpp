@@ -588,10 +588,36 @@ std::vector<ParamSpec> output_keys() {
           param_float("checkpoint_seconds", 0.0, "s",
                       "also write a checkpoint when this much wall time passed since the last (0: off)", 0.0),
           param_strings_fields(),
+          param_string("units", "reduced",
+                       "the trajectory's units: reduced (as simulated; no unit attributes), argon (sigma = "
+                       "0.3405 nm, epsilon/k_B = 119.8 K, m = 39.948 u) or custom (unit_scales): positions, "
+                       "radii and box in nm, times in ps, velocities in nm/ps, with H5MD unit attributes "
+                       "(MDAnalysis reads them; docs/pipeline.md)",
+                       {"reduced", "argon", "custom"}),
+          optional_param(positive(param_floats("unit_scales", std::nullopt, "",
+                                               "units = \"custom\": [sigma in nm, epsilon in kJ/mol, mass in u]",
+                                               3))),
           optional_param(param_string("checkpoint", std::nullopt,
                                       "checkpoint file (default: the output file's name with .ckpt.h5; "
                                       "the previous one is kept as .ckpt.prev.h5)"))};
 }
+// [output] units and unit_scales: which physical units the trajectory is written in, if any.
+std::optional<PhysicalUnits> output_units(SceneLoad& c, const Params& out) {
+  const std::string name = out.has("units") ? out.string("units") : "reduced";
+  const toml::table& section = c.section("output");
+  if (name == "custom" && !out.has("unit_scales")) {
+    c.val.error(c.val.where(section.get("units")),
+                "[output]: 'units' = \"custom\" needs 'unit_scales' = [sigma in nm, epsilon in kJ/mol, mass in u]");
+    return std::nullopt;
+  }
+  if (name != "custom" && out.has("unit_scales"))
+    c.val.error(c.val.where(section.get("unit_scales")),
+                fmt::format("[output]: 'unit_scales' is used only with units = \"custom\" (units is \"{}\")", name));
+  if (name == "argon") return argon_units();
+  if (name == "custom") return custom_units(out.numbers("unit_scales"));
+  return std::nullopt;
+}
+
 void load_output(SceneLoad& c) {
   const Params out = c.validated("output", c.dim);
   auto& S = c.scene.settings;
@@ -601,6 +627,7 @@ void load_output(SceneLoad& c) {
   if (out.has("velocities")) S.write_velocities = out.boolean("velocities");
   if (out.has("author")) S.author = out.string("author");
   if (out.has("fields")) S.frame_fields = out.strings("fields");
+  S.units = output_units(c, out);
   if (out.has("checkpoint_every")) S.checkpoint_every = count(out, "checkpoint_every");
   if (out.has("checkpoint_seconds")) S.checkpoint_seconds = out.number("checkpoint_seconds");
   if (out.has("checkpoint")) S.checkpoint_file = out.string("checkpoint");

@@ -55,7 +55,7 @@ template <int D>
 void Simulation<D>::State::open_output(bool overwrite) {
   const auto& S = scene.settings;
   if (restored && records_output(*restored, S.output_file)) {
-    out = std::make_unique<H5mdWriter>(S.output_file, D, restored->output_lengths);
+    out = std::make_unique<H5mdWriter>(S.output_file, D, restored->output_lengths, S.units);
     return;
   }
   check_new_run_files(S, overwrite);
@@ -64,7 +64,7 @@ void Simulation<D>::State::open_output(bool overwrite) {
   std::vector<double> edges(box.lengths().begin(), box.lengths().end());
   std::vector<bool> periodic(box.periodic().begin(), box.periodic().end());  // as initialized
   out = std::make_unique<H5mdWriter>(S.output_file, D, S.author, scene.resolved_toml, periodic,
-                                     S.trajectory_every > 0, edges, run_id);
+                                     S.trajectory_every > 0, edges, run_id, S.units);
 }
 
 // Step 0 of a new run (forces, checks, sampling at the initial state), or the forces of a

@@ -149,7 +149,8 @@ s = edit("steps = 10", "steps = 10\nstep = 3")
 case("unknown-key-run", s, [at(s, "step = 3", "key") + r"\[run\]: unknown key 'step' \(did you mean 'steps'\?\); accepted keys: steps, threads, balance, max_temperature, max_energy_drift$"])
 s = edit("trajectory_every = 5", "trajectory_every = 5\nfiel = \"x.h5\"")
 case("unknown-key-output", s, [at(s, "fiel =", "key") + r"\[output\]: unknown key 'fiel' \(did you mean 'file'\?\); accepted keys: file, "
-                               r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, fields, checkpoint$"])
+                               r"trajectory_every, velocities, author, checkpoint_every, checkpoint_seconds, fields, units, "
+                               r"unit_scales, checkpoint$"])
 s = edit("seed = 1", "seed = 1\ndim = 3")
 case("unknown-key-system", s, [at(s, "dim = 3", "key") + r"\[system\]: unknown key 'dim'; accepted keys: dimension, seed$"],
      absent=[r"did you mean"])  # 'dim' is six edits from 'dimension': no suggestion

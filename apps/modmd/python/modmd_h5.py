@@ -66,5 +66,9 @@ class Trajectory:
             return None
         return self.g[f"{name}/value"][k]
 
+    def field_names(self):
+        """The per-particle series besides position (velocity, image, id, radius, [output] fields)."""
+        return sorted(n for n in self.g if n not in ("position", "box") and "value" in self.g[n])
+
     def positions(self, k):
         return self.g["position/value"][k]

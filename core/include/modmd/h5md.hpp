@@ -5,7 +5,10 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <optional>
 #include <vector>
+
+#include "modmd/units.hpp"
 
 namespace modmd {
 
@@ -16,6 +19,10 @@ namespace modmd {
 //     trajectory is written, a fixed dataset otherwise)
 //   /observables/<name>/{step,time,value}
 //   /parameters/scene   the resolved scene (TOML text); attribute run_id (the run that writes it)
+// With physical units ([output] units) the trajectory's positions, radii and box are in nm, its
+// times in ps and velocities in nm/ps, each with its H5MD `unit` attribute, and /parameters has
+// the attributes units, sigma_nm, epsilon_kJ_per_mol, mass_u and tau_ps; observables stay in
+// reduced units. Without, nothing carries a physical unit.
 // The root attribute `complete` is 0 while the run goes on and set to 1 only after the last
 // step; a crashed or failed run leaves 0.
 class H5mdWriter {
@@ -52,11 +59,14 @@ class H5mdWriter {
   // carry it too, so that a restart can tell whether a checkpoint belongs to this output.
   H5mdWriter(const std::filesystem::path& file, int dimension, const std::string& author,
              const std::string& scene_toml, const std::vector<bool>& periodic, bool time_dependent_box,
-             const std::vector<double>& box_edges, const std::string& run_id = "");
+             const std::vector<double>& box_edges, const std::string& run_id = "",
+             const std::optional<PhysicalUnits>& units = std::nullopt);
   // Continues an existing output file (a restart): every time series is cut back to the rows
   // given (the rows it had at the checkpoint), series and summaries not in `rows` are removed,
-  // and `complete` is set to 0 until the continued run ends.
-  H5mdWriter(const std::filesystem::path& file, int dimension, const std::map<std::string, std::uint64_t>& rows);
+  // and `complete` is set to 0 until the continued run ends. `units` are the run's (as when the
+  // file was created).
+  H5mdWriter(const std::filesystem::path& file, int dimension, const std::map<std::string, std::uint64_t>& rows,
+             const std::optional<PhysicalUnits>& units = std::nullopt);
   ~H5mdWriter();
   // The rows of every time series written so far (for checkpoints).
   std::map<std::string, std::uint64_t> rows() const;
@@ -77,10 +87,15 @@ class H5mdWriter {
 
  private:
   struct Series;
+  enum class Quantity { length, time, velocity };
   Series& series(const std::string& group_path, int value_rank, const std::vector<std::uint64_t>& shape,
-                 std::int64_t type, const std::string& unit);
+                 std::int64_t type, const std::string& unit, const std::string& time_unit = "");
+  std::unique_ptr<Series> reopen_series(const std::string& path, std::uint64_t rows);
+  double length_scale() const;
+  std::string unit_text(Quantity q) const;
   std::filesystem::path path_;
   int dim_;
+  std::optional<PhysicalUnits> units_;
   std::int64_t file_ = -1;
   std::map<std::string, std::unique_ptr<Series>> series_;
 };

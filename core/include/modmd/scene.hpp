@@ -13,6 +13,7 @@
 #include "modmd/dimension.hpp"
 #include "modmd/params.hpp"
 #include "modmd/registry.hpp"
+#include "modmd/units.hpp"
 
 namespace modmd {
 
@@ -48,6 +49,7 @@ struct SceneSettings {
   bool write_velocities = true;
   std::string author;
   std::vector<std::string> frame_fields;  // per-particle fields written with each frame
+  std::optional<PhysicalUnits> units;      // [output] units; absent: the trajectory stays in reduced units
   std::uint64_t checkpoint_every = 0;  // steps; 0: none
   double checkpoint_seconds = 0;       // wall time; 0: off
   std::string checkpoint_file;         // "" when there is no output file and none was named
