@@ -17,6 +17,7 @@
 #include <modmd/checkpoint.hpp>
 #include <modmd/error.hpp>
 #include <modmd/h5md.hpp>
+#include <modmd/progress.hpp>
 #include <modmd/run_files.hpp>
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
@@ -129,6 +130,7 @@ Restart resolve_restart(const RunArgs& a, std::vector<FileLock>& locks) {
 }  // namespace
 
 int cmd_run(const RunArgs& a) {
+  if (a.quiet) set_progress_mode(ProgressMode::never);  // also the packers' lines
   std::string output;
   try {
     std::filesystem::path restart;

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include <modmd/error.hpp>
+#include <modmd/progress.hpp>
 #include <modmd/scene.hpp>
 #include <modmd/simulation.hpp>
 
@@ -583,6 +584,9 @@ int run_compare() {
     std::printf("%-18s %10s %9s %11s %10s %12s %12s %12s\n", "integrator", "dt", "steps", "force_evals", "wall_s",
                 "pos_error", "energy_error", "drift_rate");
     std::map<std::string, std::vector<std::pair<double, double>>> errs;
+    ProgressLine progress(progress_shown());
+    const std::size_t runs = names.size() * dts.size() * static_cast<std::size_t>(std::max(1, A.repeat));
+    std::size_t started = 0;
     for (const auto& name : names) {
       for (double dt : dts) {
         const std::uint64_t n = steps_for(T, dt);
@@ -591,6 +595,10 @@ int run_compare() {
         Outcome first;
         std::vector<double> walls;
         for (int r = 0; r < std::max(1, A.repeat); ++r) {
+          if (progress.due())
+            progress.show(fmt::format("modmd compare: run {}/{} ({}, dt = {:g})", started + 1, runs, name, dt),
+                          double(started) / double(runs));
+          ++started;
           Outcome o = run_scene_any(sc);
           walls.push_back(o.wall);
           if (r == 0) first = std::move(o);
@@ -600,6 +608,7 @@ int run_compare() {
             first.ok ? rms_distance(init, first.x, ref) : std::numeric_limits<double>::quiet_NaN();
         const double wall = median(walls);
         if (first.ok) errs[name].emplace_back(dt, perr);
+        progress.clear();
         std::printf("%-18s %10.4g %9llu %11llu %10.4g %12.4e %12.4e %12.4e%s\n", name.c_str(), dt,
                     (unsigned long long)n, (unsigned long long)first.evals, wall, perr,
                     first.ok ? first.energy_error : std::numeric_limits<double>::infinity(), first.drift,
@@ -611,6 +620,7 @@ int run_compare() {
                        first.ok ? first.energy_error : std::numeric_limits<double>::infinity(), first.drift);
       }
     }
+    progress.clear();
     if (csv) std::fclose(csv);
     // Observed orders: least-squares slope of log error vs log dt (errors above 1e-12 only: below,
     // round-off and the reference's own error dominate).

@@ -11,6 +11,7 @@
 #include <cstdlib>
 
 #include "commands.hpp"
+#include "modmd/progress.hpp"
 #include "modmd/wait_policy.hpp"
 
 namespace modmd::app {  // isotherms.cpp
@@ -116,6 +117,9 @@ int main(int argc, char** argv) {
   auto* mink_cmd = modmd::app::add_minkowski_command(app);
   auto* sweep_cmd = modmd::app::add_sweep_command(app);
   auto* fit_cmd = modmd::app::add_fit_command(app);
+  bool progress = false;
+  for (CLI::App* c : {run_cmd, sweep_cmd, cmp_cmd->get_subcommand("integrators")})
+    c->add_flag("--progress", progress, "show the progress line on stderr also when it is not a terminal");
 
   try {
     app.parse(argc, argv);
@@ -123,6 +127,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  if (progress) modmd::set_progress_mode(modmd::ProgressMode::always);
   std::atexit(exit_before_the_end);
   g_command_running = true;
   const int status = [&] {

@@ -35,6 +35,7 @@
 #include <modmd/error.hpp>
 #include <modmd/h5md_reader.hpp>
 #include <modmd/observables.hpp>
+#include <modmd/progress.hpp>
 #include <modmd/scene.hpp>
 
 #include "h5_table.hpp"
@@ -647,7 +648,8 @@ int cmd_sweep() {
     std::vector<int> idle_ranks;  // MPI ranks without a run
     for (int k = 1; k < mpi.size; ++k) idle_ranks.push_back(k);
     std::map<int, std::pair<Run*, double>> remote;  // rank -> its run
-    const bool tty = !a.quiet && isatty(2);
+    if (a.quiet) set_progress_mode(ProgressMode::never);
+    ProgressLine line(progress_shown());  // on a terminal (or --progress): one line rewritten in place
     std::fprintf(stderr, "modmd sweep: %zu runs, %zu finished before, %zu to do, %u workers%s; output %s\n",
                  mine.size(), resumed, todo.size(), workers,
                  mpi.size > 1 ? fmt::format(" on rank 0 + {} MPI ranks", mpi.size - 1).c_str() : "", s.outdir.c_str());
@@ -663,14 +665,20 @@ int cmd_sweep() {
     std::map<pid_t, std::pair<Run*, double>> running;
     std::size_t next = 0, fresh_done = 0, failed = 0, shown = 0;
     double fresh_seconds = 0;
+    // The runs done / total and the ETA; without a progress line (not a terminal), a line per
+    // finished run, unless -q.
     auto progress = [&]() {
       const std::size_t done = resumed + fresh_done;
+      const std::string text = fmt::format("modmd sweep: {}/{} done, {} running, {} failed", done, mine.size(),
+                                           running.size() + remote.size(), failed);
+      if (line.on()) return line.show(text, todo.empty() ? -1 : double(fresh_done + failed) / double(todo.size()));
       const std::size_t left = mine.size() - done;
-      const double eta = fresh_done ? fresh_seconds / double(fresh_done) * double(left) / double(std::min<std::size_t>(workers + std::size_t(mpi.size - 1), std::max<std::size_t>(left, 1))) : std::nan("");
-      const std::string line = fmt::format("modmd sweep: {}/{} done, {} running, {} failed, elapsed {}, ETA {}", done,
-                                           mine.size(), running.size() + remote.size(), failed, hms(now()), fresh_done ? hms(eta) : "?");
-      if (tty) std::fprintf(stderr, "\r%s   ", line.c_str());
-      else if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+      const std::size_t parallel =
+          std::min<std::size_t>(workers + std::size_t(mpi.size - 1), std::max<std::size_t>(left, 1));
+      const double eta = fresh_done ? fresh_seconds / double(fresh_done) * double(left) / double(parallel) : 0;
+      if (!a.quiet)
+        std::fprintf(stderr, "%s, elapsed %s, ETA %s\n", text.c_str(), hms(now()).c_str(),
+                     fresh_done ? hms(eta).c_str() : "?");
     };
     auto finish = [&](Run* r, int status, double seconds) {
       r->seconds = seconds;
@@ -685,7 +693,7 @@ int cmd_sweep() {
       } else {
         ++failed;
         logline(fmt::format("failed {} status {}", r->id, r->status));
-        if (tty) std::fprintf(stderr, "\n");
+        line.end();
         std::fprintf(stderr, "modmd sweep: run %s failed (exit status %d): see %s\n", r->id.c_str(), r->status,
                      fs::path(r->output).replace_extension(".log").c_str());
         r->done = true;  // in the table with its status, reductions NaN
@@ -768,7 +776,8 @@ int cmd_sweep() {
     }
 #endif
     write_mine();
-    if (tty) std::fprintf(stderr, "\n");
+    if (line.on()) progress();  // the line's final state: every run done
+    line.end();
     std::printf("modmd sweep: %zu runs (%zu run now, %zu resumed, %zu failed) in %.1f s; table %s.csv and %s.h5\n",
                 mine.size(), fresh_done + failed, resumed, failed, now(), stem.c_str(), stem.c_str());
     return failed ? 1 : 0;

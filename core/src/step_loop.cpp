@@ -2,10 +2,9 @@
 // restore()), step 0, then per step the integrator (which asks for force evaluations), the
 // thermostats, the checks, sampling and checkpoints; at the end the final checkpoint, the
 // analyzers' results and the block averages.
-#include <unistd.h>
-
 #include <cstdio>
 
+#include "modmd/progress.hpp"
 #include "simulation_state.hpp"
 
 namespace modmd {
@@ -20,29 +19,14 @@ struct StepEvaluator : ForceEvaluator<D> {
   std::uint64_t evaluations() const override { return st.counters.evaluations; }
 };
 
-// The progress line on a terminal: at most every half second, and at the last step.
-class ProgressLine {
- public:
-  ProgressLine(bool on, std::uint64_t first, std::uint64_t steps) : on_(on), first_(first), steps_(steps) {}
-  void start(Clock::time_point t0) { t0_ = last_print_ = t0; }
-  void show(std::uint64_t s, Clock::time_point now) {
-    if (!on_ || (now - last_print_ <= std::chrono::milliseconds(500) && s != steps_)) return;
-    const double el = std::chrono::duration<double>(now - t0_).count();
-    const double rate = static_cast<double>(s - first_ + 1) / std::max(el, 1e-9);
-    std::fprintf(stderr, "\rstep %llu/%llu  %.0f steps/s  ETA %.0f s   ", (unsigned long long)s,
-                 (unsigned long long)steps_, rate, static_cast<double>(steps_ - s) / rate);
-    std::fflush(stderr);
-    last_print_ = now;
-  }
-  void end() const {
-    if (on_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  bool on_;
-  std::uint64_t first_, steps_;
-  Clock::time_point t0_{}, last_print_{};
-};
+// The run's progress line: "step 1200/5000  3400 steps/s" (modmd/progress.hpp adds elapsed and ETA).
+void show_step(ProgressLine& line, std::uint64_t s, std::uint64_t first, std::uint64_t steps, Clock::time_point t0,
+               Clock::time_point now) {
+  const double done = static_cast<double>(s - first + 1);
+  const double rate = done / std::max(std::chrono::duration<double>(now - t0).count(), 1e-9);
+  line.show(fmt::format("step {}/{}  {:.0f} steps/s", s, steps, rate), done / static_cast<double>(steps - first + 1),
+            now);
+}
 
 bool stop_requested(const RunOptions& opts) { return opts.stop && *opts.stop; }
 
@@ -201,11 +185,11 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   const std::uint64_t first = st.start_or_resume();
   StepEvaluator<D, State> eval(st);
   st.last_good.allocate_for(st.p);
-  ProgressLine progress(opts.progress && isatty(STDERR_FILENO), first, S.steps);
+  ProgressLine progress(opts.progress && progress_shown());
   if (opts.on_step) opts.on_step(first - 1);
   const RunCounters before = st.counters;
   const auto t0 = Clock::now();
-  progress.start(t0);
+  progress.restart(t0);
   st.checkpoint_schedule.restart_clock(t0);
   bool interrupted = false;
   for (std::uint64_t s = first; s <= S.steps; ++s) {
@@ -224,7 +208,7 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
         st.write_checkpoint_now();
         st.checkpoint_schedule.restart_clock(now);
       }
-      progress.show(s, now);
+      if (progress.due(s == S.steps, now)) show_step(progress, s, first, S.steps, t0, now);
     } catch (const RunError& e) {
       throw RunError(e.what() + st.write_failure_checkpoint(s));
     }

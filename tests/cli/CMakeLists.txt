@@ -34,3 +34,7 @@ add_test(NAME cli.wait-policy
   COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/wait_policy.py $<TARGET_FILE:modmd>
           --work ${CMAKE_CURRENT_BINARY_DIR}/work-wait-policy)
 set_tests_properties(cli.wait-policy PROPERTIES TIMEOUT 120)
+add_test(NAME cli.progress
+  COMMAND ${MODMD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/progress.py $<TARGET_FILE:modmd>
+          --examples ${PROJECT_SOURCE_DIR}/examples --work ${CMAKE_CURRENT_BINARY_DIR}/work-progress)
+set_tests_properties(cli.progress PROPERTIES LABELS cli TIMEOUT 120)

@@ -18,7 +18,7 @@ namespace modmd {
 class H5mdWriter;
 
 struct RunOptions {
-  bool progress = false;  // a progress line on stderr (the CLI enables it on a terminal)
+  bool progress = false;  // a progress line on stderr where modmd::progress_shown() (modmd/progress.hpp)
   // Called for every scalar observable sample (tools and tests that want the time series
   // without reading the output file).
   std::function<void(const std::string& name, std::uint64_t step, double time, double value)> on_scalar;

@@ -36,6 +36,7 @@
 #include <fstream>
 #include <limits>
 #include <modmd/plugin.hpp>
+#include <modmd/progress.hpp>
 
 #include "../common/radii.hpp"
 #include "../common/species.hpp"
@@ -129,6 +130,7 @@ class Packer {
     PackResult res;
     double Z = 1, Zjam = 0;
     bool static_window = false;
+    ProgressLine progress(progress_shown());
     for (;;) {
       // one window: events until window * N collisions, the target, or the grid limit
       // Shrink the skin with the pressure: the cages (gaps ~ d / Z) and the distance a particle
@@ -250,6 +252,7 @@ class Packer {
         regrid(std::min(1.0, packing_fraction() + 0.05));
         ++res.regrids;
       }
+      if (progress.due()) show_progress(progress, res, Z);
     }
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     res.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
@@ -259,6 +262,14 @@ class Packer {
   }
 
   double packing_fraction() const { return std::pow(G0_, D) * vol_rel_ / Vbox_; }
+  // The packing fraction towards its target (the ETA, when there is one) or the pressure towards
+  // jamming.
+  void show_progress(ProgressLine& line, const PackResult& res, double Z) const {
+    const bool target = o_.phi_target < 1;
+    line.show(fmt::format("lubachevsky-stillinger: packing fraction {:.4f}{}, reduced pressure {:.4g}, {} events",
+                          packing_fraction(), target ? fmt::format(" of {:.4f}", o_.phi_target) : "", Z, res.events),
+              target ? packing_fraction() / o_.phi_target : -1);
+  }
   double box_length() const { return L_; }
   double radius(std::size_t i) const { return p_[i].r * G0_; }
   Vec<D> position(std::size_t i) const {  // wrapped into [0, L)

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <modmd/plugin.hpp>
+#include <modmd/progress.hpp>
 
 #include "../common/radii.hpp"
 #include "../common/species.hpp"
@@ -159,6 +160,7 @@ class SoftCompress final : public Initializer<D> {
     const double inv_m = 1.0 / mass_;
     double kin = 0;
     bool done = false;
+    ProgressLine progress(progress_shown());
     while (steps < max_steps_) {
       for (std::size_t i = 0; i < n; ++i)
         for (int k = 0; k < D; ++k) {
@@ -173,6 +175,10 @@ class SoftCompress final : public Initializer<D> {
           kin += 0.5 * mass_ * v[i][k] * v[i][k];
         }
       ++steps;
+      if (progress.due())
+        progress.show(fmt::format("soft-compress: radii at {:.1f}% of their size, step {} (at most {})", 100 * scale,
+                                  steps, max_steps_),
+                      scale);
       if (kin / static_cast<double>(n) < ke_) {
         if (scale >= 1.0) {
           done = true;
@@ -182,6 +188,7 @@ class SoftCompress final : public Initializer<D> {
         ++growths;
       }
     }
+    progress.end();
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // overlaps at the end
     double maxov = 0, sumov = 0;
