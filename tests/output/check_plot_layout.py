@@ -48,7 +48,7 @@ with h5py.File("layout.h5", "w") as f:
     hist = np.arange(11)[:, None] * np.ones((11, 8))
     series(f, "bridge_length_histogram", hist, t)
     series(f, "bridge_length_bins", [0.5 + np.arange(8) / 16], [0.0])
-    series(f, "diffusion_msd", [0.125], [5.0], "length^2/time")
+    series(f, "diffusion_msd", [0.125], [5.0], "length^2/time")["error"] = 0.0  # as a run writes for one sample
     g = series(f, "diffusion_abs", [0.25], [5.0], "length^2/time")
     g["error"] = 0.01
 
@@ -76,7 +76,7 @@ check(len(tables) == 1 and tables[0].names == ["diffusion_abs", "diffusion_msd"]
       "the one-sample results are one table, last")
 rows = mp.table_rows([("layout.h5", f)], tables[0].names)
 check(rows == [["diffusion_abs", "0.25 +- 0.01", "length^2/time"], ["diffusion_msd", "0.125", "length^2/time"]],
-      f"table rows: value, error where the file has one, unit ({rows})")
+      f"table rows: value, the error where the file has one above 0, unit ({rows})")
 check(mp.sample_rows(t, None) == [0, 5, 10], "histograms by default at the first, middle and last sample")
 check(mp.sample_rows(t, [1.2, 4.9]) == [2, 10], "histograms at the samples nearest the chosen times")
 

@@ -13,7 +13,7 @@ Panels, in a grid of C columns (default: up to 4, about square), each 400 x 300 
   <base>_histogram; else the bin index) at chosen times (--times; default the first, middle and
   last sample), each at the sample nearest in time.
 - one-sample scalar results (e.g. the diffusion coefficients, written once at the end of a run): one
-  table of name, value (+- the error where the file has one) and unit.
+  table of name, value (+- the error where the file has one above 0) and unit.
 With several files, each panel overlays them (legend: file names; the table gets a column each)."""
 import argparse
 import math
@@ -105,14 +105,16 @@ def sample_rows(times, wanted):
 
 
 def table_rows(files, names):
-    """[name, value per file ..., unit]; value "mean +- error" where the file has an error."""
+    """[name, value per file ..., unit]; value "value +- error" where the file has an error above 0
+    (the block average of one sample has error 0: no estimate)."""
     rows = []
     for n in names:
         cells = []
         for _, f in files:
             g = f[f"observables/{n}"]
             v = g["value"][0]
-            cells.append(f"{v:.6g} +- {g['error'][()]:.2g}" if "error" in g else f"{v:.6g}")
+            e = float(g["error"][()]) if "error" in g else 0.0
+            cells.append(f"{v:.6g} +- {e:.2g}" if e > 0 else f"{v:.6g}")
         rows.append([n] + cells + [unit_of(files[0][1], n)])
     return rows
 
@@ -152,6 +154,7 @@ def draw_table(ax, panel, files):
     t = ax.table(cellText=table_rows(files, panel.names), colLabels=header, loc="center")
     t.auto_set_font_size(False)
     t.set_fontsize(8)
+    t.auto_set_column_width(list(range(len(header))))
     ax.set_title(panel.title, fontsize="small")
 
 
