@@ -2,7 +2,7 @@ add_library(modmd_core SHARED src/params.cpp src/input_file.cpp src/registry.cpp
                               src/checkpoint.cpp src/run_files.cpp src/guard.cpp src/simulation.cpp
                               src/components.cpp src/forces.cpp src/sampling.cpp src/failure_diagnostics.cpp
                               src/run_checkpoints.cpp src/step_loop.cpp src/statistics.cpp src/threads.cpp
-                              src/h5md_reader.cpp)
+                              src/h5md_reader.cpp src/describe.cpp)
 add_library(modmd::core ALIAS modmd_core)
 set_target_properties(modmd_core PROPERTIES OUTPUT_NAME modmd_core)
 target_include_directories(modmd_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

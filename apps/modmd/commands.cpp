@@ -6,7 +6,6 @@
 #include <cerrno>
 #include <chrono>
 #include <csignal>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -249,33 +248,6 @@ PluginRegistry registry_with(const std::vector<std::string>& plugin_path, const 
     for (auto& d : scene_plugin_path(scene)) extra.push_back(d);
   return PluginRegistry(PluginRegistry::default_search_path(extra));
 }
-
-std::string params_text(const std::vector<ParamSpec>& ps) {
-  std::string out;
-  for (const auto& s : ps) {
-    if (!s.removed.empty()) continue;  // no longer accepted: not documented
-    std::string def = s.default_value ? format_value(*s.default_value) : (s.optional ? "(optional)" : "(required)");
-    std::string range;
-    constexpr double unbounded = 9.0e18;  // int64 limits: no bound worth printing
-    if (!std::isinf(s.min) && std::fabs(s.min) < unbounded)
-      range += fmt::format(" {}{}", s.min_exclusive ? ">" : ">=", s.min);
-    if (!std::isinf(s.max) && std::fabs(s.max) < unbounded) range += fmt::format(" <={}", s.max);
-    if (!s.choices.empty()) range += fmt::format(" one of {}", fmt::join(s.choices, "|"));
-    out += fmt::format("  {:<18} {:<18} {:<14} {:<16}{}\n      {}\n", s.name, to_string(s.type), def,
-                       s.unit.empty() ? "-" : s.unit, range, s.doc);
-  }
-  return out;
-}
-
-std::string describe_text(const PluginInfo& p) {
-  const auto& m = *p.manifest;
-  std::string out = fmt::format("{} ({} plugin, version {}, dimensions {}{}{})\n  {}\n  file: {}\nparameters:\n", m.name,
-                                describe_kind(m.kind), m.version, m.make2 ? "2" : "", m.make2 && m.make3 ? "," : "",
-                                m.make3 ? "3" : "", m.description, p.file.string());
-  out += fmt::format("  {:<18} {:<18} {:<14} {:<16}\n", "key", "type", "default", "unit");
-  if (m.kind == Kind::Analyzer) out += params_text({analyzer_every()});
-  return out + params_text(m.params);
-}
 }  // namespace
 
 int cmd_plugins(const std::string& kind, const std::vector<std::string>& plugin_path) {
@@ -292,13 +264,8 @@ int cmd_plugins(const std::string& kind, const std::vector<std::string>& plugin_
 }
 
 int cmd_describe(const std::string& name, const std::vector<std::string>& plugin_path, const std::string& scene) {
-  for (const auto& cs : core_sections())
-    if (cs.name == name) {
-      std::printf("[%s]: %s\n%s", cs.name.c_str(), cs.doc.c_str(), params_text(cs.keys).c_str());
-      return 0;
-    }
   try {
-    std::fputs(registry_with(plugin_path, scene).inspect(name, describe_text).c_str(), stdout);
+    std::fputs(describe(name, registry_with(plugin_path, scene)).c_str(), stdout);
     return 0;
   } catch (const SceneError& e) {
     print_diagnostics(e);

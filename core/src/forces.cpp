@@ -79,6 +79,7 @@ void Simulation<D>::State::compute_forces(Stage stage) {
 #define MODMD_INSTANTIATE(D)                                                                \
   template ForceContext<D> Simulation<D>::State::force_context();                           \
   template void Simulation<D>::State::update_neighbours();                                  \
+  template void Simulation<D>::State::wrap_positions();                                     \
   template ForceResult Simulation<D>::State::sum_forces(const ForceRequest&, bool);         \
   template void Simulation<D>::State::compute_forces(Stage);
 MODMD_INSTANTIATE(2)

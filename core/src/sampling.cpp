@@ -2,7 +2,6 @@
 // force evaluation of such a step computes, the analyzers' samples and the trajectory frames.
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 #include "simulation_state.hpp"
 
@@ -94,14 +93,6 @@ void Simulation<D>::State::sample(std::uint64_t s) {
 
 namespace {
 
-template <int D>
-std::vector<std::uint32_t> id_order(const Particles<D>& p) {
-  std::vector<std::uint32_t> o(p.size());
-  std::iota(o.begin(), o.end(), 0u);
-  std::sort(o.begin(), o.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
-  return o;
-}
-
 // A frame's arrays, in id order; the pointers of H5mdWriter::Frame point into them.
 template <int D>
 struct FrameArrays {
@@ -160,7 +151,7 @@ void fill_velocities_and_fields(FrameArrays<D>& a, const Particles<D>& p, const 
 template <int D>
 void Simulation<D>::State::write_frame(std::uint64_t s, double t) {
   const auto& S = scene.settings;
-  const auto order = id_order(p);
+  const auto order = p.id_order();
   FrameArrays<D> a;
   fill_positions(a, p, box, order);
   fill_velocities_and_fields(a, p, S, order);
@@ -177,7 +168,14 @@ void Simulation<D>::State::write_frame(std::uint64_t s, double t) {
   out->write_frame(f);
 }
 
+template <int D>
+void Simulation<D>::record(const std::string& name, double value, const std::string& unit) {
+  typename State::Recorder rec(*s_);
+  rec.scalar(name, value, unit);
+}
+
 #define MODMD_INSTANTIATE(D)                                                   \
+  template void Simulation<D>::record(const std::string&, double, const std::string&); \
   template bool Simulation<D>::State::trajectory_due(std::uint64_t) const;     \
   template bool Simulation<D>::State::any_sample(std::uint64_t) const;         \
   template ForceRequest Simulation<D>::State::request_for(std::uint64_t) const; \

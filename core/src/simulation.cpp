@@ -14,10 +14,12 @@ Simulation<D>::Simulation(const Scene& scene) : s_(std::make_unique<State>(scene
   s_->instantiate_components();
 }
 
-// Out of line, where State is complete (a body, not `= default`: GCC refuses the explicit
-// instantiation of a defaulted destructor).
+// Out of line, where State is complete. A run left open (RunOptions::until, stop) keeps its
+// output, with complete = 0, as its last run() call flushed it.
 template <int D>
-Simulation<D>::~Simulation() {}
+Simulation<D>::~Simulation() {
+  s_->close_files();
+}
 
 template <int D>
 void Simulation<D>::initialize() {
@@ -60,6 +62,29 @@ ForceResult Simulation<D>::evaluate(bool energy, bool virial) {
   return st.sum_forces(req, /*accept_history=*/false);
 }
 
+// Before the run's first call of run() the forces are left to step 0.
+template <int D>
+void Simulation<D>::state_changed() {
+  auto& st = *s_;
+  if (st.parts.finder && st.parts.has_pair_forces) {
+    st.wrap_positions();
+    st.parts.finder->obj->build(st.p, st.box);
+    ++st.counters.builds;
+  }
+  if (!st.run_open) return;
+  st.request = ForceRequest{};
+  st.compute_forces(Stage::Final);
+}
+
+template <int D>
+std::uint64_t Simulation<D>::step() const {
+  return s_->step;
+}
+template <int D>
+double Simulation<D>::time() const {
+  return s_->time;
+}
+
 template <int D>
 Particles<D>& Simulation<D>::particles() {
   return s_->p;
@@ -80,6 +105,9 @@ const PairList* Simulation<D>::pairs() const {
   template void Simulation<D>::initialize();                        \
   template Validation Simulation<D>::validate();                    \
   template ForceResult Simulation<D>::evaluate(bool, bool);         \
+  template void Simulation<D>::state_changed();                     \
+  template std::uint64_t Simulation<D>::step() const;               \
+  template double Simulation<D>::time() const;                      \
   template Particles<D>& Simulation<D>::particles();                \
   template Box<D>& Simulation<D>::box();                            \
   template const PairList* Simulation<D>::pairs() const;

@@ -153,6 +153,7 @@ struct Simulation<D>::State {
   std::string last_checkpoint;
   std::vector<FileLock> locks;  // the output and checkpoint files, from restore() or run() on
   std::string run_id;           // in the output and every checkpoint (modmd/run_files.hpp)
+  bool run_open = false;        // run() has done step 0 (or resumed) and the last step is not done
 
   explicit State(const Scene& sc);
 
@@ -238,6 +239,12 @@ struct Simulation<D>::State {
   // ---- step_loop.cpp ----
   void open_output(bool overwrite);
   std::uint64_t start_or_resume();
+  std::uint64_t begin_or_go_on(const RunOptions& opts);
+  // The output closed before its locks are released (the run has ended, or it is abandoned).
+  void close_files() {
+    out.reset();
+    locks.clear();
+  }
   void sort_particles_if_due();
   void advance(std::uint64_t s, ForceEvaluator<D>& eval);
   std::map<std::string, BlockEstimate> finish_run(bool stop_requested);

@@ -173,7 +173,7 @@ RunSummary Simulation<D>::State::summary(std::uint64_t first, double seconds, bo
   sum.first_step = first;
   sum.checkpoints = checkpoints;
   sum.last_checkpoint = last_checkpoint;
-  sum.steps = interrupted ? step : scene.settings.steps;
+  sum.steps = step;
   sum.seconds = seconds;
   sum.force_evaluations = counters.evaluations;
   sum.neighbour_builds = counters.builds;
@@ -188,36 +188,50 @@ RunSummary Simulation<D>::State::summary(std::uint64_t first, double seconds, bo
   return sum;
 }
 
+// The first call of run() opens the output and does step 0 (or resumes a checkpoint); a later
+// call, after one that stopped before [run] steps, goes on with the next step. Returns the
+// first step of the loop.
+template <int D>
+std::uint64_t Simulation<D>::State::begin_or_go_on(const RunOptions& opts) {
+  if (run_open) return step + 1;
+  checkpoint_schedule.or_on_request(opts.checkpoint);
+  lock_files();
+  open_output(opts.overwrite);
+  setup_guard();
+  const std::uint64_t first = start_or_resume();
+  run_open = true;
+  return first;
+}
+
 // The loop itself; each step's work is in advance(), the rest here is O(1) per step.
 template <int D>
 RunSummary Simulation<D>::run(const RunOptions& opts) {
   auto& st = *s_;
   const auto& S = st.scene.settings;
   st.on_scalar = opts.on_scalar;
-  st.checkpoint_schedule.or_on_request(opts.checkpoint);
-  st.lock_files();
-  st.open_output(opts.overwrite);
-  st.setup_guard();
-  const std::uint64_t first = st.start_or_resume();
+  const std::uint64_t first = st.begin_or_go_on(opts);
+  const std::uint64_t last = std::min(opts.until.value_or(S.steps), S.steps);
   StepEvaluator<D, State> eval(st);
   st.last_good.allocate_for(st.p);
-  ProgressLine progress(opts.progress && isatty(STDERR_FILENO), first, S.steps);
+  ProgressLine progress(opts.progress && isatty(STDERR_FILENO), first, last);
   if (opts.on_step) opts.on_step(first - 1);
   const RunCounters before = st.counters;
   const auto t0 = Clock::now();
   progress.start(t0);
   st.checkpoint_schedule.restart_clock(t0);
   bool interrupted = false;
-  for (std::uint64_t s = first; s <= S.steps; ++s) {
+  for (std::uint64_t s = first; s <= last; ++s) {
     try {
       st.sort_particles_if_due();
       st.advance(s, eval);
       if (opts.on_step) opts.on_step(s);
-      // Checkpoints at the end of a step: before stopping, on schedule and on request (SIGUSR1).
-      if (stop_requested(opts)) {
+      // Checkpoints at the end of a step: before stopping or pausing, on schedule and on
+      // request (SIGUSR1).
+      const bool stop = stop_requested(opts);
+      if (stop || (s == last && s < S.steps)) {
         st.write_checkpoint_now();
-        interrupted = s < S.steps;
-        if (interrupted) break;
+        interrupted = stop && s < S.steps;
+        if (s < S.steps) break;
       }
       const auto now = Clock::now();
       if (st.checkpoint_schedule.due(s, now) && s < S.steps) {  // the last step's is written by finish_run
@@ -232,12 +246,13 @@ RunSummary Simulation<D>::run(const RunOptions& opts) {
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   progress.end();
   std::map<std::string, BlockEstimate> averages;
-  if (!interrupted) averages = st.finish_run(stop_requested(opts));
-  if (st.out) {
-    st.out->flush();
-    st.out.reset();
+  const bool ended = st.step == S.steps;
+  if (ended) averages = st.finish_run(stop_requested(opts));
+  if (st.out) st.out->flush();
+  if (ended) {
+    st.close_files();
+    st.run_open = false;
   }
-  st.locks.clear();
   RunSummary sum = st.summary(first, seconds, interrupted, before);
   sum.averages = std::move(averages);
   return sum;

@@ -1,6 +1,8 @@
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <map>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -116,6 +118,13 @@ class Particles {
       fld.data.swap(out);
     }
     ++generation_;
+  }
+  // The indices sorted by id: the order frames are written in, whatever the memory order.
+  std::vector<std::uint32_t> id_order() const {
+    std::vector<std::uint32_t> o(size());
+    std::iota(o.begin(), o.end(), 0u);
+    std::sort(o.begin(), o.end(), [&](auto a, auto b) { return id[a] < id[b]; });
+    return o;
   }
   // Changes whenever indices may have changed (resize, reorder); caches indexed by particle
   // index compare it to know when to rebuild.

@@ -110,6 +110,11 @@ const ParamSpec& analyzer_every();
 
 std::string format_value(const ParamValue& v);
 
+// What `modmd describe NAME` prints: the keys of the core section NAME, else the plugin's
+// description and parameters (loaded in a child process, PluginRegistry::inspect; PluginError
+// if it cannot be).
+std::string describe(const std::string& name, const PluginRegistry& registry);
+
 // with_dimension (modmd/dimension.hpp) for the scene's [system] dimension, e.g.
 // with_dimension(scene, [&](auto d) { return Simulation<d()>(scene).validate(); }).
 template <class F>

@@ -6,6 +6,7 @@
 #include <iosfwd>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,8 +26,14 @@ struct RunOptions {
   // An existing output or checkpoint file is replaced by a new run only when true (the CLI sets
   // it from --overwrite; modmd::check_new_run_files).
   bool overwrite = true;
+  // The last step of this call; absent: the scene's [run] steps, the end of the run. A call
+  // that stops before [run] steps (here or by `stop`) leaves the run open: a checkpoint
+  // written, the output flushed (complete = 0) and kept open with its files locked, and the
+  // next run() goes on with the following step exactly as one run would have (the Python
+  // module's Simulation.run(steps)).
+  std::optional<std::uint64_t> until;
   // Set asynchronously (signal handlers): checked after every step. stop: write a checkpoint,
-  // close the output (not complete) and return with RunSummary::interrupted. checkpoint: write
+  // flush the output (not complete) and return with RunSummary::interrupted. checkpoint: write
   // a checkpoint and go on (then cleared by the pipeline).
   volatile std::sig_atomic_t* stop = nullptr;
   volatile std::sig_atomic_t* checkpoint = nullptr;
@@ -50,7 +57,8 @@ struct RunSummary {
   std::map<std::string, double> last;  // last value of every scalar observable
   std::map<std::string, BlockEstimate> averages;  // block average of every scalar observable
   bool interrupted = false;        // stopped by RunOptions::stop before the last step
-  std::uint64_t first_step = 1;    // 1, or the checkpoint's step + 1 after restore()
+  std::uint64_t first_step = 1;    // 1, the checkpoint's step + 1 after restore(), or the step
+                                   // after the previous call's last (RunOptions::until)
   std::uint64_t checkpoints = 0;   // checkpoints written
   std::string last_checkpoint;     // path of the newest one ("" if none)
 };
@@ -89,8 +97,22 @@ class Simulation {
   // run's (the same run id). Anything that does not fit throws Refusal.
   void restore(const std::filesystem::path& checkpoint);
   // restore() and run() lock the output and checkpoint files first (modmd::FileLock); run()
-  // releases them when it returns.
+  // releases them when the run ends (its last step done), the destructor otherwise.
   RunSummary run(const RunOptions& opts = {});
+
+  // After positions or velocities in particles() were changed between run() calls: the
+  // positions wrapped, the neighbour list rebuilt and the forces computed at the new state
+  // (committing force history), so that the next step starts from it.
+  void state_changed();
+
+  // A scalar observable sampled at the current step, recorded as an analyzer's is (the output's
+  // /observables/<name>, the block average at the end, RunOptions::on_scalar): for analyzers
+  // outside the scene, called from RunOptions::on_step (the Python module's add_analyzer).
+  void record(const std::string& name, double value, const std::string& unit);
+
+  // The step last done (0 before the first) and its time.
+  std::uint64_t step() const;
+  double time() const;
 
   // Evaluates every force at the current positions (forces into particles().f) and returns the
   // total energy and virial, through the step loop's force path (the neighbour list updated
