@@ -23,3 +23,6 @@ foreach(tool ${modmd_python_tools})
   configure_file(${tool} ${PROJECT_BINARY_DIR}/share/modmd/python/${tool_name} COPYONLY)
 endforeach()
 install(FILES ${modmd_python_tools} DESTINATION ${CMAKE_INSTALL_DATADIR}/modmd/python)
+
+# The Python module (apps/python, docs/python.md)
+add_subdirectory(python)
