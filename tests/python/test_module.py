@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import modmd
-from conftest import LJ_SCENE
+from conftest import LJ_FILE, LJ_TEXT, SMALL, cli_set, small
 
 
 def output_datasets(path, series_only=False):
@@ -64,40 +64,40 @@ def cli_diagnostics(cli, *args):
 # ---- scene errors ------------------------------------------------------------------------------
 
 def test_scene_error_from_text_names_line_and_column():
-    text = LJ_SCENE.replace("cutoff = 2.5", "cutof = 2.5")
+    text = LJ_TEXT.replace("cutoff = 2.5", "cutof = 2.5")
     line = text.splitlines().index("cutof = 2.5") + 1
     with pytest.raises(modmd.SceneError) as err:
-        modmd.Simulation(text)
+        modmd.Simulation(text, set=SMALL)
     assert isinstance(err.value, ValueError)
     assert f"<scene text>:{line}:" in str(err.value) and "cutof" in str(err.value)
 
 
 def test_scene_error_from_file_is_the_clis(tmp_path, cli):
     path = tmp_path / "bad.toml"
-    path.write_text(LJ_SCENE.replace("cutoff = 2.5", "cutoff = -2.5").replace("dt = 0.005", "dt = \"fast\""))
+    path.write_text(LJ_TEXT.replace("cutoff = 2.5", "cutoff = -2.5").replace("dt = 0.005", "dt = \"fast\""))
     with pytest.raises(modmd.SceneError) as err:
         modmd.Simulation(path)
     assert str(err.value) == cli_diagnostics(cli, path)
     assert str(err.value).count(f"{path}:") == 2
 
 
-def test_set_error_is_the_clis(lj_file, cli):
+def test_set_error_is_the_clis(cli):
     with pytest.raises(modmd.SceneError) as err:
-        modmd.Simulation(str(lj_file), set={"integrator.dt": -0.001})
-    assert str(err.value) == cli_diagnostics(cli, lj_file, "--set", "integrator.dt=-0.001")
+        modmd.Simulation(str(LJ_FILE), set={"integrator.dt": -0.001})
+    assert str(err.value) == cli_diagnostics(cli, LJ_FILE, "--set", "integrator.dt=-0.001")
     assert "--set integrator.dt=-0.001" in str(err.value)
 
 
 def test_set_value_of_an_unsupported_type():
     with pytest.raises(TypeError):
-        modmd.Simulation(LJ_SCENE, set={"integrator.dt": object()})
+        modmd.Simulation(LJ_TEXT, set={"integrator.dt": object()})
 
 
 # ---- runs against the CLI ----------------------------------------------------------------------
 
-def test_run_in_pieces_is_bit_identical_to_the_cli(tmp_path, lj_file, cli):
-    cli("run", lj_file, "-q", "-o", tmp_path / "cli.h5")
-    sim = modmd.Simulation(lj_file, set={"output.file": str(tmp_path / "py.h5")})
+def test_run_in_pieces_is_bit_identical_to_the_cli(tmp_path, cli):
+    cli("run", LJ_FILE, "-q", "-o", tmp_path / "cli.h5", *cli_set(SMALL))
+    sim = modmd.Simulation(LJ_FILE, set=small(output__file=str(tmp_path / "py.h5")))
     sim.run(25)
     assert (sim.step, sim.time) == (25, pytest.approx(25 * 0.005))
     between = read_in_child(tmp_path / "py.h5", ["observables/temperature/step"])
@@ -114,28 +114,28 @@ def test_run_in_pieces_is_bit_identical_to_the_cli(tmp_path, lj_file, cli):
 
 
 def test_run_past_the_last_step_is_refused():
-    sim = modmd.Simulation(LJ_SCENE)
+    sim = modmd.Simulation(LJ_TEXT, set=SMALL)
     with pytest.raises(ValueError, match=r"run\.steps"):
         sim.run(61)
     assert sim.step == 0
 
 
-def test_existing_output_needs_overwrite(tmp_path, lj_file):
+def test_existing_output_needs_overwrite(tmp_path):
     out = tmp_path / "taken.h5"
     out.write_bytes(b"someone's file")
-    sim = modmd.Simulation(lj_file, set={"output.file": str(out)})
+    sim = modmd.Simulation(LJ_FILE, set=small(output__file=str(out)))
     with pytest.raises(modmd.RunError, match="overwrite"):
         sim.run(5)
     assert out.read_bytes() == b"someone's file"
-    modmd.Simulation(lj_file, set={"output.file": str(out)}, overwrite=True).run(5)
+    modmd.Simulation(LJ_FILE, set=small(output__file=str(out)), overwrite=True).run(5)
     assert out.read_bytes() != b"someone's file"
 
 
 # ---- arrays ------------------------------------------------------------------------------------
 
-def test_arrays_are_in_id_order_after_resorting(tmp_path, lj_file):
+def test_arrays_are_in_id_order_after_resorting(tmp_path):
     out = tmp_path / "sorted.h5"
-    sim = modmd.Simulation(lj_file, set={"output.file": str(out)})
+    sim = modmd.Simulation(LJ_FILE, set=small(output__file=str(out)))
     sim.run(50)  # a pause: a checkpoint with the particles in memory order
     with h5py.File(tmp_path / "sorted.ckpt.h5", "r") as ck:
         memory_ids = ck["particles/id"][()]
@@ -156,7 +156,7 @@ def test_arrays_are_in_id_order_after_resorting(tmp_path, lj_file):
 
 
 def test_setters_validate_and_recompute_forces():
-    sim = modmd.Simulation(LJ_SCENE)
+    sim = modmd.Simulation(LJ_TEXT, set=SMALL)
     sim.run(20)
     x, f, v = sim.positions, sim.forces, sim.velocities
     for bad, match in ((x[:-1], r"shape \(500, 3\)"), (x[:, :2], r"shape \(500, 3\)"),
@@ -202,7 +202,7 @@ def test_plugins_and_describe_are_the_clis(cli):
 # ---- the GIL and SIGINT --------------------------------------------------------------------------
 
 def test_run_releases_the_gil():
-    sim = modmd.Simulation(LJ_SCENE, set={"run.steps": 400})
+    sim = modmd.Simulation(LJ_TEXT, set=small(run__steps=400))
     done, count = threading.Event(), [0]
 
     def spin():
@@ -224,7 +224,7 @@ def test_run_releases_the_gil():
 
 def test_sigint_stops_at_a_step_and_the_run_goes_on(tmp_path, cli):
     out = tmp_path / "long.h5"
-    sim = modmd.Simulation(LJ_SCENE, set={"run.steps": 10**7, "output.file": str(out)})
+    sim = modmd.Simulation(LJ_FILE, set=small(run__steps=10**7, output__file=str(out)))
     sim.run(20)  # started: the SIGINT below hits the step loop
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
@@ -241,9 +241,7 @@ def test_sigint_stops_at_a_step_and_the_run_goes_on(tmp_path, cli):
     sim.run(15)
     assert sim.step == stopped + 15
     # The interrupted run, gone on with, is the run the CLI does in one go.
-    scene = tmp_path / "scene.toml"
-    scene.write_text(LJ_SCENE)
-    cli("run", scene, "-q", "-o", tmp_path / "cli.h5", "--set", f"run.steps={sim.step}")
+    cli("run", LJ_FILE, "-q", "-o", tmp_path / "cli.h5", *cli_set(small(run__steps=sim.step)))
     del sim  # closes the output
     assert_same_datasets(output_datasets(out, series_only=True),
                          output_datasets(tmp_path / "cli.h5", series_only=True))
@@ -251,9 +249,9 @@ def test_sigint_stops_at_a_step_and_the_run_goes_on(tmp_path, cli):
 
 # ---- Python analyzers ----------------------------------------------------------------------------
 
-def test_python_analyzer_observables_are_in_the_file(tmp_path, lj_file, cli):
+def test_python_analyzer_observables_are_in_the_file(tmp_path, cli):
     out = tmp_path / "analyzed.h5"
-    sim = modmd.Simulation(lj_file, set={"output.file": str(out)})
+    sim = modmd.Simulation(LJ_FILE, set=small(output__file=str(out)))
     seen = []
 
     def centre(s):
@@ -264,7 +262,7 @@ def test_python_analyzer_observables_are_in_the_file(tmp_path, lj_file, cli):
     sim.run(30)
     sim.run()
     assert [step for step, _ in seen] == [0, 20, 40, 60]
-    cli("run", lj_file, "-q", "-o", tmp_path / "cli.h5")
+    cli("run", LJ_FILE, "-q", "-o", tmp_path / "cli.h5", *cli_set(SMALL))
     with h5py.File(out, "r") as f, h5py.File(tmp_path / "cli.h5", "r") as g:
         mean_x = f["observables/mean_x"]
         assert mean_x["step"][()].tolist() == [0, 20, 40, 60]
@@ -280,7 +278,7 @@ def test_python_analyzer_observables_are_in_the_file(tmp_path, lj_file, cli):
 
 
 def test_failing_analyzer_stops_the_run_at_its_step():
-    sim = modmd.Simulation(LJ_SCENE)
+    sim = modmd.Simulation(LJ_TEXT, set=SMALL)
     calls = []
 
     def fragile(s):
@@ -297,7 +295,7 @@ def test_failing_analyzer_stops_the_run_at_its_step():
     assert sim.step == 20
     sim.run()
     assert calls == [0, 10, 20, 30, 40, 50, 60]
-    sim2 = modmd.Simulation(LJ_SCENE)
+    sim2 = modmd.Simulation(LJ_TEXT, set=SMALL)
     sim2.add_analyzer(lambda s: {"x": "not a number"}, every=10)
     with pytest.raises(TypeError, match="'x', not a number"):
         sim2.run()
