@@ -5,6 +5,7 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config
       libboost-dev libtomlplusplus-dev libhdf5-dev libgsl-dev libfmt-dev libcli11-dev libcgal-dev libxsimd-dev pybind11-dev python3-dev
       doctest-dev python3-numpy python3-h5py python3-matplotlib python3-pil python3-ase python3-mdanalysis python3-pytest
+      jupyter-nbconvert python3-ipykernel   # (the notebooks of examples/notebooks)
       lammps bc time procps   # (the benchmarks: /usr/bin/time for peak memory, pgrep)
       openmpi-bin libopenmpi-dev)   # optional for the build: mpirun -n K modmd sweep (docs/shear-transition.md)
 missing=()

@@ -12,8 +12,8 @@
 #include <cmath>
 #include <csignal>
 #include <memory>
-#include <mutex>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -232,6 +232,7 @@ class PySimulation {
       failed_ = e.what();
       throw;
     }
+    force_evaluations_ = sum.force_evaluations;
     ended_ = sum.steps == last && !sum.interrupted;
     if (sum.interrupted) raise_interrupt();
   }
@@ -301,6 +302,7 @@ class PySimulation {
   }
 
   const std::map<std::string, double>& observables() const { return observables_; }
+  std::uint64_t force_evaluations() const { return force_evaluations_; }
   int dimension() const { return scene_.settings.dimension; }
   std::string output() const { return scene_.settings.output_file; }
   std::uint64_t last_step() const { return scene_.settings.steps; }
@@ -379,6 +381,7 @@ class PySimulation {
   bool overwrite_;  // an existing output file is replaced (`modmd run --overwrite`)
   AnySimulation sim_;
   std::map<std::string, double> observables_;
+  std::uint64_t force_evaluations_ = 0;  // of the run so far, as of the last run() call
   std::vector<PyAnalyzer> analyzers_;
   std::atomic<bool> running_{false};
   std::atomic<bool> in_analyzer_{false};  // an analyzer is being called (the step loop waits for it)
@@ -458,6 +461,7 @@ PYBIND11_MODULE(modmd, m) {
       .def("field", &PySimulation::field, py::arg("name"))
       .def_property_readonly("box", &PySimulation::box)
       .def_property_readonly("observables", &PySimulation::observables)
+      .def_property_readonly("force_evaluations", &PySimulation::force_evaluations)
       .def_property_readonly("dimension", &PySimulation::dimension)
       .def_property_readonly("output", &PySimulation::output)
       .def_property_readonly("last_step", &PySimulation::last_step);
