@@ -131,7 +131,7 @@ void Simulation<D>::State::allocate_fields() {
         diags.push_back({spec->where, fmt::format("{} needs the per-particle field '{}', which no initializer "
                                                   "provides",
                                                   spec->label, f)});
-  for (const auto& f : provided) p.enable_field(f);
+  for (const auto& f : provided) p.enable_field(f, fields::components_of<D>(f));
   if (need_energy_field) p.enable_field(fields::energy);
   if (need_image) p.enable_image();
   throw_if_diagnosed();
@@ -205,10 +205,10 @@ void Simulation<D>::State::check_energy_drift_has_sampler() {
 template <int D>
 void Simulation<D>::State::check_frame_fields() {
   for (const auto& name : scene.settings.frame_fields) {
-    if (name == fields::radius || !p.has_field(name) || p.field_components(name) != 1) {
+    if (name == fields::radius || !p.has_field(name)) {
       std::string known;
       for (const auto& f : p.field_names())
-        if (f != fields::radius && p.field_components(f) == 1) known += (known.empty() ? "" : ", ") + f;
+        if (f != fields::radius) known += (known.empty() ? "" : ", ") + f;
       diags.push_back({scene.source, fmt::format("[output] fields: '{}' is not a per-particle field of this scene{}; "
                                                  "fields here: {}",
                                                  name, name == fields::radius ? " to add (the radius is always written)" : "",

@@ -44,6 +44,10 @@ ForceResult Simulation<D>::State::sum_forces(const ForceRequest& req, bool accep
     auto& e = p.field(fields::energy);
     std::fill(e.begin(), e.end(), 0.0);
   }
+  if (p.has_field(fields::torque)) {  // summed like the forces (frictional grains only)
+    auto& t = p.field(fields::torque);
+    std::fill(t.begin(), t.end(), 0.0);
+  }
   auto ctx = force_context();
   ForceResult r;
   for (auto& f : parts.forces) {

@@ -108,7 +108,8 @@ struct FrameArrays {
   std::vector<double> x, v, radius;
   std::vector<std::int32_t> image;
   std::vector<std::int64_t> id;
-  std::vector<std::vector<double>> fields;  // [output] fields, in their order
+  std::vector<std::vector<double>> fields;  // [output] fields, in their order, per component
+  std::vector<std::string> field_names;     // name, or name_x, name_y, name_z per component
 };
 
 // Wrapped positions with image counters, and the ids.
@@ -148,8 +149,11 @@ void fill_velocities_and_fields(FrameArrays<D>& a, const Particles<D>& p, const 
   for (const auto& name : S.frame_fields) {
     const auto& F = p.field(name);
     const std::size_t c = static_cast<std::size_t>(p.field_components(name));
-    auto& e = a.fields.emplace_back(n);
-    for (std::size_t r = 0; r < n; ++r) e[r] = F[order[r] * c];
+    for (std::size_t k = 0; k < c; ++k) {  // a field of several components: one series each
+      a.field_names.push_back(c == 1 ? name : name + "_" + "xyz"[k]);
+      auto& e = a.fields.emplace_back(n);
+      for (std::size_t r = 0; r < n; ++r) e[r] = F[order[r] * c + k];
+    }
   }
 }
 
@@ -166,7 +170,7 @@ void Simulation<D>::State::write_frame(std::uint64_t s, double t) {
   fill_velocities_and_fields(a, p, S, order);
   std::vector<double> edges(box.lengths().begin(), box.lengths().end());
   H5mdWriter::Frame f{s, t, p.size(), a.x.data()};
-  for (std::size_t k = 0; k < a.fields.size(); ++k) f.fields.emplace_back(S.frame_fields[k], a.fields[k].data());
+  for (std::size_t k = 0; k < a.fields.size(); ++k) f.fields.emplace_back(a.field_names[k], a.fields[k].data());
   f.velocity = a.v.empty() ? nullptr : a.v.data();
   f.image = a.image.empty() ? nullptr : a.image.data();
   f.id = a.id.data();

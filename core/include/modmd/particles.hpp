@@ -15,6 +15,19 @@ namespace modmd {
 namespace fields {
 inline constexpr const char* radius = "radius";  // 1 component, length units
 inline constexpr const char* energy = "energy";  // 1 component, per-particle potential energy
+// Rotation of grains (modmd/rotation.hpp): rotational components each (3 in 3D, 1 in 2D).
+inline constexpr const char* angular_velocity = "angular_velocity";  // 1/time
+inline constexpr const char* torque = "torque";                      // energy
+// 1 component, mass length^2; absent: from mass and radius (modmd/rotation.hpp)
+inline constexpr const char* moment_of_inertia = "moment_of_inertia";
+// Components of an angular quantity in D dimensions: an axial vector in 3D, a scalar in 2D.
+template <int D>
+inline constexpr int rotational = D == 3 ? 3 : 1;
+// Components of a field the pipeline allocates by name (1 unless the name is angular).
+template <int D>
+int components_of(const std::string& name) {
+  return name == angular_velocity || name == torque ? rotational<D> : 1;
+}
 }  // namespace fields
 
 // Particle storage for D dimensions. Always present: position x, velocity v, force f, inverse

@@ -1,8 +1,10 @@
 // Velocity Verlet (Swope et al. 1982; README.md): x += v dt + f dt^2 / 2m; v += (f(t) + f(t+dt)) dt / 2m.
-// Second order, symplectic, time reversible, one force evaluation per step. The loops split
+// Second order, symplectic, time reversible, one force evaluation per step. Rotating grains
+// (modmd/rotation.hpp) get the same half kicks of omega with torque / I. The loops split
 // over the run's threads (element-wise: the result does not depend on the count).
 #include <modmd/parallel.hpp>
 #include <modmd/plugin.hpp>
+#include <modmd/rotation.hpp>
 
 namespace {
 using namespace modmd;
@@ -21,6 +23,8 @@ class VelocityVerlet final : public Integrator<D> {
     Vec<D>* v = P.v.data();
     const Vec<D>* f = P.f.data();
     const double* im = P.inv_mass.data();
+    const bool rotating = rotation::present(P);
+    if (rotating) rotation::kick(P, h);
     parallel_for(n, [&](std::size_t i) {
       for (int k = 0; k < D; ++k) {
         v[i][k] += h * im[i] * f[i][k];  // half kick
@@ -32,6 +36,7 @@ class VelocityVerlet final : public Integrator<D> {
     parallel_for(n, [&](std::size_t i) {
       for (int k = 0; k < D; ++k) v[i][k] += h * im[i] * f[i][k];  // second half kick
     });
+    if (rotating) rotation::kick(P, h);
   }
 
  private:
