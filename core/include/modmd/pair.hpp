@@ -17,7 +17,8 @@
 //     // masked by the layer; energy is computed only where it is asked for (the optimiser drops
 //     // it elsewhere).
 // and optionally
-//   static constexpr unsigned inputs = pair::radius | pair::velocity | pair::mass;
+//   static constexpr unsigned inputs = pair::radius | pair::velocity | pair::mass
+//                                      | pair::angular_velocity;
 //   double radius() const;                   // > 0: one radius for all particles (no field read)
 //   template <int D> void setup(const SetupContext<D>&);  // before cutoff() is asked
 //   template <class P> auto interacts(const P& p) const;  // the mask of interacting pairs
@@ -28,7 +29,11 @@
 //   static constexpr int extras = X;         // p.extra_i / p.extra_j: X outputs per particle,
 //   static constexpr const char* extra_field = "torque";  // into this field (else the layer's
 //                                            //   own buffer, handed to accepted())
+//   static constexpr int extra_field_components = F;  // only the first F extras go into the
+//                                            //   field, the rest into the layer's buffer
 //   bool extras_wanted(bool accepted) const; // whether this evaluation computes them
+//   static constexpr std::array<const char*, N> provides = {...};  // more fields it fills
+//   template <int D> void begin_pass(const ForceContext<D>&);  // before each pass
 //   template <int D> void corrections(const Particles<D>&, const Box<D>&, ForceResult&,
 //                                     double* per_particle_energy) const;  // e.g. tail terms
 //   static constexpr const char* energy_field = "bridge_energy";  // per-particle pair energy
@@ -69,7 +74,8 @@ inline constexpr const char* species_field = "species";
 template <int D>
 struct Accepted {
   Particles<D>& particles;
-  const double* extras;  // the extra outputs of this pass, extras_of<E>() per particle (or null)
+  const double* extras;  // the extra outputs of this pass not in E::extra_field,
+                         // extras_of<E>() - field_extras_of<E>() per particle (or null)
   double dt;
 };
 
@@ -89,6 +95,7 @@ template <int D, class E>
 class PairForce final : public Force<D> {
   static constexpr unsigned in = inputs_of<E>();
   static constexpr int K = coefficients_of<E>(), X = extras_of<E>(), H = history_of<E>();
+  static constexpr int XF = field_extras_of<E>();  // the extras that go into E::extra_field
   static constexpr bool bonded = bonded_of<E>();
   // an evaluator is written once for double and for pair::real: both must compile
   [[maybe_unused]] static constexpr auto scalar_ = &evaluate_scalar<D, E>;
@@ -104,6 +111,8 @@ class PairForce final : public Force<D> {
     if constexpr (K > 0) r.fields.push_back(species_field);
     if constexpr (bonded) r.provides = {"bridges", "dissipated_energy"};
     if constexpr (requires { E::energy_field; }) r.provides.push_back(E::energy_field);
+    if constexpr (requires { E::provides; })
+      for (const char* f : E::provides) r.provides.push_back(f);
     return r;
   }
   void setup(const SetupContext<D>& ctx) override {
@@ -117,7 +126,7 @@ class PairForce final : public Force<D> {
           if (!(R > 0) || !std::isfinite(R)) throw std::runtime_error("every radius must be > 0 and finite");
     rc_ = e_.cutoff();
     if constexpr (K > 0) make_table();
-    if constexpr (requires { E::extra_field; }) ctx.particles.enable_field(E::extra_field, X);
+    if constexpr (requires { E::extra_field; }) ctx.particles.enable_field(E::extra_field, XF);
   }
   double cutoff() const override { return rc_; }
   bool has_history() const override { return bonded; }
@@ -213,6 +222,7 @@ class PairForce final : public Force<D> {
       if constexpr (Fused) rupture_lost(ctx);
     }
     if constexpr (K > 0) read_species(P);
+    if constexpr (requires { e_.begin_pass(ctx); }) e_.begin_pass(ctx);
     const bool per_particle = req.per_particle_energy || (has_energy_field() && req.energy);
     const bool energy = req.energy || req.virial || per_particle;
     bool extras = X > 0;
@@ -244,6 +254,7 @@ class PairForce final : public Force<D> {
       if (!M::uniform) k.radius = P.field(fields::radius).data();
     }
     if constexpr ((in & mass) != 0) k.inv_mass = P.inv_mass.data();
+    if constexpr ((in & angular_velocity) != 0) k.w = P.field(fields::angular_velocity).data();
     if constexpr (K > 0) {
       k.species = species_.data();
       k.table = table_.data();
@@ -321,11 +332,7 @@ class PairForce final : public Force<D> {
     }
     if constexpr (bonded && M::fused) book_changes(ctx);
     if constexpr (requires { e_.accepted(std::declval<const Accepted<D>&>()); })
-      if constexpr (M::fused) e_.accepted(Accepted<D>{P, M::extras && !has_extra_field() ? extras_.data() : nullptr, dt_});
-  }
-  static constexpr bool has_extra_field() {
-    if constexpr (requires { E::extra_field; }) return true;
-    else return false;
+      if constexpr (M::fused) e_.accepted(Accepted<D>{P, M::extras && X > XF ? extras_.data() : nullptr, dt_});
   }
 
   // Where each per-particle channel goes (the energy field(s), the extras' field or buffer),
@@ -344,15 +351,13 @@ class PairForce final : public Force<D> {
         }
       dest.push_back({pe ? pe : be, 1, pe ? be : nullptr});
     }
-    if constexpr (M::extras) {
-      double* base;
-      if constexpr (requires { E::extra_field; }) {
-        base = P.field(E::extra_field).data();
-      } else {
-        extras_.assign(n * X, 0.0);
-        base = extras_.data();
-      }
-      for (int c = 0; c < X; ++c) dest.push_back({base + c, static_cast<std::size_t>(X)});
+    if constexpr (M::extras && XF > 0) {
+      double* base = P.field(E::extra_field).data();
+      for (int c = 0; c < XF; ++c) dest.push_back({base + c, static_cast<std::size_t>(XF)});
+    }
+    if constexpr (M::extras && X > XF) {
+      extras_.assign(n * (X - XF), 0.0);
+      for (int c = 0; c < X - XF; ++c) dest.push_back({extras_.data() + c, static_cast<std::size_t>(X - XF)});
     }
     return dest;
   }

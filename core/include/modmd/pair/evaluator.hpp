@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "modmd/pair/simd.hpp"
+#include "modmd/particles.hpp"
 #include "modmd/vec.hpp"
 
 namespace modmd::pair {
@@ -13,6 +14,7 @@ enum Input : unsigned {
   radius = 1u,    // radius_i, radius_j: the "radius" field, or Evaluator::radius() for all
   velocity = 2u,  // dv = v_i - v_j
   mass = 4u,      // inv_mass_i, inv_mass_j
+  angular_velocity = 8u,  // w_i, w_j: the "angular_velocity" field (fields::rotational<D> each)
 };
 
 // One pair (T = double) or one pair per lane (T = real). K coefficients per species pair, X
@@ -28,6 +30,7 @@ struct Pair {
   T radius_i, radius_j;        // Input radius
   std::array<T, D> dv;         // v_i - v_j (Input velocity)
   T inv_mass_i, inv_mass_j;    // Input mass
+  std::array<T, fields::rotational<D>> w_i, w_j;  // Input angular_velocity
   std::array<T, K> c;          // the coefficients of the pair's species (Evaluator::coefficients)
   mask_type bonded;            // bonded evaluators: the pair's bond (after bond() at accepted states)
   std::array<T, H> history;    // bonded evaluators: the bond's values; bond() may change them
@@ -81,6 +84,14 @@ template <class E>
 consteval bool noncentral_of() {
   if constexpr (requires { E::noncentral; }) return E::noncentral;
   else return false;
+}
+
+// How many of the extras go into Evaluator::extra_field (the rest into the layer's buffer).
+template <class E>
+consteval int field_extras_of() {
+  if constexpr (requires { E::extra_field_components; }) return E::extra_field_components;
+  else if constexpr (requires { E::extra_field; }) return extras_of<E>();
+  else return 0;
 }
 
 template <class T, int D, class E>

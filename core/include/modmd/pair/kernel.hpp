@@ -43,6 +43,7 @@ struct Loop {
   const double* radius = nullptr;  // the radius field (Mode::uniform: unused)
   double uniform_radius = 0;
   const double* inv_mass = nullptr;
+  const double* w = nullptr;  // angular velocities (Input angular_velocity)
   const std::uint32_t* species = nullptr;  // per particle (coefficients)
   const double* table = nullptr;           // K coefficients per species pair, row-major
   std::uint32_t species_count = 0;
@@ -151,6 +152,7 @@ class RowLoop {
   using P = PairOf<real, D, E>;
   static constexpr unsigned in = inputs_of<E>();
   static constexpr int K = Loop<D, E>::K, X = Loop<D, E>::X, H = Loop<D, E>::H;
+  static constexpr int W = fields::rotational<D>;
   // One row: particle i's values broadcast to every lane, its sums, where its partners are. A
   // local of run(), so that the compiler keeps it in registers (as a member of the loop, every
   // store of a partner's force could change it, and it would go through memory).
@@ -158,6 +160,7 @@ class RowLoop {
     std::size_t i;
     std::array<real, D> xi, vi, fi;
     std::array<real, X> xacc;
+    std::array<real, W> wi;
     real Ri, mi, ui;
     const std::uint32_t* partners;
     std::uint32_t split, total, ord0;
@@ -199,6 +202,8 @@ class RowLoop {
       for (int a = 0; a < D; ++a) r.vi[a] = real(k_.v[D * i + a]);
     if constexpr ((in & radius) != 0) r.Ri = real(M::uniform ? k_.uniform_radius : k_.radius[i]);
     if constexpr ((in & mass) != 0) r.mi = real(k_.inv_mass[i]);
+    if constexpr ((in & angular_velocity) != 0)
+      for (int a = 0; a < W; ++a) r.wi[a] = real(k_.w[W * i + a]);
     r.fi.fill(real(0.0));
     r.xacc.fill(real(0.0));
     r.ui = real(0.0);
@@ -296,6 +301,11 @@ class RowLoop {
     if constexpr ((in & mass) != 0) {
       p.inv_mass_i = r.mi;
       p.inv_mass_j = gather(k_.inv_mass, jl);
+    }
+    if constexpr ((in & angular_velocity) != 0) {
+      p.w_i = r.wi;
+      if constexpr (W == D) load_vectors<D>(k_.w, jl, p.w_j);
+      else p.w_j[0] = gather(k_.w, jl);
     }
     if constexpr (K > 0) {
       alignas(64) std::uint32_t idx[width];
