@@ -14,3 +14,7 @@ foreach(dir ${test_dirs})
     add_subdirectory(${dir})
   endif()
 endforeach()
+# Plugins' own test folders (until a glob picks up plugins/<kind>/<name>/tests).
+add_subdirectory(${PROJECT_SOURCE_DIR}/plugins/force/hertz-mindlin/tests ${CMAKE_CURRENT_BINARY_DIR}/plugin-hertz-mindlin)
+add_subdirectory(${PROJECT_SOURCE_DIR}/plugins/force/linear-spring-dashpot/tests ${CMAKE_CURRENT_BINARY_DIR}/plugin-linear-spring-dashpot)
+add_subdirectory(${PROJECT_SOURCE_DIR}/plugins/force/wall/tests ${CMAKE_CURRENT_BINARY_DIR}/plugin-wall)

@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME gravity SOURCES gravity.cpp)

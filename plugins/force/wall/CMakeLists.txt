@@ -1,0 +1,1 @@
+modmd_add_plugin(NAME wall SOURCES wall.cpp)
