@@ -168,3 +168,12 @@ struct FrictionalPairFactory {
 };
 
 }  // namespace modmd::friction
+
+// The whole plugin of a frictional pair contact: its normal law, how its springs turn, its name
+// and description, and the keys of its law (the friction keys are added).
+#define MODMD_FRICTIONAL_PAIR_PLUGIN(Law, how, name, description, ...)                                    \
+  MODMD_PLUGIN(::modmd::PluginManifest{                                                                   \
+      name, ::modmd::Kind::Force, "1.0", description,                                                     \
+      ::modmd::friction::joined(__VA_ARGS__, ::modmd::friction::friction_params()),                        \
+      &::modmd::friction::FrictionalPairFactory<Law, how>::make<2>,                                        \
+      &::modmd::friction::FrictionalPairFactory<Law, how>::make<3>})

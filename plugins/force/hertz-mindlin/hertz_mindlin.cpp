@@ -5,14 +5,7 @@
 // pair granular hertz/material with damping tsuji and tangential mindlin.
 #include "../common/frictional_pair.hpp"
 
-namespace {
-using namespace modmd;
-using ContactFactory = friction::FrictionalPairFactory<friction::HertzMindlinLaw, friction::Turn::keep_length>;
-}  // namespace
-
-MODMD_PLUGIN(modmd::PluginManifest{
-    "hertz-mindlin", modmd::Kind::Force, "1.0",
-    "Hertz-Mindlin contacts: Hertz normal force with Tsuji damping, Mindlin tangential spring with Coulomb "
-    "friction, rolling resistance; torques",
-    modmd::friction::joined(modmd::friction::material_params(), modmd::friction::friction_params()),
-    &ContactFactory::make<2>, &ContactFactory::make<3>})
+MODMD_FRICTIONAL_PAIR_PLUGIN(modmd::friction::HertzMindlinLaw, modmd::friction::Turn::keep_length, "hertz-mindlin",
+                             "Hertz-Mindlin contacts: Hertz normal force with Tsuji damping, Mindlin tangential "
+                             "spring with Coulomb friction, rolling resistance; torques",
+                             modmd::friction::material_params())

@@ -4,19 +4,12 @@
 // resistance (Luding 2008); the model of LAMMPS gran/hooke/history.
 #include "../common/frictional_pair.hpp"
 
-namespace {
-using namespace modmd;
-using ContactFactory = friction::FrictionalPairFactory<friction::LinearSpringDashpotLaw, friction::Turn::project_advanced>;
-}  // namespace
-
-MODMD_PLUGIN(modmd::PluginManifest{
-    "linear-spring-dashpot", modmd::Kind::Force, "1.0",
+MODMD_FRICTIONAL_PAIR_PLUGIN(
+    modmd::friction::LinearSpringDashpotLaw, modmd::friction::Turn::project_advanced, "linear-spring-dashpot",
     "Cundall-Strack linear spring-dashpot contacts with a tangential spring and Coulomb friction, rolling "
     "resistance; torques",
-    modmd::friction::joined(
-        {modmd::positive(modmd::param_float("kn", std::nullopt, "force/length", "normal spring constant k_n")),
-         modmd::positive(modmd::param_float("kt", std::nullopt, "force/length", "tangential spring constant k_t")),
-         modmd::param_float("gamma_n", 0.0, "1/time", "normal damping: F_d = -m_eff gamma_n v_n", 0.0),
-         modmd::param_float("gamma_t", 0.0, "1/time", "tangential damping: -m_eff gamma_t v_t", 0.0)},
-        modmd::friction::friction_params()),
-    &ContactFactory::make<2>, &ContactFactory::make<3>})
+    std::vector<modmd::ParamSpec>{
+        modmd::positive(modmd::param_float("kn", std::nullopt, "force/length", "normal spring constant k_n")),
+        modmd::positive(modmd::param_float("kt", std::nullopt, "force/length", "tangential spring constant k_t")),
+        modmd::param_float("gamma_n", 0.0, "1/time", "normal damping: F_d = -m_eff gamma_n v_n", 0.0),
+        modmd::param_float("gamma_t", 0.0, "1/time", "tangential damping: -m_eff gamma_t v_t", 0.0)})
