@@ -47,6 +47,7 @@ struct Loop {
   const double* radius = nullptr;  // the radius field (Mode::uniform: unused)
   double uniform_radius = 0;
   const double* inv_mass = nullptr;
+  const double* w = nullptr;  // angular velocities (Input angular_velocity)
   const std::uint32_t* species = nullptr;  // per particle (coefficients)
   const double* table = nullptr;           // K coefficients per species pair, row-major
   std::uint32_t species_count = 0;
@@ -156,6 +157,7 @@ class RowLoop {
   using P = PairOf<real, D, E>;
   static constexpr unsigned in = inputs_of<E>();
   static constexpr int K = Loop<D, E>::K, X = Loop<D, E>::X, H = Loop<D, E>::H;
+  static constexpr int W = fields::rotational<D>;
   // One row: particle i's values broadcast to every lane, its sums, where its partners are. A
   // local of run(), so that the compiler keeps it in registers (as a member of the loop, every
   // store of a partner's force could change it, and it would go through memory).
@@ -163,6 +165,7 @@ class RowLoop {
     std::size_t i;
     std::array<real, D> xi, vi, fi;
     std::array<real, X> xacc;
+    std::array<real, W> wi;
     real Ri, mi, ui;
     const std::uint32_t* partners;
     std::uint32_t split, total, ord0;
@@ -217,6 +220,8 @@ class RowLoop {
       for (int a = 0; a < D; ++a) r.vi[a] = real(k_.v[D * i + a]);
     if constexpr ((in & radius) != 0) r.Ri = real(M::uniform ? k_.uniform_radius : k_.radius[i]);
     if constexpr ((in & mass) != 0) r.mi = real(k_.inv_mass[i]);
+    if constexpr ((in & angular_velocity) != 0)
+      for (int a = 0; a < W; ++a) r.wi[a] = real(k_.w[W * i + a]);
     r.fi.fill(real(0.0));
     r.xacc.fill(real(0.0));
     r.ui = real(0.0);
@@ -318,6 +323,7 @@ class RowLoop {
     if constexpr ((in & velocity) != 0) velocity_difference(p, r.vi, jl);
     if constexpr ((in & radius) != 0) p.radius_i = r.Ri;
     if constexpr ((in & mass) != 0) p.inv_mass_i = r.mi;
+    if constexpr ((in & angular_velocity) != 0) p.w_i = r.wi;
     partner_data(p, jl, [&](int) { return k_.species[r.i]; });
   }
   // A chunk of entries: i's values loaded per lane like the partners'; the minimum image on
@@ -333,6 +339,7 @@ class RowLoop {
     }
     if constexpr ((in & radius) != 0) p.radius_i = M::uniform ? real(k_.uniform_radius) : gather(k_.radius, il);
     if constexpr ((in & mass) != 0) p.inv_mass_i = gather(k_.inv_mass, il);
+    if constexpr ((in & angular_velocity) != 0) rotation_of(p.w_i, il);
     partner_data(p, jl, [&](int l) { return k_.species[il[l]]; });
   }
   MODMD_PAIR_INLINE void displacement(P& p, const std::array<real, D>& xi, const std::uint32_t* jl, bool image,
@@ -347,6 +354,11 @@ class RowLoop {
     for (int a = 1; a < D; ++a) r2 = r2 + p.d[a] * p.d[a];
     p.r2 = select(valid, r2, safe2_);
   }
+  // The angular velocities of the particles in the lanes (W components each).
+  MODMD_PAIR_INLINE void rotation_of(std::array<real, W>& w, const std::uint32_t* l) const {
+    if constexpr (W == D) load_vectors<D>(k_.w, l, w);
+    else w[0] = gather(k_.w, l);
+  }
   MODMD_PAIR_INLINE void velocity_difference(P& p, const std::array<real, D>& vi, const std::uint32_t* jl) const {
     std::array<real, D> vj;
     load_vectors<D>(k_.v, jl, vj);
@@ -357,6 +369,7 @@ class RowLoop {
   MODMD_PAIR_INLINE void partner_data(P& p, const std::uint32_t* jl, SpeciesI species_i) const {
     if constexpr ((in & radius) != 0) p.radius_j = M::uniform ? p.radius_i : gather(k_.radius, jl);
     if constexpr ((in & mass) != 0) p.inv_mass_j = gather(k_.inv_mass, jl);
+    if constexpr ((in & angular_velocity) != 0) rotation_of(p.w_j, jl);
     if constexpr (K > 0) {
       alignas(64) std::uint32_t idx[width];
       for (int l = 0; l < width; ++l)
