@@ -115,6 +115,11 @@ inline void decode_row(const std::uint16_t* code, const std::uint32_t* offset, c
   for (int l = 0; l < width; ++l) b[total + static_cast<std::uint32_t>(l)] = static_cast<std::uint32_t>(r);
 }
 
+// A chunk's last, partial lanes: src[0, n), then `spare` up to width (a particle whose lanes are
+// masked), into out.
+inline void pad_lanes(const std::uint32_t* src, unsigned n, std::uint32_t spare, std::uint32_t* out) {
+  for (unsigned l = 0; l < unsigned(width); ++l) out[l] = l < n ? src[l] : spare;
+}
 // Stores lanes [0, n) of v at p (the lanes past them belong to other rows, maybe other threads).
 inline void store_first(double* p, const real& v, unsigned n) {
   if (n >= unsigned(width)) {
@@ -251,7 +256,7 @@ class RowLoop {
     const unsigned n = std::min<std::uint32_t>(width, r.total - q);
     const std::uint32_t* jl = r.partners + q;
     if (!M::compact && n < unsigned(width)) {  // (the compact buffer is padded already)
-      for (unsigned l = 0; l < unsigned(width); ++l) tail_[l] = l < n ? jl[l] : static_cast<std::uint32_t>(i);
+      detail::pad_lanes(jl, n, static_cast<std::uint32_t>(i), tail_);
       jl = tail_;
     }
     const mask valid = first(n);
@@ -268,10 +273,8 @@ class RowLoop {
     const unsigned n = std::min<std::uint32_t>(width, q1 - q);
     const std::uint32_t *il = k_.row_of + q, *jl = k_.j + q;
     if (n < unsigned(width)) {
-      for (unsigned l = 0; l < unsigned(width); ++l) {
-        itail_[l] = il[l < n ? l : 0];
-        tail_[l] = l < n ? jl[l] : il[0];
-      }
+      detail::pad_lanes(jl, n, il[0], tail_);
+      detail::pad_lanes(il, n, il[0], itail_);
       il = itail_;
       jl = tail_;
     }
